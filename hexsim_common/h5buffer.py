@@ -1,0 +1,131 @@
+"""Buffered, chunked HDF5 time-series writer: rows go to a numpy buffer, a chunk at a time to disk.
+
+Row-by-row h5py writes cost ~70 us each; buffering and writing whole chunks costs < 1 us a row.
+The file is marked ``complete = False`` from the start and flushed after every chunk, so a run that
+stops early (Ctrl-C, an FMU error, a crash after the last flush) leaves a readable file with every
+row written so far. ``close(complete=True)`` marks it complete.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+
+class BufferedH5Table:
+    """Append-only table of float64 columns in one HDF5 group, one 1-D dataset per column.
+
+    Parameters
+    ----------
+    path: HDF5 file to create (overwritten).
+    columns: column names (the first is usually ``time``).
+    units, descriptions: per-column attributes (missing ones are written as "").
+    group: group name inside the file.
+    chunk_rows: rows per buffer flush and per HDF5 chunk.
+    attrs: attributes of the file root (scenario text, versions, ...); values must be
+        h5py-storable (str, numbers, arrays).
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        columns: Sequence[str],
+        units: Mapping[str, str] | None = None,
+        descriptions: Mapping[str, str] | None = None,
+        group: str = "timeseries",
+        chunk_rows: int = 4096,
+        attrs: Mapping[str, Any] | None = None,
+    ):
+        if len(set(columns)) != len(columns):
+            raise ValueError("BufferedH5Table: column names must be unique")
+        self.path = Path(path)
+        self.columns = list(columns)
+        self.chunk_rows = int(chunk_rows)
+        self._buf = np.empty((self.chunk_rows, len(self.columns)), dtype=np.float64)
+        self._n_buf = 0
+        self.n_rows = 0
+        self._file = h5py.File(self.path, "w")
+        self._file.attrs["complete"] = False
+        for k, v in (attrs or {}).items():
+            self._file.attrs[k] = v
+        self._group = self._file.require_group(group)
+        units = units or {}
+        descriptions = descriptions or {}
+        self._group.attrs["columns"] = self.columns
+        self._dsets = []
+        for name in self.columns:
+            ds = self._group.create_dataset(
+                name, shape=(0,), maxshape=(None,), dtype="f8", chunks=(self.chunk_rows,)
+            )
+            ds.attrs["unit"] = units.get(name, "")
+            ds.attrs["description"] = descriptions.get(name, "")
+            self._dsets.append(ds)
+        self._file.flush()
+
+    @property
+    def file(self) -> h5py.File:
+        """The open h5py file, for extra groups/attributes."""
+        return self._file
+
+    def append(self, row: Sequence[float] | np.ndarray) -> None:
+        """Append one row (values in column order)."""
+        self._buf[self._n_buf, :] = row
+        self._n_buf += 1
+        if self._n_buf == self.chunk_rows:
+            self.flush()
+
+    def append_many(self, rows: np.ndarray) -> None:
+        """Append a 2-D block of rows."""
+        rows = np.atleast_2d(np.asarray(rows, dtype=np.float64))
+        for start in range(0, rows.shape[0], self.chunk_rows):
+            block = rows[start : start + self.chunk_rows]
+            self.flush()
+            self._write(block)
+
+    def flush(self) -> None:
+        """Write the buffered rows to disk and flush the file."""
+        if self._n_buf:
+            self._write(self._buf[: self._n_buf])
+            self._n_buf = 0
+
+    def _write(self, block: np.ndarray) -> None:
+        n0, n = self.n_rows, block.shape[0]
+        if n == 0:
+            return
+        for j, ds in enumerate(self._dsets):
+            ds.resize((n0 + n,))
+            ds[n0 : n0 + n] = block[:, j]
+        self.n_rows = n0 + n
+        self._file.attrs["n_rows"] = self.n_rows
+        self._file.flush()
+
+    def close(self, complete: bool, reason: str = "") -> None:
+        """Flush, mark complete or incomplete (with a reason), and close. Idempotent."""
+        if not self._file.id.valid:
+            return
+        self.flush()
+        self._file.attrs["complete"] = bool(complete)
+        if reason:
+            self._file.attrs["stop_reason"] = reason
+        self._file.close()
+
+    def __enter__(self) -> BufferedH5Table:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc is None:
+            self.close(True)
+        else:
+            self.close(False, reason=f"{exc_type.__name__}: {exc}")
+
+
+def read_table(path: str | Path, group: str = "timeseries") -> dict[str, np.ndarray]:
+    """Read every column of a table written by :class:`BufferedH5Table`."""
+    with h5py.File(path, "r") as f:
+        g = f[group]
+        names = list(g.attrs.get("columns", list(g)))
+        return {str(name): g[str(name)][()] for name in names}

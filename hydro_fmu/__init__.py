@@ -1,0 +1,1 @@
+"""The platform with three hinged flaps: design, meshes, mass, hydrostatics, BEM, dynamics, FMU."""

@@ -1,0 +1,1 @@
+"""Quasi-static catenary mooring: MoorPy line system, 6-DOF look-up table, FMU."""

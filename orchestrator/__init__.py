@@ -1,0 +1,1 @@
+"""hexsim's FMI master: SSP system, scenarios, coupling algorithms, results, CLI and studies."""

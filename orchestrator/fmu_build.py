@@ -1,0 +1,94 @@
+"""Build a pythonfmu FMU from one of hexsim's ``*_fmu`` packages, bundled under its own name.
+
+All pythonfmu FMUs loaded into one process share one interpreter and ``sys.modules``, so two FMUs
+that bundle modules under the same name would collide, and an FMU could silently pick up the
+installed development copy instead of its own. The builder therefore copies the FMU's package
+and the shared ``hexsim_common`` into a private package (``_hexsim_<name>``, with ``hexsim_common``
+as its subpackage ``_common``) and rewrites their absolute imports to it — the way pip vendors its
+dependencies. The FMU's Python requirements are written to ``resources/requirements.txt``.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import tempfile
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+from hexsim_common.logs import get_logger
+
+log = get_logger("build")
+
+ROOT = Path(__file__).resolve().parent.parent
+COMMON = "hexsim_common"
+
+
+def bundle_name(package: str) -> str:
+    """Private import name of a package inside its FMU (``hydro_fmu`` -> ``_hexsim_hydro_fmu``)."""
+    return f"_hexsim_{package}"
+
+
+def _rewrite_imports(source: str, package: str, bundle: str) -> str:
+    source = re.sub(rf"\b{COMMON}\b", f"{bundle}._common", source)
+    return re.sub(rf"(?<![\w.]){package}\b", bundle, source)
+
+
+def _copy_tree(src: Path, dst: Path, package: str, bundle: str) -> None:
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "tests")
+    shutil.copytree(src, dst, ignore=ignore)
+    for py in dst.rglob("*.py"):
+        py.write_text(_rewrite_imports(py.read_text(), package, bundle))
+
+
+def build_fmu(
+    package: str,
+    slave_module: str,
+    dest: str | Path,
+    requirements: Iterable[str] = ("numpy", "scipy"),
+    resources: Mapping[str, str | Path] | None = None,
+    root: str | Path = ROOT,
+) -> Path:
+    """Build ``dest`` (an ``.fmu`` path) from ``<package>/<slave_module>.py``.
+
+    ``resources`` maps file names inside the FMU's resources folder to files to copy there (e.g.
+    a default database). ``root`` is the folder holding ``package`` and ``hexsim_common``'s
+    sibling layout (the project root by default). The slave module's name must be unique across
+    FMUs (``hydro_slave``, not ``slave``): pythonfmu imports it by that name. Returns the FMU path.
+    """
+    import sys
+
+    from pythonfmu.builder import FmuBuilder
+
+    root = Path(root)
+    src_pkg = root / package
+    slave = src_pkg / f"{slave_module}.py"
+    if not slave.is_file():
+        raise FileNotFoundError(f"FMU slave script not found: {slave}")
+    bundle = bundle_name(package)
+    dest = Path(dest).resolve()
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="hexsim_fmu_") as tmp:
+        tmp = Path(tmp)
+        pkg_dst = tmp / bundle
+        _copy_tree(src_pkg, pkg_dst, package, bundle)
+        _copy_tree(ROOT / COMMON, pkg_dst / "_common", package, bundle)
+        (pkg_dst / slave.name).unlink()
+        script = tmp / slave.name  # beside the bundle: pythonfmu imports it from its folder
+        script.write_text(_rewrite_imports(slave.read_text(), package, bundle))
+        extra = tmp / "extra"
+        extra.mkdir()
+        (extra / "requirements.txt").write_text("\n".join(requirements) + "\n")
+        for name, path in (resources or {}).items():
+            shutil.copy2(path, extra / name)
+        project_files = [pkg_dst, *sorted(extra.iterdir())]
+        try:
+            out = FmuBuilder.build_FMU(script, dest=dest, project_files=project_files)
+        finally:
+            # the build imported the bundle from a temporary folder: forget it, so that loading
+            # the FMU later in this process imports the FMU's own copy
+            for name in [m for m in sys.modules if m == bundle or m.startswith(bundle + ".")]:
+                del sys.modules[name]
+            sys.modules.pop(slave_module, None)
+    log.info("built %s", out)
+    return Path(out)

@@ -1,0 +1,44 @@
+"""CLI subcommands of the studies: ``study NAME`` and ``report``.
+
+``STUDIES`` maps a study name to ``"module:function"``; the function takes the remaining
+command-line arguments (a list of str) and returns an exit code, so each study owns its options.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+STUDIES: dict[str, str] = {
+    # "power-curve": "turbine_fmu.power_curve:main",   (issue 5)
+    # "headings": "orchestrator.studies.headings:main", (issue 8)
+}
+
+
+def _run_study(args: argparse.Namespace) -> int:
+    target = STUDIES.get(args.name)
+    if target is None:
+        known = ", ".join(sorted(STUDIES)) or "none yet"
+        print(
+            f"hexsim study: unknown or not yet available study {args.name!r} (available: {known})",
+            file=sys.stderr,
+        )
+        return 3
+    module, func = target.split(":")
+    return int(getattr(importlib.import_module(module), func)(args.study_args) or 0)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("study", help="run one of the paper's studies (NAME --help for its options)")
+    p.add_argument(
+        "name", help="headings, flap-pitch, power-curve, wave-aep, sensitivity, stability"
+    )
+    p.add_argument("study_args", nargs=argparse.REMAINDER, help="options of the study")
+    p.set_defaults(func=_run_study)
+
+    p = sub.add_parser("report", help="gather every study's figures and tables into HTML/Markdown")
+    p.add_argument("--out", default="report", help="output folder")
+    from orchestrator.cli import not_done
+
+    p.set_defaults(func=not_done("report", "issue 8, studies"))

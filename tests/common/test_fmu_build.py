@@ -1,0 +1,58 @@
+"""The FMU builder: a toy FMU built like ours validates, runs under fmpy, and fails cleanly."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.validation import validate_fmu
+
+from orchestrator.fmu_build import build_fmu
+
+TOY = Path(__file__).parent / "toy"
+
+
+@pytest.fixture(scope="module")
+def toy_fmu(tmp_path_factory):
+    return build_fmu("toy_fmu", "toy_slave", tmp_path_factory.mktemp("fmu") / "toy.fmu", root=TOY)
+
+
+def _inp(u):
+    return np.array([(0.0, u), (10.0, u)], dtype=[("time", float), ("u", float)])
+
+
+def test_validates_with_units(toy_fmu):
+    assert validate_fmu(str(toy_fmu)) == []
+    md = read_model_description(str(toy_fmu))
+    units = {v.name: v.unit for v in md.modelVariables}
+    assert units == {"tau": "s", "u": "m", "x": "m"}
+
+
+def test_bundled_under_own_name(toy_fmu):
+    import zipfile
+
+    names = zipfile.ZipFile(toy_fmu).namelist()
+    assert "resources/_hexsim_toy_fmu/lag.py" in names
+    assert "resources/_hexsim_toy_fmu/_common/errors.py" in names
+    assert "resources/requirements.txt" in names
+    src = zipfile.ZipFile(toy_fmu).read("resources/toy_slave.py").decode()
+    assert "hexsim_common" not in src.replace("_hexsim_toy_fmu._common", "")
+
+
+def test_simulates_exact_lag(toy_fmu):
+    r = simulate_fmu(str(toy_fmu), stop_time=4.0, output_interval=0.5, input=_inp(1.0))
+    np.testing.assert_allclose(r["x"], 1 - np.exp(-r["time"] / 2.0), atol=1e-12)
+
+
+def test_bad_input_is_logged_and_stops_the_fmu(toy_fmu):
+    messages = []
+    r = simulate_fmu(
+        str(toy_fmu),
+        stop_time=4.0,
+        output_interval=0.5,
+        input=_inp(np.nan),
+        logger=lambda *a: messages.append(a[-1].decode()),
+        debug_logging=True,
+    )
+    assert any("u: must be finite" in m for m in messages)
+    assert r["time"][-1] < 4.0  # the step was refused, the host lives
