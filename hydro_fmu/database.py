@@ -1,0 +1,64 @@
+"""The hydro database: what the BEM solve gives the time-domain model (the contract between them).
+
+Four bodies — platform, flap1, flap2, flap3 — each with 6 rigid DOFs about its own reference point
+(platform: the origin at the still-water level; flap i: the midpoint of its hinge axis), ordered
+(surge, sway, heave, roll, pitch, yaw) per body, bodies in that order: 24 DOFs in all.
+Conventions are capytaine's: time dependence exp(-i omega t); the wave elevation at the origin is
+eta(t) = Re(a exp(-i omega t)) and the excitation force is F(t) = Re(a * excitation[w, b, :]
+exp(-i omega t)). Headings are radians, counter-clockwise from +x, direction of travel. All values
+are dimensional SI (not BEMIO's rho/g-normalised form; the BEMIO writer normalises).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+BODIES = ("platform", "flap1", "flap2", "flap3")
+DOF_NAMES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
+
+
+@dataclass
+class HydroDatabase:
+    """Frequency-domain hydrodynamics of the platform and its three flaps (24 rigid DOFs)."""
+
+    omega: NDArray[np.float64]  # (nw,) rad/s, increasing
+    headings: NDArray[np.float64]  # (nb,) rad
+    added_mass: NDArray[np.float64]  # (nw, 24, 24) kg, kg m, kg m^2
+    radiation_damping: NDArray[np.float64]  # (nw, 24, 24)
+    excitation: NDArray[np.complex128]  # (nw, nb, 24) per unit wave amplitude, FK + diffraction
+    froude_krylov: NDArray[np.complex128]  # (nw, nb, 24)
+    added_mass_inf: NDArray[np.float64]  # (24, 24) infinite-frequency added mass
+    irf_time: NDArray[np.float64]  # (nt,) s
+    irf: NDArray[np.float64]  # (nt, 24, 24) radiation impulse response K(t)
+    hydrostatic_stiffness: NDArray[np.float64]  # (24, 24) per body about its reference point
+    reference_points: NDArray[np.float64]  # (4, 3) each body's reference point at rest, global
+    hinge_axes: NDArray[np.float64]  # (3, 3) unit hinge axis of each flap, global, at rest
+    mass_matrices: NDArray[np.float64]  # (4, 6, 6) rigid-body mass matrix about each ref point
+    water_depth: float = 200.0  # m (np.inf for deep water)
+    rho: float = 1025.0
+    g: float = 9.81
+    design_toml: str = ""  # the design this was computed for
+    attrs: dict[str, str] = field(default_factory=dict)  # solver settings, versions, hash
+
+    @property
+    def n_dof(self) -> int:
+        return self.added_mass.shape[1]
+
+    def validate(self) -> None:
+        """Raise ValueError if the arrays are inconsistent in shape or contain NaN."""
+        nw, nb, n = len(self.omega), len(self.headings), self.n_dof
+        shapes = {
+            "added_mass": (self.added_mass, (nw, n, n)),
+            "radiation_damping": (self.radiation_damping, (nw, n, n)),
+            "excitation": (self.excitation, (nw, nb, n)),
+            "added_mass_inf": (self.added_mass_inf, (n, n)),
+            "irf": (self.irf, (len(self.irf_time), n, n)),
+        }
+        for name, (arr, shape) in shapes.items():
+            if arr.shape != shape:
+                raise ValueError(f"hydro database {name}: shape {arr.shape}, expected {shape}")
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"hydro database {name}: contains NaN or infinite values")
