@@ -12,7 +12,7 @@ import sys
 
 STUDIES: dict[str, str] = {
     # "power-curve": "turbine_fmu.power_curve:main",   (issue 5)
-    # "headings": "orchestrator.studies.headings:main", (issue 8)
+    "demo": "orchestrator.studies.demo:main",  # engine check: forced damped oscillators
 }
 
 

@@ -1,0 +1,76 @@
+"""Command-line options every study shares, and the run → aggregate → manifest sequence."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from orchestrator.studies.engine import (
+    Case,
+    CaseFunction,
+    StudyRun,
+    aggregate,
+    run_study,
+    write_manifest,
+)
+
+
+def add_engine_options(
+    p: argparse.ArgumentParser, default_out: str, duration: float | None = None
+) -> None:
+    """--out, --workers, --scheduler, --duration, --resolution, --no-progress."""
+    p.add_argument("--out", default=default_out, help=f"result folder (default {default_out})")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="local worker processes (default: one per core; 0 = in this process, no Dask)",
+    )
+    p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
+    if duration is not None:
+        p.add_argument(
+            "--duration", type=float, default=duration, help=f"run length [s] (default {duration})"
+        )
+    p.add_argument(
+        "--resolution",
+        choices=("coarse", "default"),
+        default="default",
+        help="BEM mesh resolution of the hydro database",
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run_and_aggregate(
+    study: str,
+    cases: Sequence[Case],
+    func: CaseFunction,
+    args: argparse.Namespace,
+    settings: Mapping[str, Any],
+    post: Callable[[Any, Path], Mapping[str, Any] | None] | None = None,
+) -> tuple[StudyRun, Any]:
+    """Run the missing cases, write the table, post-process (figures), write ``study.json``.
+
+    ``post(table, out)`` makes the figures and returns derived figures (e.g. AEP) for the manifest.
+    """
+    out = Path(args.out)
+    run = run_study(
+        study,
+        cases,
+        func,
+        out,
+        n_workers=args.workers,
+        scheduler=args.scheduler,
+        progress=not getattr(args, "no_progress", False),
+    )
+    table = aggregate(study, cases, out)
+    extra = dict(post(table, out) or {}) if post is not None and run.n_ok else {}
+    write_manifest(out, study, settings, run, extra)
+    print(
+        f"{study}: {run.n_cases} cases ({len(run.skipped)} already done, {len(run.ran)} run, "
+        f"{len(run.failed)} failed) -> {out / (study + '.csv')}",
+        file=sys.stderr,
+    )
+    return run, table
