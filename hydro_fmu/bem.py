@@ -1,0 +1,383 @@
+"""Capytaine BEM of the platform and its three flaps together: the frequency-domain hydro database.
+
+Four rigid bodies, each with 6 DOFs (surge, sway, heave, roll, pitch, yaw) about its own reference
+point — platform: the origin on the still-water level; flap i: the midpoint of its hinge axis — are
+combined into one capytaine ``Multibody`` (24 DOFs), so the hydrodynamic interaction between the
+bodies is included. Each body gets an internal lid a little below the free surface against the
+irregular frequencies (the flaps' and the column's first irregular frequencies, about 2.4 and
+2.8 rad/s, fall inside the 0.05-3 rad/s range).
+
+Solved per frequency: radiation of all 24 DOFs and diffraction for every heading (capytaine
+reuses one LU decomposition per frequency, so the headings cost little: the default is 0..355 deg
+by 5 deg, the heading study's own grid, and the time-domain side interpolates linearly between
+headings for any other). Also the radiation problems at omega = inf (infinite-frequency added
+mass). Radiation impulse responses K(t) = (2/pi) int_0^omega_max B(omega) cos(omega t) d omega
+(trapezoidal rule, B taken to fall linearly to 0 at omega = 0; truncated at omega_max).
+
+Conventions: capytaine's (see ``hydro_fmu.database``): exp(-i omega t), excitation per unit wave
+amplitude, headings the direction of travel, counter-clockwise from +x. Matrices are stored
+[influenced DOF i (force), radiating DOF j (motion)].
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hexsim_common.constants import RHO_WATER, WATER_DEPTH, G
+from hexsim_common.errors import HexsimInputError
+from hydro_fmu.database import BODIES, HydroDatabase
+
+LOG = logging.getLogger(__name__)
+
+Array = NDArray[np.float64]
+CPT_DOFS = ("Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw")
+RESOLUTIONS = ("coarse", "default", "fine")
+
+
+@dataclass(frozen=True)
+class BemSettings:
+    """Solver settings of one hydro-database solve (all of them enter the cache key)."""
+
+    omega_min: float = 0.05  # rad/s
+    omega_max: float = 3.0  # rad/s
+    n_omega: int = 40  # linearly spaced (uniform spacing keeps the IRF integral clean)
+    headings_deg: tuple[float, ...] = tuple(float(b) for b in range(0, 360, 5))
+    water_depth: float = WATER_DEPTH  # m; np.inf for deep water
+    rho: float = RHO_WATER
+    g: float = G
+    lid: bool = True  # internal lids against irregular frequencies
+    lid_depth: float = 0.05  # m below the free surface
+    irf_t_end: float = 60.0  # s
+    irf_dt: float = 0.05  # s
+    method: str = "indirect"
+    extra: dict[str, str] = field(default_factory=dict)
+
+    def omegas(self) -> Array:
+        return np.linspace(self.omega_min, self.omega_max, self.n_omega)
+
+    def headings(self) -> Array:
+        return np.radians(np.asarray(self.headings_deg, dtype=float))
+
+    def irf_time(self) -> Array:
+        return np.arange(0.0, self.irf_t_end + 0.5 * self.irf_dt, self.irf_dt)
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["headings_deg"] = list(self.headings_deg)
+        return d
+
+    def validate(self) -> None:
+        if not (0.0 < self.omega_min < self.omega_max):
+            raise HexsimInputError("omega_min/omega_max", "need 0 < omega_min < omega_max")
+        if self.n_omega < 2:
+            raise HexsimInputError("n_omega", f"need at least 2 frequencies, got {self.n_omega}")
+        if len(self.headings_deg) < 1:
+            raise HexsimInputError("headings_deg", "need at least one heading")
+        if not self.water_depth > 0.0:
+            raise HexsimInputError("water_depth", f"must be positive, got {self.water_depth}")
+        if self.method not in ("indirect", "direct"):
+            raise HexsimInputError("method", f"'indirect' or 'direct', got {self.method!r}")
+
+
+def default_settings(resolution: str = "default") -> BemSettings:
+    """Solver settings for a mesh resolution level (the frequencies and headings do not change)."""
+    if resolution not in RESOLUTIONS:
+        raise HexsimInputError("resolution", f"one of {RESOLUTIONS}, got {resolution!r}")
+    return BemSettings()
+
+
+def dof_names() -> list[str]:
+    """The 24 capytaine DOF names in database order (body-major)."""
+    return [f"{b}__{d}" for b in BODIES for d in CPT_DOFS]
+
+
+# ----------------------------------------------------------------------------------------------
+# bodies
+
+
+def make_body(mesh, name: str, reference_point: Sequence[float], *, lid: bool, lid_depth: float):
+    """FloatingBody of the submerged part of ``mesh``, 6 rigid DOFs about reference_point."""
+    import capytaine as cpt
+
+    hull = mesh.immersed_part()
+    if hull.nb_faces == 0:
+        raise HexsimInputError(f"mesh of {name}", "has no submerged panel")
+    lid_mesh = None
+    if lid and hull.vertices[:, 2].max() > -1e-6:  # pierces the free surface
+        candidate = hull.generate_lid(z=-abs(lid_depth))
+        lid_mesh = candidate if candidate.nb_faces > 0 else None
+    return cpt.FloatingBody(
+        mesh=hull,
+        lid_mesh=lid_mesh,
+        dofs=cpt.rigid_body_dofs(rotation_center=np.asarray(reference_point, dtype=float)),
+        name=name,
+    )
+
+
+def make_multibody(
+    meshes: Sequence, reference_points: Array, *, lid: bool = True, lid_depth: float = 0.05
+):
+    """The platform and the three flaps as one capytaine Multibody with 24 DOFs."""
+    import capytaine as cpt
+
+    if len(meshes) != len(BODIES):
+        raise HexsimInputError("meshes", f"need {len(BODIES)} meshes, got {len(meshes)}")
+    refs = np.asarray(reference_points, dtype=float)
+    bodies = [
+        make_body(m, name, rp, lid=lid, lid_depth=lid_depth)
+        for m, name, rp in zip(meshes, BODIES, refs, strict=True)
+    ]
+    mb = cpt.Multibody(bodies, name="hexsim")
+    missing = set(dof_names()) - set(mb.dofs)
+    if missing:
+        raise RuntimeError(f"multibody is missing DOFs {sorted(missing)}")
+    return mb
+
+
+# ----------------------------------------------------------------------------------------------
+# solve
+
+
+@dataclass
+class BemResult:
+    """What one solve gives: capytaine's dataset (for its netCDF) plus the inf-frequency matrix."""
+
+    dataset: object  # xarray.Dataset from capytaine.assemble_dataset
+    added_mass_inf: Array  # (24, 24) [influenced, radiating]
+    n_panels: int
+    n_lid_panels: int
+    solve_time_s: float
+
+
+def solve_bem(multibody, settings: BemSettings, *, progress: bool = False) -> BemResult:
+    """Radiation (24 DOFs) and diffraction (all headings) at every frequency, plus omega = inf."""
+    import capytaine as cpt
+
+    settings.validate()
+    dofs = dof_names()
+    solver = cpt.BEMSolver(method=settings.method)
+    common = dict(water_depth=settings.water_depth, rho=settings.rho, g=settings.g)
+    problems = []
+    for w in settings.omegas():
+        problems += [
+            cpt.RadiationProblem(body=multibody, omega=w, radiating_dof=d, **common) for d in dofs
+        ]
+        problems += [
+            cpt.DiffractionProblem(body=multibody, omega=w, wave_direction=b, **common)
+            for b in settings.headings()
+        ]
+    t0 = time.perf_counter()
+    results = solver.solve_all(problems, keep_details=False, progress_bar=progress)
+    failed = [r for r in results if hasattr(r, "exception")]
+    if failed:
+        raise RuntimeError(f"{len(failed)} BEM problems failed, first: {failed[0]}")
+    inf_problems = [
+        cpt.RadiationProblem(body=multibody, omega=np.inf, radiating_dof=d, **common) for d in dofs
+    ]
+    inf_results = solver.solve_all(inf_problems, keep_details=False, progress_bar=False)
+    elapsed = time.perf_counter() - t0
+    ds = cpt.assemble_dataset(results, hydrostatics=False)
+    a_inf = _added_mass_inf_from_results(inf_results, dofs)
+    lid_mesh = multibody.lid_mesh
+    return BemResult(
+        dataset=ds,
+        added_mass_inf=a_inf,
+        n_panels=int(multibody.mesh.nb_faces),
+        n_lid_panels=int(lid_mesh.nb_faces) if lid_mesh is not None else 0,
+        solve_time_s=elapsed,
+    )
+
+
+def _added_mass_inf_from_results(results, dofs: list[str]) -> Array:
+    index = {d: k for k, d in enumerate(dofs)}
+    a_inf = np.zeros((len(dofs), len(dofs)))
+    for r in results:
+        j = index[r.radiating_dof]
+        for name, value in r.added_mass.items():
+            a_inf[index[name], j] = float(np.real(value))
+    return a_inf
+
+
+def radiation_irf(omega: Array, damping: Array, t: Array) -> Array:
+    """K(t) = (2/pi) int_0^omega_max B(omega) cos(omega t) d omega, trapezoidal rule.
+
+    ``damping`` has frequency first: (nw, ...). B is taken to fall linearly to 0 at omega = 0.
+    Returns (nt, ...).
+    """
+    omega = np.asarray(omega, dtype=float)
+    b = np.asarray(damping, dtype=float)
+    w = np.concatenate([[0.0], omega])
+    b0 = np.concatenate([np.zeros((1,) + b.shape[1:]), b], axis=0)
+    dw = np.diff(w)
+    weights = np.zeros_like(w)  # trapezoid weights
+    weights[:-1] += 0.5 * dw
+    weights[1:] += 0.5 * dw
+    c = np.cos(np.outer(t, w)) * weights  # (nt, nw+1)
+    return (2.0 / np.pi) * np.tensordot(c, b0, axes=(1, 0))
+
+
+# ----------------------------------------------------------------------------------------------
+# database
+
+
+def database_from_result(
+    result: BemResult,
+    settings: BemSettings,
+    *,
+    reference_points: Array,
+    hinge_axes: Array,
+    hydrostatic_stiffness: Array,
+    mass_matrices: Array,
+    design_toml: str = "",
+    attrs: dict[str, str] | None = None,
+) -> HydroDatabase:
+    """Fill the HydroDatabase contract from a BEM result (reordering DOFs to database order)."""
+    ds = result.dataset
+    dofs = dof_names()
+    sel = dict(influenced_dof=dofs, radiating_dof=dofs)
+    a = ds["added_mass"].sel(**sel).transpose("omega", "influenced_dof", "radiating_dof").values
+    b = ds["radiation_damping"].sel(**sel).transpose("omega", "influenced_dof", "radiating_dof")
+    b = b.values
+    fk = ds["Froude_Krylov_force"].sel(influenced_dof=dofs)
+    fk = fk.transpose("omega", "wave_direction", "influenced_dof").values
+    dif = ds["diffraction_force"].sel(influenced_dof=dofs)
+    dif = dif.transpose("omega", "wave_direction", "influenced_dof").values
+    omega = ds["omega"].values.astype(float)
+    headings = ds["wave_direction"].values.astype(float)
+    t = settings.irf_time()
+    all_attrs = {
+        "n_panels": str(result.n_panels),
+        "n_lid_panels": str(result.n_lid_panels),
+        "solve_time_s": f"{result.solve_time_s:.1f}",
+        "irf": "K(t) = (2/pi) int_0^wmax B cos(wt) dw, trapezoid, B(0) = 0",
+    }
+    all_attrs.update(attrs or {})
+    db = HydroDatabase(
+        omega=omega,
+        headings=headings,
+        added_mass=np.ascontiguousarray(a, dtype=float),
+        radiation_damping=np.ascontiguousarray(b, dtype=float),
+        excitation=np.ascontiguousarray(fk + dif, dtype=complex),
+        froude_krylov=np.ascontiguousarray(fk, dtype=complex),
+        added_mass_inf=np.asarray(result.added_mass_inf, dtype=float),
+        irf_time=t,
+        irf=radiation_irf(omega, b, t),
+        hydrostatic_stiffness=np.asarray(hydrostatic_stiffness, dtype=float),
+        reference_points=np.asarray(reference_points, dtype=float),
+        hinge_axes=np.asarray(hinge_axes, dtype=float),
+        mass_matrices=np.asarray(mass_matrices, dtype=float),
+        water_depth=float(settings.water_depth),
+        rho=float(settings.rho),
+        g=float(settings.g),
+        design_toml=design_toml,
+        attrs=all_attrs,
+    )
+    db.validate()
+    return db
+
+
+def rigid_mass_matrix(mass: float, cog: Sequence[float], inertia_ref: Array, ref) -> Array:
+    """6x6 rigid-body mass matrix about ``ref`` for velocities (v_ref, omega).
+
+    ``inertia_ref`` is the 3x3 inertia tensor about ``ref`` (not about the centre of gravity).
+    """
+    from hexsim_common.frames import skew
+
+    c = np.asarray(cog, dtype=float) - np.asarray(ref, dtype=float)
+    m = np.zeros((6, 6))
+    m[0:3, 0:3] = mass * np.eye(3)
+    m[0:3, 3:6] = -mass * skew(c)
+    m[3:6, 0:3] = mass * skew(c)
+    m[3:6, 3:6] = np.asarray(inertia_ref, dtype=float)
+    return m
+
+
+def capytaine_hydrostatic_stiffness(multibody, masses: Sequence[float], cogs: Array, *, rho, g):
+    """Block-diagonal 24x24 per-body hydrostatic(+gravity) stiffness from capytaine's own formula.
+
+    Each body about its own reference point, with its own mass and centre of gravity: for a flap
+    this gives the hinge restoring stiffness ρgV(z_B − z_h) − mg(z_G − z_h) + ρg∫d²dA in its
+    rotation block. The hinge-reaction coupling of the assembled system is not in it.
+    """
+    import capytaine as cpt
+
+    blocks = []
+    for body, m, c in zip(multibody.bodies, masses, np.asarray(cogs, dtype=float), strict=True):
+        b = cpt.FloatingBody(
+            mesh=body.mesh,
+            dofs=body.dofs,
+            mass=float(m),
+            center_of_mass=c,
+            name=body.name,
+        )
+        k = b.compute_hydrostatic_stiffness(rho=rho, g=g)
+        k = k.sel(influenced_dof=list(CPT_DOFS), radiating_dof=list(CPT_DOFS)).values
+        blocks.append(k)
+    from scipy.linalg import block_diag
+
+    return block_diag(*blocks)
+
+
+# ----------------------------------------------------------------------------------------------
+# checks
+
+
+def wavenumber(omega: Array, depth: float, g: float = G) -> Array:
+    """Real root k of omega^2 = g k tanh(k h) (deep water for h = inf)."""
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    k = omega**2 / g
+    if np.isinf(depth):
+        return k
+    for _ in range(100):  # Newton on f(k) = g k tanh(kh) - omega^2
+        th = np.tanh(k * depth)
+        f = g * k * th - omega**2
+        df = g * th + g * k * depth * (1.0 - th**2)
+        k = k - f / df
+    return k
+
+
+def group_velocity(omega: Array, depth: float, g: float = G) -> Array:
+    k = wavenumber(omega, depth, g)
+    c = np.atleast_1d(omega) / k
+    if np.isinf(depth):
+        return 0.5 * c
+    kh = k * depth
+    return 0.5 * c * (1.0 + 2.0 * kh / np.sinh(np.minimum(2.0 * kh, 700.0)))
+
+
+def haskind_damping(db: HydroDatabase, dof_vector: Array) -> Array:
+    """Damping from the excitation forces (energy-flux / Haskind relation), per frequency.
+
+    B_vv(omega) = k / (8 pi rho g c_g) * int_0^2pi |X_v(beta)|^2 d beta for a generalised DOF v
+    (24-vector of body motions); needs headings covering the full circle, equally spaced.
+    """
+    v = np.asarray(dof_vector, dtype=float)
+    x = db.excitation @ v  # (nw, nb)
+    nb = len(db.headings)
+    dbeta = 2.0 * np.pi / nb
+    spacing = np.diff(np.concatenate([db.headings, [db.headings[0] + 2 * np.pi]]))
+    if not np.allclose(spacing, dbeta, atol=1e-9):
+        raise ValueError("haskind_damping needs equally spaced headings over the full circle")
+    integral = np.sum(np.abs(x) ** 2, axis=1) * dbeta
+    k = wavenumber(db.omega, db.water_depth, db.g)
+    cg = group_velocity(db.omega, db.water_depth, db.g)
+    return k / (8.0 * np.pi * db.rho * db.g * cg) * integral
+
+
+def hinge_dof_vector(flap: int, hinge_axes: Array) -> Array:
+    """24-vector of the rotation of flap ``flap`` (1..3) about its own hinge axis."""
+    v = np.zeros(24)
+    v[6 * flap + 3 : 6 * flap + 6] = np.asarray(hinge_axes, dtype=float)[flap - 1]
+    return v
+
+
+def project(matrix: Array, u: Array, v: Array | None = None) -> Array:
+    """u^T M v over the last two axes (v = u by default)."""
+    v = u if v is None else v
+    return np.einsum("i,...ij,j->...", u, matrix, v)
