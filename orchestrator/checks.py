@@ -1,0 +1,136 @@
+"""Check a system against its FMUs' model descriptions before a run; list every problem at once.
+
+Checked: each FMU is FMI 2.0 co-simulation; connectors and connections name variables that exist,
+with the right causality (output -> input) and type (Real only: the master moves Real signals);
+each input is connected at most once; every input is connected or given a start value; bound
+parameter values name settable variables and have their variable's type.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from hexsim_common.errors import HexsimInputError, HexsimInputErrors
+from orchestrator.ssp import SystemDescription
+
+SETTABLE = ("parameter", "input")
+_PY_TYPES = {"Real": (float, int), "Integer": (int,), "Boolean": (bool,), "String": (str,)}
+
+
+def _var_type(v) -> str:
+    return "Integer" if v.type == "Enumeration" else v.type
+
+
+def check_value(field: str, var, value: Any) -> HexsimInputError | None:
+    """A problem with setting ``var`` (an fmpy ScalarVariable) to ``value``, or None."""
+    if var.causality not in SETTABLE:
+        return HexsimInputError(field, f"is a {var.causality} variable, it cannot be set")
+    vtype = _var_type(var)
+    ok = _PY_TYPES[vtype] if vtype in _PY_TYPES else ()
+    if isinstance(value, bool) and vtype != "Boolean":
+        return HexsimInputError(field, f"expects {vtype}, got a boolean {value!r}")
+    if not isinstance(value, ok):
+        return HexsimInputError(field, f"expects {vtype}, got {type(value).__name__} {value!r}")
+    return None
+
+
+def check_system(
+    desc: SystemDescription,
+    model_descriptions: Mapping[str, Any],
+    start_values: Mapping[str, Mapping[str, Any]] | None = None,
+) -> None:
+    """Raise :class:`HexsimInputErrors` listing every problem of ``desc`` with these FMUs.
+
+    ``model_descriptions`` maps component name -> fmpy ModelDescription; ``start_values`` maps
+    component name -> {variable: value} set by the scenario (on top of the SSP bindings).
+    """
+    errors: list[HexsimInputError] = []
+    start_values = start_values or {}
+    variables = {}
+    for comp in desc.components:
+        md = model_descriptions[comp.name]
+        if md.fmiVersion != "2.0":
+            errors.append(HexsimInputError(comp.name, f"FMI {md.fmiVersion}, need FMI 2.0"))
+        if md.coSimulation is None:
+            errors.append(HexsimInputError(comp.name, "FMU does not support co-simulation"))
+        vs = {v.name: v for v in md.modelVariables}
+        variables[comp.name] = vs
+        for k in comp.connectors:
+            v = vs.get(k.name)
+            where = f"{comp.name}.{k.name}"
+            if v is None:
+                errors.append(
+                    HexsimInputError(where, f"connector names no variable of {comp.source}")
+                )
+                continue
+            if k.kind in ("input", "output") and v.causality != k.kind:
+                errors.append(
+                    HexsimInputError(
+                        where, f"connector kind {k.kind} but variable is {v.causality}"
+                    )
+                )
+            if _var_type(v) != k.type:
+                errors.append(
+                    HexsimInputError(where, f"connector type {k.type} but variable is {v.type}")
+                )
+        bound = {**comp.parameters}
+        for name, value in start_values.get(comp.name, {}).items():
+            bound[name] = (None, value)
+        for name, (vtype, value) in bound.items():
+            where = f"{comp.name}.{name}"
+            v = vs.get(name)
+            if v is None:
+                errors.append(HexsimInputError(where, f"no such variable in {comp.source}"))
+                continue
+            if vtype is not None and vtype != _var_type(v):
+                errors.append(HexsimInputError(where, f"bound as {vtype} but variable is {v.type}"))
+                continue
+            problem = check_value(where, v, value)
+            if problem:
+                errors.append(problem)
+
+    fed: dict[str, str] = {}
+    names = set(variables)
+    for con in desc.connections:
+        label = f"connection {con.start} -> {con.end}"
+        ends = []
+        for elem, conn, want in (
+            (con.start_element, con.start_connector, "output"),
+            (con.end_element, con.end_connector, "input"),
+        ):
+            if elem not in names:
+                errors.append(HexsimInputError(label, f"unknown component {elem!r}"))
+                ends.append(None)
+                continue
+            v = variables[elem].get(conn)
+            if v is None:
+                errors.append(HexsimInputError(label, f"{elem} has no variable {conn!r}"))
+            elif v.causality != want:
+                errors.append(
+                    HexsimInputError(label, f"{elem}.{conn} is {v.causality}, must be {want}")
+                )
+            elif v.type != "Real":
+                errors.append(
+                    HexsimInputError(
+                        label, f"{elem}.{conn} is {v.type}; only Real signals can be connected"
+                    )
+                )
+            ends.append(v)
+        if con.start_element == con.end_element and con.start_element in names:
+            errors.append(HexsimInputError(label, "connects a component to itself"))
+        if con.end in fed:
+            errors.append(HexsimInputError(label, f"{con.end} is already fed by {fed[con.end]}"))
+        else:
+            fed[con.end] = con.start
+
+    for comp in desc.components:
+        given = set(comp.parameters) | set(start_values.get(comp.name, {}))
+        for v in variables[comp.name].values():
+            full = f"{comp.name}.{v.name}"
+            if v.causality == "input" and full not in fed and v.name not in given:
+                errors.append(
+                    HexsimInputError(full, "input is neither connected nor given a value")
+                )
+    if errors:
+        raise HexsimInputErrors(errors, context=f"system {desc.path or desc.name}")

@@ -1,0 +1,518 @@
+"""The fixed-step FMI 2.0 co-simulation master, on FMPy's low-level API (``FMU2Slave``).
+
+It knows the FMUs only through their ``modelDescription.xml``: the system file says which FMUs,
+which outputs feed which inputs and which parameter values to bind; the scenario adds start
+values. Each step (communication step ``h``) is either
+
+- **Jacobi**: every FMU gets the others' outputs at t, all step t -> t+h, then all outputs are read;
+- **Gauss-Seidel**: in a configurable order, each FMU gets the newest outputs (those of FMUs
+  already stepped to t+h), steps, and its outputs are read at once.
+
+An FMU with a step multiple ``n`` (multi-rate) does ``n`` sub-steps of ``h/n`` per communication
+step, its inputs held. Value references are resolved once; outputs are read by ``fmi2GetReal``
+straight into one preallocated vector ``y`` of every needed output, and each FMU's inputs are
+gathered from it with one ``numpy.take`` into a preallocated ctypes buffer.
+
+Any FMI call returning a status worse than warning (an exception inside one of our pythonfmu
+slaves gives ``fmi2Discard`` or ``fmi2Error`` with a logged message) stops the run with an
+:class:`FmuError` naming the FMU, the time, the call and the messages the FMU logged. A NaN,
+infinite or huge value (``|y| >= divergence_limit``) stops it with a :class:`DivergenceError`.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import fnmatch
+import shutil
+import tempfile
+import time as _time
+from collections import deque
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hexsim_common.errors import HexsimInputError, HexsimInputErrors
+from hexsim_common.logs import get_logger
+from orchestrator.checks import check_system
+from orchestrator.safezip import check_archive
+from orchestrator.ssp import SystemDescription
+
+log = get_logger("master")
+
+ALGORITHMS = ("jacobi", "gauss-seidel")
+_STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
+
+
+class FmuError(RuntimeError):
+    """An FMU refused a call: names the FMU, the time, the FMI function and its log."""
+
+    def __init__(self, component: str, time: float, function: str, status: int, messages):
+        self.component = component
+        self.time = time
+        self.function = function
+        self.status = status
+        self.messages = list(messages)
+        label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
+        said = "; ".join(m.strip() for m in self.messages) or "(nothing logged)"
+        super().__init__(
+            f"FMU '{component}' failed at t = {time:.6g} s: {function} returned {label}. "
+            f"It logged: {said}"
+        )
+
+
+class DivergenceError(RuntimeError):
+    """A recorded or connected value became NaN, infinite or larger than the limit."""
+
+    def __init__(self, time: float, variable: str, value: float, limit: float):
+        self.time, self.variable, self.value = time, variable, value
+        super().__init__(
+            f"diverging state at t = {time:.6g} s: {variable} = {value:g} "
+            f"(NaN, infinite or |value| >= {limit:g})"
+        )
+
+
+@dataclass
+class MasterSettings:
+    """How to run: times, algorithm, order, step multiples, what to record."""
+
+    stop_time: float
+    step: float
+    start_time: float = 0.0
+    algorithm: str = "jacobi"
+    order: Sequence[str] | None = None  # Gauss-Seidel order (default: system order)
+    substeps: Mapping[str, int] = field(default_factory=dict)
+    record: Sequence[str] = ("*",)  # "component.variable" names or glob patterns
+    record_every: int = 1  # record one row every n communication steps
+    divergence_limit: float = 1e15
+
+    def validate(self, components: Sequence[str]) -> None:
+        """Raise listing every problem of these settings for a system of ``components``."""
+        errors = []
+        if not (self.step > 0 and np.isfinite(self.step)):
+            errors.append(HexsimInputError("step", f"must be > 0, got {self.step}"))
+        elif not self.stop_time > self.start_time:
+            errors.append(HexsimInputError("duration", "must be > 0"))
+        else:
+            n = (self.stop_time - self.start_time) / self.step
+            if abs(n - round(n)) > 1e-6 * max(1.0, n):
+                errors.append(
+                    HexsimInputError("duration", f"must be a whole number of steps {self.step}")
+                )
+        if self.algorithm not in ALGORITHMS:
+            errors.append(HexsimInputError("algorithm", f"must be one of {ALGORITHMS}"))
+        if self.order is not None and sorted(self.order) != sorted(components):
+            errors.append(HexsimInputError("order", f"must list each of {list(components)} once"))
+        for name, n in self.substeps.items():
+            if name not in components:
+                errors.append(HexsimInputError(f"substeps.{name}", "no such component"))
+            if not (isinstance(n, int) and n >= 1):
+                errors.append(
+                    HexsimInputError(f"substeps.{name}", f"must be an integer >= 1, got {n!r}")
+                )
+        if not (isinstance(self.record_every, int) and self.record_every >= 1):
+            errors.append(HexsimInputError("record_every", "must be an integer >= 1"))
+        if errors:
+            raise HexsimInputErrors(errors, context="run settings")
+
+
+@dataclass
+class RunResult:
+    complete: bool
+    stop_reason: str
+    end_time: float
+    n_steps: int
+    wall_time_s: float
+    fmu_time_s: dict[str, float]
+
+
+# fmpy's native logger proxy keeps ONE Python logger for the whole process, so every instance
+# uses the same callback, which hands each message to the instance of that name
+_LOG_SINKS: dict[str, Callable] = {}
+_LOGGER = []
+
+
+def _dispatch_logger(logger_type):
+    if not _LOGGER:
+
+        def dispatch(env, instance_name, status, category, message):
+            name = instance_name.decode("utf-8", "replace") if instance_name else ""
+            sink = _LOG_SINKS.get(name)
+            if sink is not None:
+                sink(env, instance_name, status, category, message)
+            else:
+                log.info("%s: %s", name, (message or b"").decode("utf-8", "replace"))
+
+        _LOGGER.append(logger_type(dispatch))
+    return _LOGGER[0]
+
+
+class FmuInstance:
+    """One FMU instance: unpacked in its own folder, with its log and its fast call buffers."""
+
+    def __init__(self, name: str, fmu_path: Path, unzip_root: Path, md=None):
+        from fmpy import calloc, extract, free, read_model_description
+        from fmpy.fmi2 import (
+            FMU2Slave,
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
+
+        self.name = name
+        self.path = Path(fmu_path)
+        self.unzipdir = unzip_root / name
+        check_archive(self.path, self.unzipdir)
+        self.md = md or read_model_description(str(self.path))
+        self.variables = {v.name: v for v in self.md.modelVariables}
+        self.messages: deque[str] = deque(maxlen=20)
+        extract(str(self.path), self.unzipdir)
+        self.fmu = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=str(self.unzipdir),
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
+        cb = fmi2CallbackFunctions()
+        cb.logger = _dispatch_logger(fmi2CallbackLoggerTYPE)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:
+            from fmpy.logging import addLoggerProxy
+
+            addLoggerProxy(ctypes.byref(cb))
+        except Exception:  # noqa: BLE001 - without the proxy messages are unformatted
+            pass
+        self._callbacks = cb
+        _LOG_SINKS[name] = self._on_log
+        self.instantiated = False
+        self.substeps = 1
+        self.time_s = 0.0
+
+    def _on_log(self, component, instance_name, status, category, message) -> None:
+        text = message.decode("utf-8", "replace") if message else ""
+        self.messages.append(text)
+        if status >= 1:
+            log.warning("%s: %s", self.name, text.strip())
+        else:
+            log.debug("%s: %s", self.name, text.strip())
+
+    def call(self, t: float, function: str, *args):
+        """A high-level fmpy call whose failure becomes an :class:`FmuError`."""
+        from fmpy.fmi1 import FMICallException
+
+        try:
+            return getattr(self.fmu, function)(*args)
+        except FMICallException as exc:
+            raise FmuError(self.name, t, exc.function, exc.status, self.messages) from None
+
+    def instantiate(self, t0: float, t_stop: float) -> None:
+        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+        self.instantiated = True
+        self.comp = self.fmu.component
+        self.call(t0, "setupExperiment", None, t0, t_stop)
+
+    def set_start_values(self, t0: float, values: Mapping[str, Any]) -> None:
+        """Set parameter and input start values (before initialisation mode)."""
+        groups: dict[str, tuple[list, list]] = {}
+        for name, value in values.items():
+            v = self.variables[name]
+            vtype = "Integer" if v.type == "Enumeration" else v.type
+            groups.setdefault(vtype, ([], []))
+            groups[vtype][0].append(v.valueReference)
+            groups[vtype][1].append(value)
+        for vtype, (vrs, vals) in groups.items():
+            if vtype == "Real":
+                vals = [float(x) for x in vals]
+            elif vtype == "Integer":
+                vals = [int(x) for x in vals]
+            self.call(t0, f"set{vtype}", vrs, vals)
+
+    def bind_buffers(
+        self,
+        inputs: Sequence[str],
+        outputs: Sequence[str],
+        y: np.ndarray,
+        offset: int,
+        sources: np.ndarray,
+    ) -> None:
+        """Resolve value references once; outputs land in ``y[offset:offset+len(outputs)]``."""
+        c_uint, c_double = ctypes.c_uint, ctypes.c_double
+        self.n_in, self.n_out = len(inputs), len(outputs)
+        self.in_vr = (c_uint * self.n_in)(*[self.variables[n].valueReference for n in inputs])
+        self.in_buf = (c_double * self.n_in)()
+        self.u = np.ctypeslib.as_array(self.in_buf) if self.n_in else np.empty(0)
+        self.src = np.asarray(sources, dtype=np.intp)
+        self.out_vr = (c_uint * self.n_out)(*[self.variables[n].valueReference for n in outputs])
+        self.out_ptr = ctypes.cast(y.ctypes.data + 8 * offset, ctypes.POINTER(c_double))
+        dll = self.fmu.dll
+        self.f_set, self.f_get, self.f_step = dll.fmi2SetReal, dll.fmi2GetReal, dll.fmi2DoStep
+
+    def free(self) -> None:
+        if self.instantiated:
+            try:
+                self.fmu.terminate()
+            except Exception:  # noqa: BLE001 - a failed FMU may refuse to terminate
+                pass
+            try:
+                self.fmu.freeInstance()
+            except Exception:  # noqa: BLE001
+                pass
+            self.instantiated = False
+        if _LOG_SINKS.get(self.name) == self._on_log:
+            del _LOG_SINKS[self.name]
+        shutil.rmtree(self.unzipdir, ignore_errors=True)
+
+
+def resolve_records(patterns: Sequence[str], instances: Sequence[FmuInstance]) -> list[str]:
+    """Full names ``component.variable`` of the Real outputs/locals matched by ``patterns``.
+
+    A pattern without a dot is applied to every component (``"x"`` = every component's ``x``).
+    Exact names that match nothing are an error; patterns that match nothing are a warning.
+    """
+    candidates = []
+    for inst in instances:
+        for v in inst.md.modelVariables:
+            if v.type == "Real" and v.causality in ("output", "local"):
+                candidates.append(f"{inst.name}.{v.name}")
+    out, errors = [], []
+    for pat in patterns:
+        full = pat if "." in pat else f"*.{pat}"
+        hits = [c for c in candidates if fnmatch.fnmatchcase(c, full)]
+        if not hits:
+            if any(ch in pat for ch in "*?["):
+                log.warning("output pattern %r matches no Real output", pat)
+            else:
+                errors.append(
+                    HexsimInputError(f"output {pat}", "no Real output or local of that name")
+                )
+        out.extend(h for h in hits if h not in out)
+    if errors:
+        raise HexsimInputErrors(errors, context="outputs to record")
+    return out
+
+
+class Master:
+    """Load the FMUs of a system, check it, initialise, and step it to the end."""
+
+    def __init__(
+        self,
+        system: SystemDescription,
+        settings: MasterSettings,
+        start_values: Mapping[str, Mapping[str, Any]] | None = None,
+        workdir: str | Path | None = None,
+    ):
+        from fmpy import read_model_description
+
+        self.system = system
+        self.settings = settings
+        names = [c.name for c in system.components]
+        settings.validate(names)
+        self.start_values = {k: dict(v) for k, v in (start_values or {}).items()}
+        unknown = [k for k in self.start_values if k not in names]
+        if unknown:
+            raise HexsimInputErrors(
+                [HexsimInputError(k, "no such component in the system") for k in unknown],
+                context="start values",
+            )
+        mds = {}
+        for c in system.components:
+            check_archive(c.fmu_path)
+            mds[c.name] = read_model_description(str(c.fmu_path))
+        check_system(system, mds, self.start_values)
+        self._own_workdir = workdir is None
+        self.workdir = Path(workdir or tempfile.mkdtemp(prefix="hexsim_run_"))
+        self.instances: list[FmuInstance] = []
+        try:
+            for c in system.components:
+                inst = FmuInstance(c.name, c.fmu_path, self.workdir / "fmus", mds[c.name])
+                inst.substeps = int(settings.substeps.get(c.name, 1))
+                self.instances.append(inst)
+            self.records = resolve_records(settings.record, self.instances)
+            self._layout()
+        except BaseException:
+            self.close()
+            raise
+
+    # -- layout of the signal vector ------------------------------------------------------------
+    def _layout(self) -> None:
+        by_name = {i.name: i for i in self.instances}
+        outputs: dict[str, list[str]] = {i.name: [] for i in self.instances}
+        for con in self.system.connections:
+            if con.start_connector not in outputs[con.start_element]:
+                outputs[con.start_element].append(con.start_connector)
+        for full in self.records:
+            comp, var = full.split(".", 1)
+            if var not in outputs[comp]:
+                outputs[comp].append(var)
+        self.index: dict[str, int] = {}
+        n = 0
+        for inst in self.instances:
+            for var in outputs[inst.name]:
+                self.index[f"{inst.name}.{var}"] = n
+                n += 1
+        self.y = np.zeros(n)
+        self._abs = np.zeros(n)
+        self.names = list(self.index)
+        offset = 0
+        for inst in self.instances:
+            cons = [c for c in self.system.connections if c.end_element == inst.name]
+            inputs = [c.end_connector for c in cons]
+            sources = [self.index[c.start] for c in cons]
+            inst.bind_buffers(inputs, outputs[inst.name], self.y, offset, sources)
+            offset += len(outputs[inst.name])
+        self.rec_idx = np.array([self.index[r] for r in self.records], dtype=np.intp)
+        order = self.settings.order or [i.name for i in self.instances]
+        self.order = [by_name[n] for n in order]
+
+    def units(self) -> dict[str, str]:
+        """Unit of each recorded variable (from the model descriptions)."""
+        out = {}
+        for full in self.records:
+            comp, var = full.split(".", 1)
+            inst = next(i for i in self.instances if i.name == comp)
+            out[full] = inst.variables[var].unit or ""
+        return out
+
+    def descriptions(self) -> dict[str, str]:
+        out = {}
+        for full in self.records:
+            comp, var = full.split(".", 1)
+            inst = next(i for i in self.instances if i.name == comp)
+            out[full] = inst.variables[var].description or ""
+        return out
+
+    def guids(self) -> dict[str, str]:
+        return {i.name: i.md.guid for i in self.instances}
+
+    # -- the run --------------------------------------------------------------------------------
+    def _get(self, inst: FmuInstance, t: float) -> None:
+        if inst.n_out:
+            st = inst.f_get(inst.comp, inst.out_vr, inst.n_out, inst.out_ptr)
+            if st > 1:
+                raise FmuError(inst.name, t, "fmi2GetReal", st, inst.messages)
+
+    def _set(self, inst: FmuInstance, t: float) -> None:
+        if inst.n_in:
+            np.take(self.y, inst.src, out=inst.u)
+            st = inst.f_set(inst.comp, inst.in_vr, inst.n_in, inst.in_buf)
+            if st > 1:
+                raise FmuError(inst.name, t, "fmi2SetReal", st, inst.messages)
+
+    def initialize(self) -> None:
+        """Instantiate, set start values, and go through initialisation mode (in order)."""
+        s = self.settings
+        t0 = s.start_time
+        for inst in self.instances:
+            inst.instantiate(t0, s.stop_time)
+            values = {k: v for k, (_, v) in self.system.component(inst.name).parameters.items()}
+            values.update(self.start_values.get(inst.name, {}))
+            inst.set_start_values(t0, values)
+        for inst in self.instances:
+            inst.call(t0, "enterInitializationMode")
+        for inst in self.instances:  # start outputs, so that inputs have sensible values
+            self._get(inst, t0)
+        for inst in self.order:
+            self._set(inst, t0)
+            inst.call(t0, "exitInitializationMode")
+            self._get(inst, t0)
+        self._check_finite(t0)
+
+    def _check_finite(self, t: float) -> None:
+        if self.y.size == 0:
+            return
+        np.abs(self.y, out=self._abs)
+        if not self._abs.max() < self.settings.divergence_limit:
+            bad = int(np.argmax(~(self._abs < self.settings.divergence_limit)))
+            raise DivergenceError(
+                t, self.names[bad], float(self.y[bad]), self.settings.divergence_limit
+            )
+
+    def run(
+        self,
+        sink: Callable[[np.ndarray], None] | None = None,
+        progress: Callable[[float], None] | None = None,
+        progress_every: int = 50,
+    ) -> RunResult:
+        """Initialise and step to the end; ``sink(row)`` gets [t, recorded...] rows.
+
+        Errors (FmuError, DivergenceError, KeyboardInterrupt) propagate after ``self.end_time``
+        and ``self.steps_done`` are updated, so the caller can close its result file.
+        """
+        s = self.settings
+        t0, h = s.start_time, s.step
+        n_steps = int(round((s.stop_time - t0) / h))
+        row = np.empty(1 + self.rec_idx.size)
+        rec = row[1:]
+        y, rec_idx, take = self.y, self.rec_idx, np.take
+        every = s.record_every
+        self.steps_done = 0
+        self.end_time = t0
+        wall0 = _time.perf_counter()
+        self.initialize()
+        if sink is not None:
+            row[0] = t0
+            take(y, rec_idx, out=rec)
+            sink(row)
+        gauss_seidel = s.algorithm == "gauss-seidel"
+        insts = self.order if gauss_seidel else self.instances
+        subs = [(inst, inst.substeps, h / inst.substeps) for inst in insts]
+        clock = _time.perf_counter
+        for k in range(n_steps):
+            t = t0 + k * h
+            if gauss_seidel:
+                for inst, m, hs in subs:
+                    c0 = clock()
+                    self._set(inst, t)
+                    for j in range(m):
+                        st = inst.f_step(inst.comp, t + j * hs, hs, 1)
+                        if st > 1:
+                            raise FmuError(inst.name, t + j * hs, "fmi2DoStep", st, inst.messages)
+                    self._get(inst, t + h)
+                    inst.time_s += clock() - c0
+            else:
+                for inst, m, hs in subs:
+                    c0 = clock()
+                    self._set(inst, t)
+                    for j in range(m):
+                        st = inst.f_step(inst.comp, t + j * hs, hs, 1)
+                        if st > 1:
+                            raise FmuError(inst.name, t + j * hs, "fmi2DoStep", st, inst.messages)
+                    inst.time_s += clock() - c0
+                for inst, _, _ in subs:
+                    c0 = clock()
+                    self._get(inst, t + h)
+                    inst.time_s += clock() - c0
+            t1 = t0 + (k + 1) * h
+            self._check_finite(t1)
+            self.steps_done = k + 1
+            self.end_time = t1
+            if sink is not None and (k + 1) % every == 0:
+                row[0] = t1
+                take(y, rec_idx, out=rec)
+                sink(row)
+            if progress is not None and (k + 1) % progress_every == 0:
+                progress(t1)
+        self.wall_time_s = _time.perf_counter() - wall0
+        return RunResult(
+            True, "", self.end_time, self.steps_done, self.wall_time_s, self.fmu_times()
+        )
+
+    def fmu_times(self) -> dict[str, float]:
+        return {i.name: i.time_s for i in self.instances}
+
+    def close(self) -> None:
+        """Terminate and free every instance, remove their folders."""
+        for inst in getattr(self, "instances", []):
+            inst.free()
+        if self._own_workdir:
+            shutil.rmtree(self.workdir, ignore_errors=True)
+
+    def __enter__(self) -> Master:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
