@@ -1,0 +1,314 @@
+"""The platform design: the paper's vectors x_p, x_f, x_t plus what they leave fixed.
+
+A ``Design`` is a flat frozen dataclass; its TOML form groups the fields in sections
+(``[platform]``, ``[flap]``, ``[tower]``, ``[walls]``, ``[ballast]``, ``[mass]``, ``[materials]``,
+``[mooring]``). ``load_design(path)`` / ``save_design(design, path)`` read and write it,
+``baseline()`` is the packaged ``data/baseline.toml`` (the reading of the paper in
+shared/design/baseline.md). ``validate`` refuses bad designs with ``HexsimInputError`` naming the
+field (``<section>.<field>``).
+
+Sign conventions: z up, origin on the still-water level at the platform centre; ``z_dr`` is the
+keel's z coordinate (negative), ``z_fr`` the column top's (positive).
+
+Choices not given by the paper (documented here, all parameters):
+
+- steel wall thickness of platform and flaps ``walls.platform`` = ``walls.flap`` = 0.02 m;
+- the tower's effective steel density 8,500 kg/m^3 (NREL 5 MW definition: 7,850 plus paint,
+  bolts, welds and flanges); its mass and centre of gravity come from the tapered-tube geometry
+  (the paper's 249 t at 43.34 m is the OC4 tower, 6.5 m at the base; kept as
+  ``tower_mass_reference`` for comparison only);
+- ballast per body kind: ``slurry`` (5,000 kg/m^3), ``water`` (sea water) or ``mix`` (a
+  homogeneous mix, ``ballast.mix_slurry_fraction`` of slurry by volume);
+- the RNA is a point mass at the tower top plus ``mass.rna_offset_z`` (0: 87.6 m above SWL);
+- hinge clearance above the pontoon top: ``w_f/2 sin 60 deg`` unless ``flap.hinge_clearance``
+  is given (> 0).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, fields
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from hexsim_common.constants import RHO_SLURRY, RHO_STEEL, RHO_WATER, G
+from hexsim_common.errors import HexsimInputError, check_finite
+
+BALLAST_KINDS = ("slurry", "water", "mix")
+
+# field name -> (TOML section, key in the section)
+_LAYOUT: dict[str, tuple[str, str]] = {
+    "z_dr": ("platform", "z_dr"),
+    "z_fr": ("platform", "z_fr"),
+    "l_s": ("platform", "l_s"),
+    "w_xy": ("platform", "w_xy"),
+    "w_z": ("platform", "w_z"),
+    "d_c": ("platform", "d_c"),
+    "l_f": ("flap", "l_f"),
+    "h_f": ("flap", "h_f"),
+    "w_f": ("flap", "w_f"),
+    "hinge_clearance": ("flap", "hinge_clearance"),
+    "l_t": ("tower", "l_t"),
+    "d_b": ("tower", "d_b"),
+    "d_t": ("tower", "d_t"),
+    "b_b": ("tower", "b_b"),
+    "b_t": ("tower", "b_t"),
+    "rho_tower": ("tower", "rho_tower"),
+    "tower_mass_reference": ("tower", "mass_reference"),
+    "tower_cog_reference": ("tower", "cog_z_reference"),
+    "wall_platform": ("walls", "platform"),
+    "wall_flap": ("walls", "flap"),
+    "ballast_platform": ("ballast", "platform"),
+    "ballast_flaps": ("ballast", "flaps"),
+    "mix_slurry_fraction": ("ballast", "mix_slurry_fraction"),
+    "platform_mass_fraction": ("mass", "platform_fraction"),
+    "rna_mass": ("mass", "rna_mass"),
+    "rna_offset_z": ("mass", "rna_offset_z"),
+    "rho_water": ("materials", "rho_water"),
+    "rho_steel": ("materials", "rho_steel"),
+    "rho_slurry": ("materials", "rho_slurry"),
+    "g": ("materials", "g"),
+    "mooring_reference_buoyancy": ("mooring", "reference_buoyancy_N"),
+    "mooring_reference_pull": ("mooring", "reference_pull_N"),
+}
+
+
+@dataclass(frozen=True)
+class Design:
+    """One hybrid-platform design (SI units). Defaults are the paper's baseline."""
+
+    # x_p: platform
+    z_dr: float = -20.0  # keel z [m] (negative: draft 20 m)
+    z_fr: float = 10.0  # column top z above SWL [m]
+    l_s: float = 28.73  # hexagon side = circumradius [m]
+    w_xy: float = 2.0  # pontoon and spoke width [m]
+    w_z: float = 1.0  # pontoon and spoke height [m]
+    d_c: float = 5.5  # central column diameter [m]
+    # x_f: flaps
+    l_f: float = 25.0  # along the side [m]
+    h_f: float = 22.0  # height [m]
+    w_f: float = 5.5  # radial thickness [m]
+    hinge_clearance: float = 0.0  # hinge above pontoon top [m]; 0 -> w_f/2 sin 60 deg
+    # x_t: tower
+    l_t: float = 77.6  # from z_fr to the tower top [m]
+    d_b: float = 6.0  # outer diameter at base [m]
+    d_t: float = 3.87  # outer diameter at top [m]
+    b_b: float = 0.027  # wall at base [m]
+    b_t: float = 0.019  # wall at top [m]
+    rho_tower: float = 8500.0  # effective tower steel density [kg/m^3] (NREL 5 MW)
+    tower_mass_reference: float = 249.0e3  # paper's tower mass [kg] (comparison only)
+    tower_cog_reference: float = 43.34  # paper's tower cog above SWL [m] (comparison only)
+    # fixed
+    wall_platform: float = 0.02  # platform steel wall [m]
+    wall_flap: float = 0.02  # flap steel wall [m]
+    ballast_platform: str = "slurry"
+    ballast_flaps: str = "slurry"
+    mix_slurry_fraction: float = 0.5  # volume fraction of slurry in a 'mix' ballast
+    platform_mass_fraction: float = 0.4  # m_p^f; flaps get m_f^f = 1 - m_p^f
+    rna_mass: float = 350.0e3  # [kg]
+    rna_offset_z: float = 0.0  # RNA cog above the tower top [m]
+    rho_water: float = RHO_WATER
+    rho_steel: float = RHO_STEEL
+    rho_slurry: float = RHO_SLURRY
+    g: float = G
+    mooring_reference_buoyancy: float = 1.3994e8  # OC4 semi buoyancy [N]
+    mooring_reference_pull: float = 1.839e6  # OC4 semi mooring vertical pull at rest [N]
+
+    # ---- derived quantities -------------------------------------------------------------
+    @property
+    def flap_mass_fraction(self) -> float:
+        """m_f^f = 1 - m_p^f (the fractions sum to one)."""
+        return 1.0 - self.platform_mass_fraction
+
+    @property
+    def clearance(self) -> float:
+        """Hinge height above the pontoon top [m]."""
+        if self.hinge_clearance > 0:
+            return self.hinge_clearance
+        return 0.5 * self.w_f * math.sin(math.radians(60.0))
+
+    @property
+    def z_hinge(self) -> float:
+        """z of the flap hinges (centre of the flaps' bottom faces) at rest [m]."""
+        return self.z_dr + self.w_z + self.clearance
+
+    @property
+    def apothem(self) -> float:
+        return self.l_s * math.sqrt(3.0) / 2.0
+
+    @property
+    def footprint(self) -> float:
+        """Hexagon area (3 sqrt 3 / 2) l_s^2 [m^2]."""
+        return 1.5 * math.sqrt(3.0) * self.l_s**2
+
+    @property
+    def tower_top_z(self) -> float:
+        return self.z_fr + self.l_t
+
+    def ballast_density(self, kind: str) -> float:
+        """Density [kg/m^3] of a ballast kind."""
+        if kind == "slurry":
+            return self.rho_slurry
+        if kind == "water":
+            return self.rho_water
+        if kind == "mix":
+            f = self.mix_slurry_fraction
+            return f * self.rho_slurry + (1.0 - f) * self.rho_water
+        raise HexsimInputError("ballast", f"unknown kind {kind!r}, expected one of {BALLAST_KINDS}")
+
+    def replace(self, **changes: Any) -> Design:
+        """A copy with some fields changed (validated)."""
+        d = dataclasses.replace(self, **changes)
+        validate(d)
+        return d
+
+    def with_ballast(self, kind: str) -> Design:
+        """The same design with both platform and flap ballast of ``kind``."""
+        return self.replace(ballast_platform=kind, ballast_flaps=kind)
+
+
+def field_label(name: str) -> str:
+    """'section.key' of a Design field, as written in the TOML file."""
+    sec, key = _LAYOUT[name]
+    return f"{sec}.{key}"
+
+
+def validate(d: Design) -> None:
+    """Raise HexsimInputError naming the first bad field (geometry only; ballast fit: mass.py)."""
+
+    def pos(name: str, allow_zero: bool = False) -> float:
+        x = check_finite(field_label(name), getattr(d, name))
+        if x < 0 or (x == 0 and not allow_zero):
+            bound = ">= 0" if allow_zero else "> 0"
+            raise HexsimInputError(field_label(name), f"must be {bound}, got {x}")
+        return x
+
+    for name in ("l_s", "w_xy", "w_z", "d_c", "l_f", "h_f", "w_f", "l_t", "d_b", "d_t"):
+        pos(name)
+    for name in ("b_b", "b_t", "wall_platform", "wall_flap", "rho_water", "rho_steel"):
+        pos(name)
+    for name in ("rho_slurry", "rho_tower", "g", "mooring_reference_buoyancy"):
+        pos(name)
+    for name in ("hinge_clearance", "rna_mass", "mooring_reference_pull"):
+        pos(name, allow_zero=True)
+    check_finite(field_label("rna_offset_z"), d.rna_offset_z)
+    check_finite(field_label("tower_mass_reference"), d.tower_mass_reference)
+    check_finite(field_label("tower_cog_reference"), d.tower_cog_reference)
+    z_dr = check_finite(field_label("z_dr"), d.z_dr)
+    z_fr = check_finite(field_label("z_fr"), d.z_fr)
+    if z_dr >= 0:
+        raise HexsimInputError(field_label("z_dr"), f"keel must be below the SWL (< 0), got {z_dr}")
+    if z_fr <= 0:
+        raise HexsimInputError(field_label("z_fr"), f"column top must be above the SWL, got {z_fr}")
+    if d.z_dr + d.w_z >= 0:
+        raise HexsimInputError(
+            field_label("w_z"), f"pontoons must be submerged: z_dr + w_z = {d.z_dr + d.w_z} >= 0"
+        )
+    if d.w_xy >= d.d_c:
+        raise HexsimInputError(
+            field_label("w_xy"), f"spokes ({d.w_xy} m) must be narrower than the column ({d.d_c} m)"
+        )
+    if d.d_c / 2 + d.w_xy >= d.apothem - d.w_xy / 2:
+        raise HexsimInputError(field_label("d_c"), "column and spokes do not fit inside the ring")
+    if d.l_f > d.l_s:
+        raise HexsimInputError(
+            field_label("l_f"), f"flap ({d.l_f} m) does not fit on a hexagon side ({d.l_s} m)"
+        )
+    if d.w_f >= d.apothem:
+        raise HexsimInputError(field_label("w_f"), "flap thickness exceeds the apothem")
+    for name, wall, dims in (
+        ("wall_platform", d.wall_platform, (d.w_xy, d.w_z, d.d_c)),
+        ("wall_flap", d.wall_flap, (d.l_f, d.h_f, d.w_f)),
+    ):
+        if 2 * wall >= min(dims):
+            raise HexsimInputError(field_label(name), f"wall {wall} m leaves no inside")
+    if 2 * max(d.b_b, d.b_t) >= min(d.d_b, d.d_t):
+        raise HexsimInputError(field_label("b_b"), "tower wall thicker than its radius")
+    for name in ("ballast_platform", "ballast_flaps"):
+        kind = getattr(d, name)
+        if kind not in BALLAST_KINDS:
+            raise HexsimInputError(
+                field_label(name), f"unknown ballast {kind!r}, expected one of {BALLAST_KINDS}"
+            )
+    for name in ("mix_slurry_fraction", "platform_mass_fraction"):
+        x = check_finite(field_label(name), getattr(d, name))
+        if not 0.0 <= x <= 1.0:
+            raise HexsimInputError(field_label(name), f"must be within [0, 1], got {x}")
+
+
+# ---- TOML -------------------------------------------------------------------------------
+
+
+def design_from_dict(data: dict[str, Any], source: str = "design") -> Design:
+    """Build and validate a Design from the sectioned TOML dict (unknown keys are refused)."""
+    by_key = {v: k for k, v in _LAYOUT.items()}
+    kwargs: dict[str, Any] = {}
+    for sec, table in data.items():
+        if not isinstance(table, dict):
+            raise HexsimInputError(f"{source}: {sec}", "expected a [section] table")
+        for key, value in table.items():
+            name = by_key.get((sec, key))
+            if name is None:
+                raise HexsimInputError(f"{sec}.{key}", f"unknown design field in {source}")
+            kwargs[name] = value
+    types = {f.name: f.type for f in fields(Design)}
+    for name, value in kwargs.items():
+        if types[name] in ("float", float):
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise HexsimInputError(field_label(name), f"must be a number, got {value!r}")
+            kwargs[name] = float(value)
+        elif not isinstance(value, str):
+            raise HexsimInputError(field_label(name), f"must be a string, got {value!r}")
+    d = Design(**kwargs)
+    validate(d)
+    return d
+
+
+def design_to_dict(d: Design) -> dict[str, dict[str, Any]]:
+    out: dict[str, dict[str, Any]] = {}
+    for f in fields(Design):
+        sec, key = _LAYOUT[f.name]
+        out.setdefault(sec, {})[key] = getattr(d, f.name)
+    return out
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def design_to_toml(d: Design) -> str:
+    """The design as TOML text (round-trips through load)."""
+    lines = ["# hexsim platform design (SI units); see hydro_fmu/design.py"]
+    for sec, table in design_to_dict(d).items():
+        lines.append(f"\n[{sec}]")
+        lines.extend(f"{k} = {_toml_value(v)}" for k, v in table.items())
+    return "\n".join(lines) + "\n"
+
+
+def load_design(path: str | Path) -> Design:
+    """Read a design TOML file; missing fields take the baseline values."""
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text())
+    except FileNotFoundError:
+        raise HexsimInputError(str(p), "design file not found") from None
+    except tomllib.TOMLDecodeError as e:
+        raise HexsimInputError(str(p), f"not valid TOML: {e}") from None
+    return design_from_dict(data, source=str(p))
+
+
+def save_design(d: Design, path: str | Path) -> None:
+    Path(path).write_text(design_to_toml(d))
+
+
+def baseline() -> Design:
+    """The packaged baseline design (hydro_fmu/data/baseline.toml)."""
+    text = resources.files("hydro_fmu").joinpath("data/baseline.toml").read_text()
+    return design_from_dict(tomllib.loads(text), source="baseline.toml")

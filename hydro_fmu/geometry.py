@@ -1,0 +1,242 @@
+"""Derived geometry of a design: directions, hinges, and the bodies as vertical convex prisms.
+
+Every body is a union of non-overlapping closed convex prisms (a plan polygon extruded between
+two heights, in the body's rest pose, global coordinates):
+
+- platform: six ring pontoons (mitred trapezoids between the hexagons of apothem a -/+ w_xy/2),
+  six radial spokes (pentagons: a rectangle from the column to the ring plus a tip that fills the
+  ring's inner corner exactly), the central column as an equal-area polygon in two prisms (inside
+  the pontoon layer, and above it to z_fr); the column polygon has vertices where the spokes meet
+  it, so each spoke's end face is exactly one column facet;
+- flap i: a box l_f x w_f x h_f standing on side n_i, bottom face centred on the hinge.
+
+Faces shared by two prisms are flagged ``exterior=False``: the hydrostatics integrates over all
+faces of every (closed) prism, where shared faces cancel; the BEM meshes use only exterior faces,
+i.e. the wetted surface of the union without internal walls.
+
+Directions: side normals at 0, 60, ..., 300 deg; flap normals at 180 deg (flap 1), 300 deg
+(flap 2), 60 deg (flap 3); hinge points h_i = a n_i + z_hinge z; hinge axes e_i = n_i x z
+(hydro_fmu.kinematics: positive theta turns the flap top toward the centre).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hydro_fmu.design import Design
+from hydro_fmu.kinematics import hinge_axes_from_normals
+
+Array = NDArray[np.float64]
+BODY_NAMES = ("platform", "flap1", "flap2", "flap3")
+FLAP_AZIMUTHS_DEG = (180.0, 300.0, 60.0)
+SIDE_AZIMUTHS_DEG = (0.0, 60.0, 120.0, 180.0, 240.0, 300.0)
+SPOKE_AZIMUTHS_DEG = (30.0, 90.0, 150.0, 210.0, 270.0, 330.0)
+
+
+def unit(azimuth_deg: float) -> Array:
+    a = math.radians(azimuth_deg)
+    return np.array([math.cos(a), math.sin(a), 0.0])
+
+
+@dataclass(frozen=True)
+class Prism:
+    """Closed convex vertical prism: CCW plan polygon (n, 2) extruded from z0 to z1.
+
+    ``side_exterior[i]`` flags the side face on edge (i, i+1); ``bottom``/``top`` flags the caps.
+    """
+
+    polygon: Array
+    z0: float
+    z1: float
+    side_exterior: tuple[bool, ...]
+    bottom_exterior: bool = True
+    top_exterior: bool = True
+    name: str = ""
+    cap: str = "fan"  # how meshes.py panels the caps: 'quad4' (first 4 vertices), 'spoke', 'fan'
+
+    @property
+    def plan_area(self) -> float:
+        x, y = self.polygon[:, 0], self.polygon[:, 1]
+        return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+    @property
+    def volume(self) -> float:
+        return self.plan_area * (self.z1 - self.z0)
+
+    def triangles(self) -> Array:
+        """(T, 3, 3) triangles of the whole closed surface, outward (right-hand) orientation."""
+        p = self.polygon
+        n = len(p)
+        lo = np.column_stack([p, np.full(n, self.z0)])
+        hi = np.column_stack([p, np.full(n, self.z1)])
+        tris = []
+        for i in range(1, n - 1):
+            tris.append((hi[0], hi[i], hi[i + 1]))  # top, normal +z
+            tris.append((lo[0], lo[i + 1], lo[i]))  # bottom, normal -z
+        for i in range(n):
+            j = (i + 1) % n
+            tris.append((lo[i], lo[j], hi[j]))
+            tris.append((lo[i], hi[j], hi[i]))
+        return np.array(tris, dtype=float)
+
+    def faces(self) -> list[tuple[str, Array, bool]]:
+        """Planar faces (kind, corners (k, 3) outward-ordered, exterior flag).
+
+        kind 'top'/'bottom' (polygon) or 'side' (rectangle lo_i, lo_j, hi_j, hi_i).
+        """
+        p = self.polygon
+        n = len(p)
+        lo = np.column_stack([p, np.full(n, self.z0)])
+        hi = np.column_stack([p, np.full(n, self.z1)])
+        out = [("top", hi, self.top_exterior), ("bottom", lo[::-1], self.bottom_exterior)]
+        for i in range(n):
+            j = (i + 1) % n
+            out.append(("side", np.array([lo[i], lo[j], hi[j], hi[i]]), self.side_exterior[i]))
+        return out
+
+
+def _local_polygon(uv: list[tuple[float, float]], azimuth_deg: float) -> Array:
+    """Plan polygon from local (u along the azimuth, v CCW-normal to it) coordinates."""
+    n = unit(azimuth_deg)[:2]
+    t = np.array([-n[1], n[0]])
+    uv_arr = np.asarray(uv, dtype=float)
+    return uv_arr[:, :1] * n + uv_arr[:, 1:] * t
+
+
+def column_polygon(radius: float, w: float, per_gap: int) -> tuple[Array, Array, float]:
+    """Equal-area column polygon with facets of width w at the spoke azimuths.
+
+    Returns (polygon (n, 2), spoke_facet flags (n,), facet distance r0 from the centre).
+    """
+    R = radius
+    for _ in range(4):  # fixed point: the polygon of radius R has the circle's area
+        delta = math.asin(min(0.999, 0.5 * w / R))
+        angles, flags = [], []
+        for k, psi in enumerate(SPOKE_AZIMUTHS_DEG):
+            a0 = math.radians(psi) - delta
+            a1 = math.radians(psi) + delta
+            nxt = math.radians(SPOKE_AZIMUTHS_DEG[(k + 1) % 6] + (360.0 if k == 5 else 0.0))
+            angles += [a0, a1]
+            flags += [True, False]  # edge a0->a1 is the spoke facet
+            gap = np.linspace(a1, nxt - delta, per_gap + 2)[1:-1]
+            angles += list(gap)
+            flags += [False] * len(gap)
+        ang = np.array(angles)
+        poly = np.column_stack([np.cos(ang), np.sin(ang)]) * R
+        x, y = poly[:, 0], poly[:, 1]
+        area = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
+        R = R * math.sqrt(math.pi * radius**2 / area)
+    delta = math.asin(min(0.999, 0.5 * w / R))
+    return poly, np.array(flags), R * math.cos(delta)
+
+
+def platform_prisms(
+    apothem: float,
+    w: float,
+    z_bottom: float,
+    layer_h: float,
+    z_top: float,
+    d_c: float,
+    per_gap: int = 8,
+) -> list[Prism]:
+    """Ring pontoons, spokes and column (outer surface, or the inside with shrunk sizes)."""
+    z_layer = z_bottom + layer_h
+    prisms = []
+    u_i, u_o = apothem - w / 2, apothem + w / 2
+    t30 = math.tan(math.radians(30.0))
+    v_i, v_o = u_i * t30, u_o * t30
+    s = w / math.sqrt(3.0)  # length of the ring's inner edge covered by a spoke tip, each end
+    for az in SIDE_AZIMUTHS_DEG:
+        uv = [(u_i, -v_i), (u_o, -v_o), (u_o, v_o), (u_i, v_i), (u_i, v_i - s), (u_i, -v_i + s)]
+        prisms.append(
+            Prism(
+                _local_polygon(uv, az),
+                z_bottom,
+                z_layer,
+                (False, True, False, False, True, False),
+                name=f"pontoon{int(az)}",
+                cap="quad4",
+            )
+        )
+    col, spoke_flags, r0 = column_polygon(d_c / 2, w, per_gap)
+    r_v = u_i / math.cos(math.radians(30.0))
+    r1 = r_v - w / (2 * math.sqrt(3.0))
+    for az in SPOKE_AZIMUTHS_DEG:
+        uv = [(r0, -w / 2), (r1, -w / 2), (r_v, 0.0), (r1, w / 2), (r0, w / 2)]
+        prisms.append(
+            Prism(
+                _local_polygon(uv, az),
+                z_bottom,
+                z_layer,
+                (True, False, False, True, False),
+                name=f"spoke{int(az)}",
+                cap="spoke",
+            )
+        )
+    prisms.append(
+        Prism(col, z_bottom, z_layer, tuple(bool(not f) for f in spoke_flags), True, False, "col0")
+    )
+    prisms.append(Prism(col, z_layer, z_top, (True,) * len(col), False, True, "column"))
+    return prisms
+
+
+def flap_prism(azimuth_deg: float, apothem: float, l_f: float, w_f: float, z0: float, h: float):
+    """Box flap standing on the side of outward normal ``azimuth_deg``."""
+    u0, u1 = apothem - w_f / 2, apothem + w_f / 2
+    uv = [(u0, -l_f / 2), (u1, -l_f / 2), (u1, l_f / 2), (u0, l_f / 2)]
+    return Prism(_local_polygon(uv, azimuth_deg), z0, z0 + h, (True,) * 4, name="flap", cap="quad4")
+
+
+@dataclass
+class Geometry:
+    """Derived geometry of a design (rest pose, global coordinates)."""
+
+    design: Design
+    side_normals: Array  # (6, 3)
+    flap_normals: Array  # (3, 3)
+    hinge_points: Array  # (3, 3)
+    hinge_axes: Array  # (3, 3)
+    bodies: list[list[Prism]] = field(default_factory=list)  # outer solids, 4 bodies
+    insides: list[list[Prism]] = field(default_factory=list)  # inside of the steel walls
+
+    @property
+    def apothem(self) -> float:
+        return self.design.apothem
+
+    def body_volume(self, body: int) -> float:
+        return sum(p.volume for p in self.bodies[body])
+
+    def body_triangles(self, body: int, inside: bool = False) -> Array:
+        prisms = self.insides[body] if inside else self.bodies[body]
+        return np.concatenate([p.triangles() for p in prisms])
+
+
+def build_geometry(design: Design, per_gap: int = 8) -> Geometry:
+    """All derived geometry of ``design``; ``per_gap`` column vertices between spokes."""
+    d = design
+    a = d.apothem
+    flap_normals = np.array([unit(az) for az in FLAP_AZIMUTHS_DEG])
+    hinge_points = a * flap_normals + np.array([0.0, 0.0, d.z_hinge])
+    geo = Geometry(
+        design=d,
+        side_normals=np.array([unit(az) for az in SIDE_AZIMUTHS_DEG]),
+        flap_normals=flap_normals,
+        hinge_points=hinge_points,
+        hinge_axes=hinge_axes_from_normals(flap_normals),
+    )
+    geo.bodies.append(platform_prisms(a, d.w_xy, d.z_dr, d.w_z, d.z_fr, d.d_c, per_gap))
+    t = d.wall_platform
+    geo.insides.append(
+        platform_prisms(a, d.w_xy - 2 * t, d.z_dr + t, d.w_z - 2 * t, d.z_fr - t, d.d_c - 2 * t)
+    )
+    tf = d.wall_flap
+    for az in FLAP_AZIMUTHS_DEG:
+        geo.bodies.append([flap_prism(az, a, d.l_f, d.w_f, d.z_hinge, d.h_f)])
+        geo.insides.append(
+            [flap_prism(az, a, d.l_f - 2 * tf, d.w_f - 2 * tf, d.z_hinge + tf, d.h_f - 2 * tf)]
+        )
+    return geo

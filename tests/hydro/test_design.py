@@ -1,0 +1,69 @@
+"""Design: baseline figures, TOML round trip, validation naming the field."""
+
+import math
+
+import pytest
+
+from hexsim_common.errors import HexsimInputError
+from hydro_fmu.design import Design, baseline, design_to_toml, load_design, save_design
+from hydro_fmu.geometry import build_geometry
+
+
+def test_baseline_reading_of_the_paper():
+    d = baseline()
+    assert d == Design()
+    assert d.footprint == pytest.approx(2145.0, rel=0.005)  # paper: 2,145 m2
+    assert d.clearance == pytest.approx(2.38, abs=0.01)  # paper: w_f/2 sin 60 = 2.38 m
+    assert d.z_hinge == pytest.approx(-16.62, abs=0.01)  # baseline.md
+    assert d.apothem == pytest.approx(24.88, abs=0.01)
+    assert d.flap_mass_fraction == pytest.approx(0.6)
+
+
+def test_toml_round_trip(tmp_path):
+    d = Design(l_f=20.0, ballast_flaps="water", platform_mass_fraction=0.35)
+    p = tmp_path / "d.toml"
+    save_design(d, p)
+    assert load_design(p) == d
+    assert "[platform]" in design_to_toml(d)
+
+
+def test_partial_file_takes_baseline_values(tmp_path):
+    p = tmp_path / "d.toml"
+    p.write_text("[flap]\nh_f = 20.0\n")
+    d = load_design(p)
+    assert d.h_f == 20.0 and d.l_s == Design().l_s
+
+
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        ("[platform]\nw_xy = -1.0\n", "platform.w_xy"),
+        ("[flap]\nl_f = 30.0\n", "flap.l_f"),  # longer than a side (28.73 m)
+        ("[mass]\nplatform_fraction = 1.2\n", "mass.platform_fraction"),
+        ("[ballast]\nflaps = 'sand'\n", "ballast.flaps"),
+        ("[ballast]\nmix_slurry_fraction = -0.1\n", "ballast.mix_slurry_fraction"),
+        ("[platform]\nz_dr = 5.0\n", "platform.z_dr"),
+        ("[platform]\nfoo = 1.0\n", "platform.foo"),
+        ("[tower]\nl_t = 'tall'\n", "tower.l_t"),
+    ],
+)
+def test_invalid_designs_name_the_field(tmp_path, text, field):
+    p = tmp_path / "bad.toml"
+    p.write_text(text)
+    with pytest.raises(HexsimInputError) as e:
+        load_design(p)
+    assert e.value.field == field
+
+
+def test_geometry_directions_and_hinges():
+    g = build_geometry(baseline())
+    az = [math.degrees(math.atan2(n[1], n[0])) % 360 for n in g.flap_normals]
+    assert az == pytest.approx([180.0, 300.0, 60.0])
+    for h, n, e in zip(g.hinge_points, g.flap_normals, g.hinge_axes, strict=True):
+        assert h[2] == pytest.approx(-16.618, abs=1e-3)
+        assert h[:2] == pytest.approx(24.88 * n[:2], abs=0.01)
+        assert abs(e @ n) < 1e-12 and abs(e[2]) < 1e-12
+    # submerged volume at rest: flaps 3 x 25 x 5.5 x 16.62 + pontoons, spokes, column
+    v_flaps = 3 * 25 * 5.5 * 16.618
+    assert sum(g.body_volume(b) for b in (1, 2, 3)) == pytest.approx(3 * 25 * 5.5 * 22)
+    assert v_flaps == pytest.approx(6855, rel=1e-3)

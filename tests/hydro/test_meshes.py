@@ -1,0 +1,58 @@
+"""Meshes: closed, outward, volumes equal to the prisms', clean waterline, posing."""
+
+import numpy as np
+import pytest
+
+from hydro_fmu.design import baseline
+from hydro_fmu.geometry import build_geometry
+from hydro_fmu.meshes import body_meshes, submerged_meshes
+
+
+@pytest.fixture(scope="module")
+def design():
+    return baseline()
+
+
+def test_full_meshes_closed_outward_with_the_prism_volumes(design):
+    geo = build_geometry(design)
+    for b, m in enumerate(body_meshes(design, resolution="coarse")):
+        vols = np.array(
+            m.volumes
+        )  # divergence theorem along x, y, z: equal only on a closed surface
+        assert np.ptp(vols) < 1e-6 * vols.mean()
+        assert m.volume == pytest.approx(geo.body_volume(b), rel=2e-4)  # > 0: outward normals
+
+
+def test_submerged_at_rest_clean_waterline(design):
+    for m, s in zip(body_meshes(design), submerged_meshes(design), strict=True):
+        z = s.vertices[:, 2]
+        assert z.max() <= 1e-9
+        # no sliver panels: every wetted panel of the rest mesh is a panel of the full mesh
+        assert s.faces_areas.min() >= m.faces_areas.min() - 1e-9
+    flaps = submerged_meshes(design)[1:]
+    for s in flaps:
+        assert s.volume == pytest.approx(25 * 5.5 * 16.618, rel=1e-4)
+        assert s.waterplane_area == pytest.approx(25 * 5.5, rel=1e-9)
+
+
+def test_posed_meshes(design):
+    q = np.zeros(9)
+    q[4] = np.radians(10.0)
+    q[6] = np.radians(30.0)
+    subs = submerged_meshes(design, q)
+    rest = submerged_meshes(design)
+    # the platform is rigid and stays submerged: same volume
+    assert subs[0].volume == pytest.approx(rest[0].volume, rel=1e-6)
+    assert subs[0].vertices[:, 2].max() <= 1e-9
+    # flap 1 turned: less wetted volume than upright? it pitches toward the centre and deeper
+    assert subs[1].volume != pytest.approx(rest[1].volume, rel=1e-3)
+    for s in subs:
+        assert s.vertices[:, 2].max() <= 1e-9
+
+
+def test_resolutions_change_panel_count(design):
+    n = [
+        sum(m.nb_faces for m in submerged_meshes(design, resolution=r))
+        for r in ("coarse", "default", "fine")
+    ]
+    assert n[0] < n[1] < n[2]
