@@ -1,0 +1,344 @@
+"""Scenarios as TOML: what to run (system, times, algorithm), the sea and wind, PTO and controller
+settings, parameter overrides by FMU variable name, what to record. Degrees at this edge only.
+
+Example (every key optional except ``duration`` and ``step``)::
+
+    name = "baseline-0deg"
+    system = "hexplatform"          # the built system fmus/hexplatform.ssp, or a path to an .ssp
+    duration = 600.0                # s
+    step = 0.02                     # communication step h [s]
+    algorithm = "gauss-seidel"      # or "jacobi"
+    order = ["hydro", "turbine", "mooring"]
+    seed = 1                        # default for waves.seed and wind.seed
+    [substeps]                      # per-FMU step multiples (multi-rate)
+    hydro = 1
+    [waves]                         # -> hydro.wave_*  (kind: none, regular, jonswap)
+    kind = "jonswap"; height = 2.85; period = 10.04; period_type = "Te"; heading = 0.0
+    gamma = 3.3; ramp = 20.0
+    [wind]                          # -> turbine.wind_*  (kind: steady, turbulent, file)
+    kind = "turbulent"; speed = 11.35; turbulence_intensity = 0.174; direction = 0.0
+    [pto]                           # -> hydro.pto_damping_1..3, hydro.pto_stiffness_1..3
+    damping = [1e7, 1e7, 1e7]
+    [controller]                    # -> turbine.<name>, by the turbine FMU's parameter names
+    [parameters]                    # any FMU variable: "hydro.wave_height" = 2.0
+    [output]
+    variables = ["hydro.*", "turbine.power_elec"]   # names or glob patterns
+    interval = 0.1                  # s, a multiple of step (default: every step)
+
+Headings and directions are in degrees here and in radians in the FMUs. A JONSWAP period given
+as ``period_type = "Te"`` (energy period) is converted to the peak period the hydro FMU takes.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hexsim_common.errors import HexsimInputError, HexsimInputErrors
+
+BUILTIN = ("still-water", "baseline-0deg", "baseline-60deg")
+DEFAULT_SYSTEM = "hexplatform"
+WAVE_KINDS = {"none": 0, "regular": 1, "jonswap": 2, "spectrum": 3, "elevation": 4}
+WIND_KINDS = {"steady": 0, "turbulent": 1, "file": 2}
+ALGORITHMS = ("jacobi", "gauss-seidel")
+TOP_KEYS = {
+    "name", "description", "system", "duration", "step", "start", "algorithm", "order",
+    "substeps", "seed", "waves", "wind", "pto", "controller", "parameters", "output",
+    "divergence_limit",
+}  # fmt: skip
+WAVE_KEYS = {"kind", "height", "period", "period_type", "heading", "gamma", "seed", "ramp", "file"}
+WIND_KEYS = {"kind", "speed", "turbulence_intensity", "seed", "direction", "file"}
+
+
+def jonswap_te_over_tp(gamma: float) -> float:
+    """Energy period over peak period, Te/Tp = (m_-1 / m_0) / Tp, of a JONSWAP spectrum.
+
+    S(f) ~ f^-5 exp(-5/4 (fp/f)^4) gamma^r, r = exp(-(f - fp)^2 / (2 sigma^2 fp^2)), sigma = 0.07
+    below fp and 0.09 above (DNV-RP-C205 3.5.5). gamma = 1 gives the Pierson-Moskowitz 0.857.
+    """
+    f = np.linspace(0.05, 12.0, 200_001)  # in units of fp
+    sigma = np.where(f <= 1.0, 0.07, 0.09)
+    s = f**-5 * np.exp(-1.25 * f**-4) * gamma ** np.exp(-((f - 1.0) ** 2) / (2 * sigma**2))
+    return float(np.trapezoid(s / f, f) / np.trapezoid(s, f))
+
+
+@dataclass
+class Scenario:
+    """A validated scenario; :meth:`start_values` gives what the master sets in each FMU."""
+
+    name: str
+    duration: float
+    step: float
+    text: str = ""
+    description: str = ""
+    system: str = DEFAULT_SYSTEM
+    start: float = 0.0
+    algorithm: str = "gauss-seidel"
+    order: list[str] | None = None
+    substeps: dict[str, int] = field(default_factory=dict)
+    seed: int | None = None
+    waves: dict[str, Any] | None = None
+    wind: dict[str, Any] | None = None
+    pto: dict[str, Any] | None = None
+    controller: dict[str, Any] | None = None
+    parameters: dict[str, Any] = field(default_factory=dict)
+    outputs: list[str] = field(default_factory=lambda: ["*"])
+    output_interval: float | None = None
+    divergence_limit: float = 1e15
+    base_dir: Path | None = None  # folder a relative ``system`` path is relative to
+    overrides: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def record_every(self) -> int:
+        if not self.output_interval:
+            return 1
+        return max(1, int(round(self.output_interval / self.step)))
+
+    def system_path(self, fmus_dir: str | Path) -> Path:
+        """The system file: ``<fmus_dir>/hexplatform.ssp`` for the built system, else the path."""
+        if self.system == DEFAULT_SYSTEM:
+            return Path(fmus_dir) / f"{DEFAULT_SYSTEM}.ssp"
+        p = Path(self.system)
+        return p if p.is_absolute() or self.base_dir is None else self.base_dir / p
+
+    def start_values(self) -> dict[str, dict[str, Any]]:
+        """{component: {variable: value}} in SI units/radians, for the master."""
+        out: dict[str, dict[str, Any]] = {}
+
+        def put(full: str, value: Any) -> None:
+            comp, var = full.split(".", 1)
+            out.setdefault(comp, {})[var] = value
+
+        if self.waves is not None:
+            w = self.waves
+            kind = w.get("kind", "none")
+            put("hydro.wave_kind", WAVE_KINDS[kind])
+            if kind != "none":
+                put("hydro.wave_height", float(w.get("height", 0.0)))
+                period = float(w.get("period", 10.0))
+                gamma = float(w.get("gamma", 3.3))
+                if kind == "jonswap" and w.get("period_type", "Tp") == "Te":
+                    period /= jonswap_te_over_tp(gamma)
+                put("hydro.wave_period", period)
+                put("hydro.wave_heading", math.radians(float(w.get("heading", 0.0))))
+                put("hydro.wave_gamma", gamma)
+                put("hydro.wave_seed", int(w.get("seed", self.seed or 0)))
+            if "ramp" in w:
+                put("hydro.ramp_time", float(w["ramp"]))
+        if self.wind is not None:
+            w = self.wind
+            kind = w.get("kind", "steady")
+            put("turbine.wind_kind", WIND_KINDS[kind])
+            put("turbine.wind_speed", float(w.get("speed", 0.0)))
+            put("turbine.wind_direction", math.radians(float(w.get("direction", 0.0))))
+            if kind == "turbulent":
+                put("turbine.turbulence_intensity", float(w.get("turbulence_intensity", 0.0)))
+                put("turbine.wind_seed", int(w.get("seed", self.seed or 0)))
+            if kind == "file":
+                put("turbine.wind_file", str(w["file"]))
+        if self.pto is not None:
+            for key, var in (("damping", "pto_damping"), ("stiffness", "pto_stiffness")):
+                for i, v in enumerate(self.pto.get(key, []) or []):
+                    put(f"hydro.{var}_{i + 1}", float(v))
+        for key, value in (self.controller or {}).items():
+            put(f"turbine.{key}", value)
+        for full, value in self.parameters.items():
+            put(full, value)
+        return out
+
+
+def _num(errors, key, value, lo=None, hi=None, positive=False, integer=False):
+    ok_type = int if integer else (int, float)
+    if isinstance(value, bool) or not isinstance(value, ok_type) or not math.isfinite(value):
+        kind = "an integer" if integer else "a finite number"
+        errors.append(HexsimInputError(key, f"must be {kind}, got {value!r}"))
+        return None
+    if positive and value <= 0:
+        errors.append(HexsimInputError(key, f"must be > 0, got {value}"))
+    if lo is not None and value < lo:
+        errors.append(HexsimInputError(key, f"must be >= {lo}, got {value}"))
+    if hi is not None and value > hi:
+        errors.append(HexsimInputError(key, f"must be <= {hi}, got {value}"))
+    return value
+
+
+def _unknown(errors, table: dict, allowed: set, prefix: str) -> None:
+    for k in table:
+        if k not in allowed:
+            errors.append(
+                HexsimInputError(f"{prefix}{k}", f"unknown key (known: {sorted(allowed)})")
+            )
+
+
+def parse_scenario(text: str, source: str = "scenario", base_dir: Path | None = None) -> Scenario:
+    """Parse and validate a scenario's TOML text; every problem is listed in one error."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise HexsimInputError(source, f"not valid TOML: {exc}") from None
+    e: list[HexsimInputError] = []
+    _unknown(e, data, TOP_KEYS, "")
+    for key in ("duration", "step"):
+        if key not in data:
+            e.append(HexsimInputError(key, "is required"))
+    duration = _num(e, "duration", data.get("duration", 1.0), positive=True)
+    step = _num(e, "step", data.get("step", 1.0), positive=True)
+    start = _num(e, "start", data.get("start", 0.0))
+    if duration and step and duration > 0 and step > 0:
+        n = duration / step
+        if abs(n - round(n)) > 1e-6 * max(n, 1.0):
+            e.append(HexsimInputError("duration", f"{duration} s is not a whole number of steps"))
+    algorithm = data.get("algorithm", "gauss-seidel")
+    if algorithm not in ALGORITHMS:
+        e.append(HexsimInputError("algorithm", f"must be one of {ALGORITHMS}, got {algorithm!r}"))
+    order = data.get("order")
+    if order is not None and not (
+        isinstance(order, list) and all(isinstance(o, str) for o in order)
+    ):
+        e.append(HexsimInputError("order", "must be a list of component names"))
+    substeps = data.get("substeps", {})
+    if not isinstance(substeps, dict):
+        e.append(HexsimInputError("substeps", "must be a table {component = n}"))
+        substeps = {}
+    for k, v in substeps.items():
+        _num(e, f"substeps.{k}", v, lo=1, integer=True)
+    seed = data.get("seed")
+    if seed is not None:
+        _num(e, "seed", seed, lo=0, integer=True)
+
+    waves = data.get("waves")
+    if waves is not None:
+        _unknown(e, waves, WAVE_KEYS, "waves.")
+        kind = waves.get("kind", "none")
+        if kind not in WAVE_KINDS:
+            e.append(HexsimInputError("waves.kind", f"must be one of {list(WAVE_KINDS)}"))
+        if kind in ("regular", "jonswap"):
+            for key in ("height", "period"):
+                if key not in waves:
+                    e.append(HexsimInputError(f"waves.{key}", f"is required for {kind} waves"))
+        _num(e, "waves.height", waves.get("height", 0.0), lo=0.0, hi=30.0)
+        _num(e, "waves.period", waves.get("period", 10.0), positive=True, hi=60.0)
+        _num(e, "waves.heading", waves.get("heading", 0.0), lo=-360.0, hi=360.0)
+        _num(e, "waves.gamma", waves.get("gamma", 3.3), lo=1.0, hi=20.0)
+        _num(e, "waves.seed", waves.get("seed", 0), lo=0, integer=True)
+        _num(e, "waves.ramp", waves.get("ramp", 0.0), lo=0.0)
+        if waves.get("period_type", "Tp") not in ("Tp", "Te"):
+            e.append(HexsimInputError("waves.period_type", "must be 'Tp' or 'Te'"))
+    wind = data.get("wind")
+    if wind is not None:
+        _unknown(e, wind, WIND_KEYS, "wind.")
+        kind = wind.get("kind", "steady")
+        if kind not in WIND_KINDS:
+            e.append(HexsimInputError("wind.kind", f"must be one of {list(WIND_KINDS)}"))
+        if kind == "file" and not isinstance(wind.get("file"), str):
+            e.append(HexsimInputError("wind.file", "is required (a path) for kind = 'file'"))
+        _num(e, "wind.speed", wind.get("speed", 0.0), lo=0.0, hi=70.0)
+        _num(e, "wind.turbulence_intensity", wind.get("turbulence_intensity", 0.0), lo=0.0, hi=1.0)
+        _num(e, "wind.seed", wind.get("seed", 0), lo=0, integer=True)
+        _num(e, "wind.direction", wind.get("direction", 0.0), lo=-360.0, hi=360.0)
+    pto = data.get("pto")
+    if pto is not None:
+        _unknown(e, pto, {"damping", "stiffness"}, "pto.")
+        for key in ("damping", "stiffness"):
+            if key in pto:
+                vals = pto[key]
+                if not (isinstance(vals, list) and len(vals) == 3):
+                    e.append(HexsimInputError(f"pto.{key}", "must be a list of 3 values (flaps)"))
+                    continue
+                for i, v in enumerate(vals):
+                    _num(e, f"pto.{key}[{i}]", v, lo=0.0)
+    controller = data.get("controller")
+    if controller is not None and not isinstance(controller, dict):
+        e.append(HexsimInputError("controller", "must be a table of turbine parameters"))
+    params = data.get("parameters", {})
+    for full in params:
+        if "." not in full:
+            e.append(HexsimInputError(f"parameters.{full}", "must be 'component.variable'"))
+    output = data.get("output", {})
+    _unknown(e, output, {"variables", "interval"}, "output.")
+    variables = output.get("variables", ["*"])
+    if not (isinstance(variables, list) and all(isinstance(v, str) for v in variables)):
+        e.append(HexsimInputError("output.variables", "must be a list of names or patterns"))
+    interval = output.get("interval")
+    if interval is not None and _num(e, "output.interval", interval, positive=True) and step:
+        n = interval / step
+        if n < 1 - 1e-9 or abs(n - round(n)) > 1e-6 * n:
+            e.append(HexsimInputError("output.interval", f"must be a multiple of step {step}"))
+    limit = _num(e, "divergence_limit", data.get("divergence_limit", 1e15), positive=True)
+    if e:
+        raise HexsimInputErrors(e, context=f"scenario {source}")
+    return Scenario(
+        name=data.get("name", Path(source).stem),
+        description=data.get("description", ""),
+        text=text,
+        system=data.get("system", DEFAULT_SYSTEM),
+        duration=float(duration),
+        step=float(step),
+        start=float(start),
+        algorithm=algorithm,
+        order=order,
+        substeps=dict(substeps),
+        seed=seed,
+        waves=waves,
+        wind=wind,
+        pto=pto,
+        controller=controller,
+        parameters=dict(params),
+        outputs=list(variables),
+        output_interval=interval,
+        divergence_limit=float(limit),
+        base_dir=base_dir,
+    )
+
+
+def builtin_text(name: str) -> str:
+    """The TOML text of a built-in scenario."""
+    return resources.files("orchestrator").joinpath(f"data/scenarios/{name}.toml").read_text()
+
+
+def load_scenario(
+    name_or_path: str | Path, duration: float | None = None, step: float | None = None
+) -> Scenario:
+    """A built-in scenario by name, or a TOML file; optional duration/step overrides."""
+    key = str(name_or_path)
+    if key in BUILTIN:
+        scen = parse_scenario(builtin_text(key), source=key)
+    else:
+        path = Path(key)
+        if not path.is_file():
+            raise HexsimInputError(
+                key, f"no such scenario file, and not a built-in scenario ({', '.join(BUILTIN)})"
+            )
+        scen = parse_scenario(path.read_text(), source=str(path), base_dir=path.parent.resolve())
+    return with_overrides(scen, duration=duration, step=step)
+
+
+def with_overrides(scen: Scenario, duration: float | None = None, step: float | None = None):
+    """``scen`` with a new duration and/or step, re-validated (the overrides are recorded)."""
+    errors = []
+    if duration is not None:
+        if _num(errors, "--duration", duration, positive=True) is not None and not errors:
+            scen.duration = float(duration)
+            scen.overrides["duration"] = float(duration)
+    if step is not None:
+        if _num(errors, "--dt", step, positive=True) is not None and not errors:
+            scen.step = float(step)
+            scen.overrides["step"] = float(step)
+            if scen.output_interval and scen.output_interval < scen.step:
+                scen.output_interval = scen.step
+    n = scen.duration / scen.step
+    if not errors and abs(n - round(n)) > 1e-6 * max(n, 1.0):
+        errors.append(
+            HexsimInputError(
+                "duration", f"{scen.duration} s is not a whole number of steps {scen.step} s"
+            )
+        )
+    if errors:
+        raise HexsimInputErrors(errors, context=f"scenario {scen.name}")
+    return scen
