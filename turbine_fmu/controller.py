@@ -1,0 +1,281 @@
+"""Built-in ROSCO-style controller: torque below rated, gain-scheduled PI collective pitch above.
+
+Follows ROSCO (Abbas et al., Wind Energ. Sci. 7, 2022, and ROSCO's ``Controllers.f90``):
+
+- generator-speed first-order low-pass filter;
+- torque: k*omega^2 for maximum Cp (k from the tables' Cp_max and its TSR), with a PI loop on the
+  generator speed for the region-2.5 transition (ROSCO ``VS_ControlMode = 1``), saturated between
+  k*omega^2 and constant power (``VS_ConstPower = 1``) / the maximum torque, rate limited;
+- pitch: PI on the generator speed with gains scheduled on pitch, computed from the tables'
+  sensitivities dtau/domega, dtau/dbeta at the above-rated operating points (ROSCO's tuning:
+  Kp = -(2 zeta omega + A)/(B Ng), Ki = -omega^2/(B Ng), A = dtau/domega/J, B = dtau/dbeta/J);
+- set-point smoothing between the two loops (ROSCO ``SS_Mode = 1``);
+- minimum pitch from peak shaving on a wind-speed estimate (ROSCO ``PS_Mode = 1``; the estimate is
+  the low-pass-filtered rotor-effective wind, as ROSCO's ``WE_Mode = 0``);
+- floating feedback: pitch increment Kp_float x low-pass-filtered platform pitch rate (ROSCO
+  ``Fl_Mode = 2``, positive pitch rate = tower top moving downwind);
+- pitch saturation and rate limit, torque saturation and rate limit.
+
+The per-step work is plain-Python scalar arithmetic on precomputed uniform grids.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from turbine_fmu.spec import TurbineSpec
+from turbine_fmu.tables import RotorTables
+
+
+@dataclass
+class ControllerParams:
+    """Tuning (paper's values for the loops; ROSCO NREL 5 MW DISCON.IN for the rest)."""
+
+    omega_vs: float = 0.12  # rad/s, torque loop (paper)
+    zeta_vs: float = 1.5
+    omega_pc: float = 0.33  # rad/s, pitch loop (paper)
+    zeta_pc: float = 5.1
+    kp_float: float = 0.31  # s, floating feedback gain on platform pitch rate (paper)
+    float_corner: float = 1.0  # rad/s, low-pass on the platform pitch rate
+    lpf_corner: float = 1.5708  # rad/s, generator speed filter (F_LPFCornerFreq)
+    ss_corner: float = 0.6283  # rad/s, set-point smoother filter (F_SSCornerFreq)
+    ss_vs_gain: float = 1.0
+    ss_pc_gain: float = 0.05
+    we_corner: float = 0.20944  # rad/s, wind-speed estimate filter (F_WECornerFreq)
+    ps_percent: float = 1.0  # peak shaving: max thrust / unconstrained peak thrust (1 = off)
+    min_pitch: float = 0.0  # fine pitch [rad]
+    max_pitch: float = math.radians(90.0)
+    max_pitch_rate: float = math.radians(8.0)  # rad/s (paper: 8 deg/s)
+    max_torque: float = 47402.9  # N m, HSS (VS_MaxTq)
+    max_torque_rate: float = 40000.0  # N m/s (VS_MaxRat)
+    min_gen_speed: float = 34.64286  # rad/s (VS_MinOMSpd)
+
+
+class _Uniform1D:
+    """Plain-Python linear interpolation on a uniform grid, clamped at the ends."""
+
+    def __init__(self, x: np.ndarray, y: np.ndarray, n: int = 400):
+        xu = np.linspace(float(x[0]), float(x[-1]), n)
+        self.x0, self.dx, self.n = float(xu[0]), float(xu[1] - xu[0]), n
+        self.y = list(map(float, np.interp(xu, x, y)))
+
+    def __call__(self, x: float) -> float:
+        g = (x - self.x0) / self.dx
+        if g <= 0.0:
+            return self.y[0]
+        if g >= self.n - 1:
+            return self.y[-1]
+        i = int(g)
+        f = g - i
+        return self.y[i] * (1 - f) + self.y[i + 1] * f
+
+
+@dataclass
+class Tuning:
+    """Quantities derived from the tables and the spec (inspectable, used by tests)."""
+
+    tsr_opt: float
+    cp_opt: float
+    k_omega2: float  # N m / (rad/s)^2, HSS
+    kp_vs: float
+    ki_vs: float
+    rated_wind: float
+    pitch_sched: np.ndarray
+    kp_sched: np.ndarray
+    ki_sched: np.ndarray
+    wind_sched: np.ndarray  # operating schedule (steady) vs wind speed
+    pitch_op: np.ndarray
+    rotor_speed_op: np.ndarray
+    thrust_op: np.ndarray
+    min_pitch_ps: np.ndarray
+
+
+def _aero_torque(tab: RotorTables, spec: TurbineSpec, v: float, om: float, beta: float) -> float:
+    cp, _ = tab.lookup(om * spec.rotor_radius / v, beta)
+    return 0.5 * spec.rho_air * math.pi * spec.rotor_radius**2 * v**3 * cp / om
+
+
+def tune(tab: RotorTables, spec: TurbineSpec, p: ControllerParams) -> Tuning:
+    """Derive torque and pitch gains and the operating schedule from the aero tables."""
+    R, rho, Ng = spec.rotor_radius, spec.rho_air, spec.gearbox_ratio
+    area = math.pi * R**2
+    J = spec.drivetrain_inertia
+    om_r = spec.rated_rotor_speed
+    p_mech = spec.rated_power / spec.generator_efficiency
+    # optimum at fine pitch, refined on a fine TSR grid
+    lam = np.linspace(tab.grid_tsr[0], tab.grid_tsr[-1], 2000)
+    cps = np.array([tab.lookup(x, p.min_pitch)[0] for x in lam])
+    i = int(np.argmax(cps))
+    tsr_opt, cp_opt = float(lam[i]), float(cps[i])
+    k = 0.5 * rho * area * R**3 * cp_opt / (tsr_opt**3 * Ng**3)
+    # region 2.5 plant pole at the rated speed on the optimum TSR
+    v25 = om_r * R / tsr_opt
+    d = 1e-3 * om_r
+    A25 = (
+        _aero_torque(tab, spec, v25, om_r + d, p.min_pitch)
+        - _aero_torque(tab, spec, v25, om_r - d, p.min_pitch)
+    ) / (2 * d * J)
+    kp_vs = (2 * p.zeta_vs * p.omega_vs + A25) * J / Ng**2
+    ki_vs = p.omega_vs**2 * J / Ng**2
+    # steady operating points vs wind speed
+    betas = np.linspace(p.min_pitch, math.radians(35.0), 1401)
+    winds = np.linspace(3.0, 30.0, 271)
+    pitch_op, om_op, thrust_op = [], [], []
+    for v in winds:
+        om = min(tsr_opt * v / R, om_r)
+        lam_v = om * R / v
+        cp_need = p_mech / (0.5 * rho * area * v**3)
+        cpb = np.array([tab.lookup(lam_v, b)[0] for b in betas])
+        if cpb[0] <= cp_need:
+            beta = p.min_pitch
+        else:
+            j = int(np.argmax(cpb < cp_need))  # first pitch below the needed Cp
+            j = max(j, 1)
+            b0, b1, c0, c1 = betas[j - 1], betas[j], cpb[j - 1], cpb[j]
+            beta = float(b0 + (cp_need - c0) * (b1 - b0) / (c1 - c0))
+        pitch_op.append(beta)
+        om_op.append(om)
+        thrust_op.append(0.5 * rho * area * v**2 * tab.lookup(lam_v, beta)[1])
+    pitch_op, om_op, thrust_op = map(np.array, (pitch_op, om_op, thrust_op))
+    above = pitch_op > p.min_pitch + 1e-6
+    rated_wind = float(winds[np.argmax(above)]) if above.any() else float(winds[-1])
+    # gain schedule on the above-rated branch
+    sched_b, sched_kp, sched_ki = [], [], []
+    for v, beta in zip(winds[above], pitch_op[above], strict=True):
+        db = math.radians(0.25)
+        q_up = _aero_torque(tab, spec, v, om_r, beta + db)
+        dtdb = (q_up - _aero_torque(tab, spec, v, om_r, beta - db)) / (2 * db)
+        dtdw = (
+            _aero_torque(tab, spec, v, om_r + d, beta) - _aero_torque(tab, spec, v, om_r - d, beta)
+        ) / (2 * d)
+        A, B = dtdw / J, dtdb / J
+        sched_b.append(beta)
+        sched_kp.append(-(2 * p.zeta_pc * p.omega_pc + A) / (B * Ng))
+        sched_ki.append(-(p.omega_pc**2) / (B * Ng))
+    sched_b = np.r_[p.min_pitch, sched_b]
+    sched_kp = np.r_[sched_kp[0], sched_kp]
+    sched_ki = np.r_[sched_ki[0], sched_ki]
+    # peak shaving: the smallest pitch keeping the thrust below ps_percent x the peak
+    min_ps = np.full(winds.size, p.min_pitch)
+    if p.ps_percent < 1.0:
+        limit = p.ps_percent * thrust_op.max()
+        for n, v in enumerate(winds):
+            if thrust_op[n] <= limit:
+                continue
+            lam_v = om_op[n] * R / v
+            ctb = np.array([tab.lookup(lam_v, b)[1] for b in betas]) * 0.5 * rho * area * v**2
+            j = int(np.argmax(ctb <= limit))
+            min_ps[n] = betas[j]
+    return Tuning(
+        tsr_opt, cp_opt, k, kp_vs, ki_vs, rated_wind, sched_b, np.array(sched_kp),
+        np.array(sched_ki), winds, pitch_op, om_op, thrust_op, min_ps,
+    )  # fmt: skip
+
+
+class BuiltinController:
+    """ROSCO-style controller stepping at the communication step (see the module docstring)."""
+
+    def __init__(self, tab: RotorTables, spec: TurbineSpec, params: ControllerParams | None = None):
+        self.p = p = params or ControllerParams()
+        self.spec = spec
+        self.tuning = t = tune(tab, spec, p)
+        self._kp = _Uniform1D(t.pitch_sched, t.kp_sched)
+        self._ki = _Uniform1D(t.pitch_sched, t.ki_sched)
+        self._minpitch = _Uniform1D(t.wind_sched, t.min_pitch_ps)
+        self._pitch_op = _Uniform1D(t.wind_sched, t.pitch_op)
+        self._om_op = _Uniform1D(t.wind_sched, t.rotor_speed_op)
+        self.ng = spec.gearbox_ratio
+        self.gen_rated = spec.rated_rotor_speed * self.ng
+        self.tq_rated = spec.rated_generator_torque
+        self.p_mech = spec.rated_power / spec.generator_efficiency
+        self.reset(8.0)
+
+    def steady_guess(self, wind: float) -> tuple[float, float]:
+        """(rotor speed, pitch) of steady operation at ``wind`` from the tuning schedule."""
+        return self._om_op(wind), self._pitch_op(wind)
+
+    def reset(self, wind: float, rotor_speed: float | None = None) -> None:
+        """Initialise filters and integrators at steady operation for ``wind``."""
+        om, beta = self.steady_guess(wind)
+        if rotor_speed is not None:
+            om = rotor_speed
+        wg = om * self.ng
+        self.gen_speed_f = wg
+        self.wind_f = wind
+        self.q_f = 0.0
+        self.pitch = beta
+        k_tq = self.tuning.k_omega2 * wg * wg
+        self.torque = min(k_tq, self.p_mech / max(wg, 1e-3), self.p.max_torque)
+        if beta > self.p.min_pitch + 1e-6:
+            self.torque = min(self.p_mech / max(wg, 1e-3), self.p.max_torque)
+        self.i_vs = self.torque
+        self.i_pc = beta
+        self.ss_f = 0.0
+
+    def step(
+        self, dt: float, gen_speed: float, wind_meas: float, pitch_rate: float
+    ) -> tuple[float, float]:
+        """Advance by dt with the measured generator speed [rad/s], rotor-effective wind [m/s]
+        and platform pitch rate [rad/s]; return (generator torque [N m], pitch command [rad])."""
+        p = self.p
+        a = 1.0 - math.exp(-p.lpf_corner * dt)
+        self.gen_speed_f += a * (gen_speed - self.gen_speed_f)
+        wgf = self.gen_speed_f
+        self.wind_f += (1.0 - math.exp(-p.we_corner * dt)) * (wind_meas - self.wind_f)
+        self.q_f += (1.0 - math.exp(-p.float_corner * dt)) * (pitch_rate - self.q_f)
+        min_pitch = self._minpitch(self.wind_f)
+        # set-point smoothing (ROSCO)
+        dw = (
+            (self.pitch - min_pitch) / 0.524 * p.ss_vs_gain
+            - (self.tq_rated - self.torque) / self.tq_rated * p.ss_pc_gain
+        ) * self.gen_rated
+        self.ss_f += (1.0 - math.exp(-p.ss_corner * dt)) * (dw - self.ss_f)
+        # torque: PI between k w^2 and constant power
+        ref_vs = self.gen_rated - (self.ss_f if self.ss_f > 0 else 0.0)
+        if ref_vs < p.min_gen_speed:
+            ref_vs = p.min_gen_speed
+        e = wgf - ref_vs
+        lo = self.tuning.k_omega2 * wgf * wgf
+        hi = self.p_mech / wgf if wgf > 1e-3 else p.max_torque
+        if hi > p.max_torque:
+            hi = p.max_torque
+        if lo > hi:
+            lo = hi
+        t = self.tuning
+        self.i_vs += t.ki_vs * e * dt
+        self.i_vs = lo if self.i_vs < lo else (hi if self.i_vs > hi else self.i_vs)
+        tq = t.kp_vs * e + self.i_vs
+        tq = lo if tq < lo else (hi if tq > hi else tq)
+        dmax = p.max_torque_rate * dt
+        if tq > self.torque + dmax:
+            tq = self.torque + dmax
+        elif tq < self.torque - dmax:
+            tq = self.torque - dmax
+        self.torque = tq
+        # pitch: gain-scheduled PI, then floating feedback, saturation, rate limit
+        ref_pc = self.gen_rated - (self.ss_f if self.ss_f < 0 else 0.0)
+        e = wgf - ref_pc
+        kp, ki = self._kp(self.pitch), self._ki(self.pitch)
+        self.i_pc += ki * e * dt
+        hi = p.max_pitch
+        self.i_pc = min_pitch if self.i_pc < min_pitch else (hi if self.i_pc > hi else self.i_pc)
+        b = kp * e + self.i_pc + p.kp_float * self.q_f
+        b = min_pitch if b < min_pitch else (hi if b > hi else b)
+        dmax = p.max_pitch_rate * dt
+        if b > self.pitch + dmax:
+            b = self.pitch + dmax
+        elif b < self.pitch - dmax:
+            b = self.pitch - dmax
+        self.pitch = b
+        return tq, b
+
+    def get_state(self) -> dict:
+        keys = ("gen_speed_f", "wind_f", "q_f", "pitch", "torque", "i_vs", "i_pc", "ss_f")
+        return {k: getattr(self, k) for k in keys}
+
+    def set_state(self, s: dict) -> None:
+        for k, v in s.items():
+            setattr(self, k, v)

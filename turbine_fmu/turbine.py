@@ -1,0 +1,297 @@
+"""The turbine model as plain Python: wind, rotor aerodynamics from tables, drivetrain, controller,
+aerodynamic loads at the platform reference point and tower-base loads.
+
+Frames as in the interface contract: global frame z up, x surge; platform pose (x, y, z, roll,
+pitch, yaw) with R = Rz(yaw) Ry(pitch) Rx(roll); loads (Fx, Fy, Fz, Mx, My, Mz) in the global frame
+about the platform reference point at its current position.
+
+Modelling choices (documented, simple on purpose):
+
+- rigid rotor and drivetrain, J dOmega/dt = Q_aero - Ng Q_gen, J = rotor + Ng^2 generator;
+- aerodynamics from Cp(TSR, pitch), Ct(TSR, pitch) at the rotor-effective wind normal to the rotor
+  disc relative to the moving hub (the apparent wind includes the hub velocity from the platform's
+  velocity and rotation); rotor plane orientation (tilt 5 deg, platform pitch, yaw) enters through
+  that normal component;
+- the loads sent to the platform are aerodynamic only: thrust along the shaft at the rotor apex and
+  the shaft torque Ng Q_gen about the shaft (what the nacelle feels through the generator; the
+  rotor's own spin-up stays inside this FMU); no weights;
+- the tower-base section carries the aero loads plus the weight and the inertia (from the platform
+  accelerations) of the RNA and the tower (point masses at their centres of gravity, the tower's
+  rotational inertia as a uniform rod); von Mises stress from axial + bending + shear + torsion at
+  the base section (tube of the given diameter and wall).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from dataclasses import field as dc_field
+
+from hexsim_common.errors import HexsimInputError
+from turbine_fmu.controller import BuiltinController, ControllerParams
+from turbine_fmu.spec import TurbineSpec
+from turbine_fmu.tables import RotorTables
+from turbine_fmu.wind import WindField, step_value
+
+G = 9.81
+_BLADE_R = (0.5, 0.7, 0.9)  # sample radii / R for the rotor-effective wind
+_TWO_PI_3 = 2 * math.pi / 3
+
+
+@dataclass
+class WindSetup:
+    """Wind source. kind: 0 steady, 1 turbulent field, 2 field from file, 3 steps."""
+
+    kind: int = 0
+    speed: float = 11.4
+    direction: float = 0.0
+    shear: float = 0.0
+    ref_height: float = 90.0
+    field: WindField | None = None
+    steps: list[tuple[float, float]] = dc_field(default_factory=list)
+
+
+class Turbine:
+    """Turbine state and one communication step (all scalars, no numpy in the step)."""
+
+    inputs = "x y z roll pitch yaw vx vy vz wx wy wz ax ay az alphax alphay alphaz".split()
+
+    def __init__(
+        self,
+        tables: RotorTables,
+        spec: TurbineSpec | None = None,
+        wind: WindSetup | None = None,
+        params: ControllerParams | None = None,
+        controller=None,
+    ):
+        self.spec = s = spec or TurbineSpec()
+        self.tables = tables
+        self.wind = wind or WindSetup()
+        self.builtin = BuiltinController(tables, s, params)
+        self.controller = controller  # external (DISCON) controller, or None for the built-in
+        self.area = math.pi * s.rotor_radius**2
+        self.J = s.drivetrain_inertia
+        self.ng = s.gearbox_ratio
+        sec = s.tower_section(s.tower_base_diameter, s.tower_base_thickness)
+        self.sec_area, self.sec_mod, self.sec_polar = sec["area"], sec["modulus"], sec["polar"]
+        self.tower_len = s.tower_top - s.tower_base
+        self.tower_rot_inertia = s.tower_mass * self.tower_len**2 / 12
+        self.hub_b = s.hub_body
+        self.shaft_b = s.shaft_axis_body
+        st, ct = math.sin(s.shaft_tilt), math.cos(s.shaft_tilt)
+        self.up_b = (st, 0.0, ct)  # in the rotor plane, blade up at azimuth 0
+        wd = self.wind.direction
+        self.wind_dir = (math.cos(wd), math.sin(wd))
+        self.u = [0.0] * 18
+        self.t = 0.0
+        self.azimuth = 0.0
+        v0 = self._free_wind_scalar(0.0)
+        om, beta = self.builtin.steady_guess(max(v0, 0.0))
+        self.rotor_speed = om
+        self.pitch = beta
+        self.builtin.reset(max(v0, 0.0))
+        self.gen_torque = self.builtin.torque
+        if self.controller is not None:
+            self.controller.reset(max(v0, 0.0), om, beta, self.gen_torque)
+        self.evaluate()
+
+    # -- wind -----------------------------------------------------------------------------------
+    def _free_wind_scalar(self, t: float) -> float:
+        w = self.wind
+        if w.kind == 3:
+            return step_value(w.steps, t)
+        if w.kind in (1, 2) and w.field is not None:
+            fa, fb, a = w.field.frame_weights(t)
+            return w.field.sample(fa, fb, a, 0.0, w.ref_height)
+        return w.speed
+
+    def set_inputs(self, values) -> None:
+        """Set the 18 kinematic inputs (pose, velocities, accelerations), checked finite."""
+        for i, v in enumerate(values):
+            if not math.isfinite(v):
+                raise HexsimInputError(self.inputs[i], f"must be finite, got {v}")
+        self.u = list(values)
+
+    # -- one step -------------------------------------------------------------------------------
+    def step(self, dt: float) -> None:
+        """Advance from t to t + dt with the inputs held, then evaluate the outputs at t + dt."""
+        n = max(1, int(math.ceil(dt / 0.0200001)))
+        h = dt / n
+        for _ in range(n):
+            wg = self.rotor_speed * self.ng
+            if self.controller is None:
+                tq, beta = self.builtin.step(h, wg, self.wind_eff, self.pitch_rate)
+            else:
+                tq, beta = self.controller.step(
+                    self.t, h, wg, self.wind_eff, self.pitch_rate, self.pitch, self.gen_torque,
+                    self.wind_hub,
+                )  # fmt: skip
+            self.gen_torque, self.pitch = tq, beta
+            acc = (self.q_aero - self.ng * tq) / self.J
+            self.rotor_speed = max(self.rotor_speed + h * acc, 0.0)
+            self.azimuth = (self.azimuth + h * self.rotor_speed) % (2 * math.pi)
+            self.t += h
+            if n > 1:
+                self.evaluate()
+        if n == 1:
+            self.evaluate()
+
+    def evaluate(self) -> None:
+        """Wind, aerodynamics and loads for the current state and inputs."""
+        s = self.spec
+        x, y, z, roll, pitch, yaw, vx, vy, vz, wx, wy, wz = self.u[:12]
+        cr, sr = math.cos(roll), math.sin(roll)
+        cp_, sp = math.cos(pitch), math.sin(pitch)
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        # R = Rz Ry Rx
+        r00, r01, r02 = cy * cp_, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
+        r10, r11, r12 = sy * cp_, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
+        r20, r21, r22 = -sp, cp_ * sr, cp_ * cr
+        self.R = (r00, r01, r02, r10, r11, r12, r20, r21, r22)
+        hb = self.hub_b
+        hx = r00 * hb[0] + r01 * hb[1] + r02 * hb[2]
+        hy = r10 * hb[0] + r11 * hb[1] + r12 * hb[2]
+        hz = r20 * hb[0] + r21 * hb[1] + r22 * hb[2]
+        sb = self.shaft_b
+        nx = r00 * sb[0] + r01 * sb[1] + r02 * sb[2]
+        ny = r10 * sb[0] + r11 * sb[1] + r12 * sb[2]
+        nz = r20 * sb[0] + r21 * sb[1] + r22 * sb[2]
+        # hub velocity v + w x r
+        hvx = vx + wy * hz - wz * hy
+        hvy = vy + wz * hx - wx * hz
+        hvz = vz + wx * hy - wy * hx
+        px, py, pz = x + hx, y + hy, z + hz  # hub position
+        w = self.wind
+        dcx, dcy = self.wind_dir
+        if w.kind in (1, 2) and w.field is not None:
+            f = w.field
+            fa, fb, a = f.frame_weights(self.t)
+            lat_h = -dcy * px + dcx * py
+            self.wind_hub = f.sample(fa, fb, a, lat_h, pz)
+            ub = self.up_b
+            ux = r00 * ub[0] + r02 * ub[2]
+            uy = r10 * ub[0] + r12 * ub[2]
+            uz = r20 * ub[0] + r22 * ub[2]
+            # side vector: body y
+            lat_up = -dcy * ux + dcx * uy
+            lat_side = -dcy * r01 + dcx * r11
+            num = den = 0.0
+            R = s.rotor_radius
+            for k in range(3):
+                psi = self.azimuth + k * _TWO_PI_3
+                c, sn = math.cos(psi), math.sin(psi)
+                for rr in _BLADE_R:
+                    d = rr * R
+                    lat = lat_h + d * (c * lat_up + sn * lat_side)
+                    zz = pz + d * (c * uz + sn * r21)
+                    uu = f.sample(fa, fb, a, lat, zz)
+                    num += rr * uu * uu * uu
+                    den += rr
+            m = num / den
+            u_eff = m ** (1 / 3) if m > 0 else 0.0
+        else:
+            u0 = step_value(w.steps, self.t) if w.kind == 3 else w.speed
+            if w.shear != 0.0 and pz > 0:
+                u0 *= (pz / w.ref_height) ** w.shear
+            self.wind_hub = u_eff = u0
+        # apparent wind normal to the rotor
+        vn = (u_eff * dcx - hvx) * nx + (u_eff * dcy - hvy) * ny + (-hvz) * nz
+        self.wind_eff = vn
+        om = self.rotor_speed
+        rho_a = 0.5 * s.rho_air * self.area
+        if vn > 0.1:
+            tsr = om * s.rotor_radius / vn
+            cpv, ctv = self.tables.lookup(tsr, self.pitch)
+            thrust = rho_a * vn * vn * ctv
+            q = rho_a * vn * vn * vn * cpv / om if om > 1e-3 else 0.0
+        else:
+            tsr = cpv = ctv = 0.0
+            thrust = q = 0.0
+        self.tsr, self.cp, self.ct = tsr, cpv, ctv
+        self.thrust, self.q_aero = thrust, q
+        self.power_aero = q * om
+        wg = om * self.ng
+        self.power_elec = s.generator_efficiency * self.gen_torque * wg
+        # platform pitch rate in the body frame (R^T w)_y
+        self.pitch_rate = r01 * wx + r11 * wy + r21 * wz
+        # loads about the platform reference point, global frame
+        q_shaft = self.ng * self.gen_torque
+        fx, fy, fz = thrust * nx, thrust * ny, thrust * nz
+        self.loads = (
+            fx,
+            fy,
+            fz,
+            hy * fz - hz * fy + q_shaft * nx,
+            hz * fx - hx * fz + q_shaft * ny,
+            hx * fy - hy * fx + q_shaft * nz,
+        )
+        self._tower_base(thrust, q_shaft)
+
+    def _tower_base(self, thrust: float, q_shaft: float) -> None:
+        s = self.spec
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = self.R
+        wx, wy, wz, ax, ay, az, alx, aly, alz = self.u[9:18]
+        # to the body frame: R^T v
+        gx, gy, gz = -G * r20, -G * r21, -G * r22
+        abx = r00 * ax + r10 * ay + r20 * az
+        aby = r01 * ax + r11 * ay + r21 * az
+        abz = r02 * ax + r12 * ay + r22 * az
+        obx = r00 * wx + r10 * wy + r20 * wz
+        oby = r01 * wx + r11 * wy + r21 * wz
+        obz = r02 * wx + r12 * wy + r22 * wz
+        lbx = r00 * alx + r10 * aly + r20 * alz
+        lby = r01 * alx + r11 * aly + r21 * alz
+        zb = s.tower_base
+        fx = fy = fz = mx = my = mz = 0.0
+        for m, zc in ((s.rna_mass, s.rna_cog), (s.tower_mass, s.tower_cog)):
+            # point on the tower axis at height zc: r = (0, 0, zc)
+            # a = a0 + alpha x r + w x (w x r)
+            wxr_x, wxr_y, wxr_z = oby * zc, -obx * zc, 0.0
+            px_ = abx + lby * zc + (oby * wxr_z - obz * wxr_y)
+            py_ = aby - lbx * zc + (obz * wxr_x - obx * wxr_z)
+            pz_ = abz + (obx * wxr_y - oby * wxr_x)
+            ex, ey, ez = m * (px_ - gx), m * (py_ - gy), m * (pz_ - gz)
+            fx += ex
+            fy += ey
+            fz += ez
+            d = zc - zb  # arm from the base section
+            mx += -d * ey
+            my += d * ex
+        jt = self.tower_rot_inertia
+        mx += jt * lbx
+        my += jt * lby
+        # minus the aero loads on the RNA (body frame)
+        sb, hb = self.shaft_b, self.hub_b
+        tx, ty, tz = thrust * sb[0], thrust * sb[1], thrust * sb[2]
+        rx, ry, rz = hb[0], hb[1], hb[2] - zb
+        fx -= tx
+        fy -= ty
+        fz -= tz
+        mx -= ry * tz - rz * ty + q_shaft * sb[0]
+        my -= rz * tx - rx * tz + q_shaft * sb[1]
+        mz -= rx * ty - ry * tx + q_shaft * sb[2]
+        bend = math.hypot(mx, my)
+        self.tower_base_moment = bend
+        self.tower_base_force = (fx, fy, fz)
+        sig = fz / self.sec_area + bend / self.sec_mod  # compression side (fz > 0: compression)
+        sig2 = abs(fz / self.sec_area - bend / self.sec_mod)
+        sig = max(abs(sig), sig2)
+        tau = (
+            2 * math.hypot(fx, fy) / self.sec_area
+            + abs(mz) * (s.tower_base_diameter / 2) / self.sec_polar
+        )
+        self.tower_base_stress = math.sqrt(sig * sig + 3 * tau * tau)
+
+    # -- state ----------------------------------------------------------------------------------
+    def get_state(self) -> dict:
+        st = {k: getattr(self, k) for k in ("t", "azimuth", "rotor_speed", "pitch", "gen_torque")}
+        st["builtin"] = self.builtin.get_state()
+        st["u"] = list(self.u)
+        return st
+
+    def set_state(self, st: dict) -> None:
+        st = dict(st)
+        self.builtin.set_state(st.pop("builtin"))
+        for k, v in st.items():
+            setattr(self, k, v)
+        self.evaluate()
