@@ -42,10 +42,28 @@ class HydroDatabase:
     g: float = 9.81
     design_toml: str = ""  # the design this was computed for
     attrs: dict[str, str] = field(default_factory=dict)  # solver settings, versions, hash
+    # optional (added by the BEM solve; zeros when unknown):
+    displaced_volumes: NDArray[np.float64] = field(default_factory=lambda: np.zeros(4))  # (4,) m^3
+    centers_of_buoyancy: NDArray[np.float64] = field(default_factory=lambda: np.zeros((4, 3)))
 
     @property
     def n_dof(self) -> int:
         return self.added_mass.shape[1]
+
+    @property
+    def hinge_points(self) -> NDArray[np.float64]:
+        """(3, 3) the flaps' reference points (hinge midpoints), global, at rest."""
+        return self.reference_points[1:]
+
+    def centers_of_gravity(self) -> NDArray[np.float64]:
+        """(4, 3) each body's centre of gravity, global, from its mass matrix."""
+        out = np.zeros((len(self.mass_matrices), 3))
+        for b, m6 in enumerate(self.mass_matrices):
+            m = m6[0, 0]
+            if m > 0:
+                s = m6[3:6, 0:3] / m  # = skew(c - ref)
+                out[b] = self.reference_points[b] + np.array([s[2, 1], s[0, 2], s[1, 0]])
+        return out
 
     def validate(self) -> None:
         """Raise ValueError if the arrays are inconsistent in shape or contain NaN."""
