@@ -240,3 +240,128 @@ def build_geometry(design: Design, per_gap: int = 8) -> Geometry:
             [flap_prism(az, a, d.l_f - 2 * tf, d.w_f - 2 * tf, d.z_hinge + tf, d.h_f - 2 * tf)]
         )
     return geo
+
+
+# ---- exact integrals over closed triangulated surfaces clipped by a horizontal plane ---------
+#
+# For the solid below z = L bounded by a closed outward surface S, the divergence theorem with
+# fields F = (0, 0, f(x, y, z) (z - L)) gives volume integrals as integrals over the part of S
+# below L only, because the cap on z = L (where z - L = 0) contributes nothing. With z' = z - L:
+#   V = int z' n_z dA,  int x dV = int x z' n_z dA,  int z' dV = int z'^2/2 n_z dA,
+#   int x^2 dV = int x^2 z' n_z dA,  int x z' dV = int x z'^2/2 n_z dA,  int z'^2 dV = int z'^3/3 ...
+# and the cap's own integrals (waterplane area and moments) from int_S g(x, y) n_z dA = 0:
+#   A_w = -int_wet n_z dA,  int_cap x dA = -int_wet x n_z dA,  int_cap x^2 dA = -int_wet x^2 n_z dA.
+# Triangles are clipped exactly (vectorised); the integrands are polynomials of degree <= 3,
+# integrated exactly by a 6-point degree-4 rule.
+
+_DUN_A = np.array([0.108103018168070, 0.816847572980459])
+_DUN_B = np.array([0.445948490915965, 0.091576213509771])
+_DUN_W = np.array([0.223381589678011, 0.109951743655322])
+_BARY = np.array(
+    [[a, b, b] for a, b in zip(_DUN_A, _DUN_B, strict=True)]
+    + [[b, a, b] for a, b in zip(_DUN_A, _DUN_B, strict=True)]
+    + [[b, b, a] for a, b in zip(_DUN_A, _DUN_B, strict=True)]
+)
+_BARY_W = np.concatenate([_DUN_W, _DUN_W, _DUN_W])  # sums to 1
+_MID = np.array([[0.5, 0.5, 0.0], [0.0, 0.5, 0.5], [0.5, 0.0, 0.5]])  # degree-2 exact
+
+
+def clip_triangles(tris: Array, level: float | Array = 0.0) -> Array:
+    """Parts z <= level of triangles (..., T, 3, 3), as (..., 2T, 3, 3), orientation kept.
+
+    Triangles wholly above give zero (degenerate) triangles, which integrate to nothing.
+    ``level`` broadcasts over the leading dimensions (shape (...,)).
+    """
+    L = np.asarray(level, dtype=float)[..., None, None]
+    z = tris[..., 2]
+    below = z <= L
+    k = below.sum(-1)
+    odd = np.where(k == 1, np.argmax(below, -1), np.argmax(~below, -1))
+    order = (odd[..., None] + np.arange(3)) % 3
+    r = np.take_along_axis(tris, order[..., None], axis=-2)
+    v0, v1, v2 = r[..., 0, :], r[..., 1, :], r[..., 2, :]
+    z0, z1, z2 = v0[..., 2], v1[..., 2], v2[..., 2]
+    Ls = L[..., 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1 = np.where(z1 != z0, (Ls - z0) / (z1 - z0), 0.0)
+        t2 = np.where(z2 != z0, (Ls - z0) / (z2 - z0), 0.0)
+    p01 = v0 + t1[..., None] * (v1 - v0)
+    p02 = v0 + t2[..., None] * (v2 - v0)
+    c1 = (k == 1)[..., None, None]
+    c2 = (k == 2)[..., None, None]
+    c3 = (k == 3)[..., None, None]
+    triA = np.where(c3, r, 0.0)
+    triA = np.where(c1, np.stack([v0, p01, p02], -2), triA)
+    triA = np.where(c2, np.stack([p01, v1, v2], -2), triA)
+    triB = np.where(c2, np.stack([p01, v2, p02], -2), 0.0)
+    return np.concatenate([triA, triB], axis=-3)
+
+
+def _points_and_sz(tris: Array, bary: Array) -> tuple[Array, Array]:
+    sz = 0.5 * (
+        (tris[..., 1, 0] - tris[..., 0, 0]) * (tris[..., 2, 1] - tris[..., 0, 1])
+        - (tris[..., 1, 1] - tris[..., 0, 1]) * (tris[..., 2, 0] - tris[..., 0, 0])
+    )
+    pts = np.einsum("qk,...kc->...qc", bary, tris)  # (..., T, Q, 3)
+    return pts, sz
+
+
+def solid_moments(tris: Array, level: float | Array = np.inf) -> dict[str, Array]:
+    """Volume integrals of the solid below z = level enclosed by closed surfaces ``tris``.
+
+    Returns 'volume', 'first' (.., 3) = int (x, y, z) dV and 'second' (.., 3, 3) = int r r^T dV.
+    ``level`` = inf keeps the whole solid.
+    """
+    top = float(np.max(tris[..., 2])) + 1.0
+    L = np.minimum(np.asarray(level, dtype=float), top)
+    Lb = np.broadcast_to(L, tris.shape[:-3]) if tris.ndim > 3 else L
+    c = clip_triangles(tris, Lb)
+    pts, sz = _points_and_sz(c, _BARY)
+    Lx = np.asarray(Lb, dtype=float)[..., None, None]
+    x, y, zp = pts[..., 0], pts[..., 1], pts[..., 2] - Lx
+    w = _BARY_W
+
+    def I(f):  # sum over triangles of S_z * mean(f)
+        return np.sum(sz * np.tensordot(f, w, axes=([-1], [0])), axis=-1)
+
+    V = I(zp)
+    fx, fy, fzp = I(x * zp), I(y * zp), I(0.5 * zp**2)
+    sxx, syy, szz = I(x * x * zp), I(y * y * zp), I(zp**3 / 3.0)
+    sxy, sxz, syz = I(x * y * zp), I(0.5 * x * zp**2), I(0.5 * y * zp**2)
+    Ls = np.asarray(Lb, dtype=float)
+    fz = fzp + Ls * V
+    szz_g = szz + 2 * Ls * fzp + Ls**2 * V
+    sxz_g = sxz + Ls * fx
+    syz_g = syz + Ls * fy
+    first = np.stack([fx, fy, fz], -1)
+    second = np.stack(
+        [
+            np.stack([sxx, sxy, sxz_g], -1),
+            np.stack([sxy, syy, syz_g], -1),
+            np.stack([sxz_g, syz_g, szz_g], -1),
+        ],
+        -2,
+    )
+    return {"volume": V, "first": first, "second": second}
+
+
+def wet_integrals(tris: Array) -> dict[str, Array]:
+    """Hydrostatic integrals of closed surfaces ``tris`` (..., T, 3, 3) cut by z = 0.
+
+    'volume' V, 'first' int (x, y, z) dV of the submerged solid; waterplane 'area' A_w,
+    'wp_first' (int x dA, int y dA), 'wp_second' (int x^2, int y^2, int xy dA).
+    """
+    c = clip_triangles(tris, 0.0)
+    pts, sz = _points_and_sz(c, _MID)
+    x, y, z = pts[..., 0], pts[..., 1], pts[..., 2]
+
+    def I(f):
+        return np.sum(sz * f.mean(-1), axis=-1)
+
+    return {
+        "volume": I(z),
+        "first": np.stack([I(x * z), I(y * z), I(0.5 * z * z)], -1),
+        "area": -np.sum(sz, axis=-1),
+        "wp_first": -np.stack([I(x), I(y)], -1),
+        "wp_second": -np.stack([I(x * x), I(y * y), I(x * y)], -1),
+    }
