@@ -41,8 +41,8 @@ def test_interpolation_vs_direct_moorpy_small_grid(small_table, hex_spec):
     assert ef <= 0.02 and em <= 0.02, (ef, em)
 
 
-@pytest.mark.slow
 def test_interpolation_vs_direct_moorpy_default_table(hex_spec):
+    """The shipped default table (fast: the table is package data; measured 1.1 % / 0.8 %)."""
     table = load_table(DEFAULT_TABLE)
     assert table.line_system["diameter_scale"] == pytest.approx(hex_spec.diameter_scale, 1e-6)
     ef, em = _accuracy(table, hex_spec)

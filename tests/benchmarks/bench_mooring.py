@@ -1,0 +1,120 @@
+"""Mooring benchmarks: FMI step cost, interpolation cost, MoorPy cost per pose, table generation.
+
+    python tests/benchmarks/bench_mooring.py            # quick (generation timed on 1/49 grid)
+    python tests/benchmarks/bench_mooring.py --full     # also time the full default table
+
+Prints figures; asserts nothing (targets: step <= 30 us median, default table <= 10 min on 2
+cores).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from mooring_fmu.build import build_mooring_fmu
+from mooring_fmu.interp import TableInterpolator
+from mooring_fmu.lines import MooringSystem, calibrated_hexagon_spec
+from mooring_fmu.table import DEFAULT_TABLE, GridSpec, generate_table, load_table
+
+INPUTS = ("x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "wx", "wy", "wz")
+OUTPUTS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "tension1", "tension2", "tension3")
+
+
+def bench_fmi(fmu_path: str, n: int = 5000) -> tuple[float, float]:
+    """Median doStep alone and median full step (setReal inputs + doStep + getReal outputs) [us]."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(fmu_path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    unzip = extract(fmu_path)
+    fmu = FMU2Slave(
+        guid=md.guid,
+        unzipDirectory=unzip,
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName="bench",
+    )
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    vin = [vr[k] for k in INPUTS]
+    vout = [vr[k] for k in OUTPUTS]
+    rng = np.random.default_rng(0)
+    poses = rng.uniform(-1, 1, (n, 12)) * [20, 20, 5, 0.1, 0.1, 0.1, 1, 1, 1, 0.1, 0.1, 0.1]
+    h = 0.02
+    step_ns, full_ns = [], []
+    for k in range(n):
+        t0 = time.perf_counter_ns()
+        fmu.setReal(vin, poses[k].tolist())
+        t1 = time.perf_counter_ns()
+        fmu.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
+        t2 = time.perf_counter_ns()
+        fmu.getReal(vout)
+        t3 = time.perf_counter_ns()
+        step_ns.append(t2 - t1)
+        full_ns.append(t3 - t0)
+    fmu.terminate()
+    fmu.freeInstance()
+    return statistics.median(step_ns) / 1e3, statistics.median(full_ns) / 1e3
+
+
+def bench_interp(table, n: int = 20000) -> float:
+    interp = TableInterpolator(table)
+    lo, hi = table.bounds()
+    poses = np.random.default_rng(1).uniform(lo, hi, (n, 6)).tolist()
+    t0 = time.perf_counter()
+    for p in poses:
+        interp(p)
+    return (time.perf_counter() - t0) / n * 1e6
+
+
+def bench_moorpy(spec, n: int = 500) -> float:
+    ms = MooringSystem(spec)
+    grid = GridSpec()
+    lo = -np.array(grid.half_range)
+    poses = np.random.default_rng(2).uniform(lo, -lo, (n, 6))
+    t0 = time.perf_counter()
+    for p in poses:
+        ms.solve(p)
+    return (time.perf_counter() - t0) / n * 1e3
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--full", action="store_true", help="time the full default table (minutes)")
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args()
+    spec = calibrated_hexagon_spec()
+    table = load_table(DEFAULT_TABLE)
+    print(f"default table: grid {table.shape}, {DEFAULT_TABLE.stat().st_size / 1e6:.1f} MB")
+    with tempfile.TemporaryDirectory() as tmp:
+        fmu = str(build_mooring_fmu(Path(tmp) / "mooring.fmu"))
+        step_us, full_us = bench_fmi(fmu)
+    print(f"FMI doStep median:                         {step_us:8.1f} us")
+    print(f"FMI setReal(12) + doStep + getReal(9):     {full_us:8.1f} us")
+    print(f"interpolation alone, per call:             {bench_interp(table):8.1f} us")
+    per_pose = bench_moorpy(spec)
+    print(f"MoorPy direct solve, per pose:             {per_pose:8.2f} ms")
+    grid = GridSpec()
+    if args.full:
+        sub = grid
+    else:  # every axis but surge/sway at full resolution: 1/(13*13/ (3*3)) ... a 3x3 slice
+        sub = GridSpec(grid.half_range, (3, 3, *grid.counts[2:]), grid.horizontal_power)
+    t0 = time.perf_counter()
+    generate_table(spec, sub, workers=args.workers)
+    dt = time.perf_counter() - t0
+    full_est = dt * grid.size / sub.size
+    what = "measured" if args.full else f"estimated from {sub.size} poses"
+    print(f"table generation, {args.workers} workers: {dt:.1f} s for {sub.size} poses")
+    print(f"default table ({grid.size} poses), {what}: {full_est / 60:.1f} min")
+
+
+if __name__ == "__main__":
+    main()
