@@ -12,6 +12,9 @@ import sys
 
 STUDIES: dict[str, str] = {
     # "power-curve": "turbine_fmu.power_curve:main",   (issue 5)
+    "headings": "orchestrator.studies.headings:main",
+    "flap-pitch": "orchestrator.studies.flap_pitch:main",
+    "wave-aep": "orchestrator.studies.wave_aep:main",
     "demo": "orchestrator.studies.demo:main",  # engine check: forced damped oscillators
 }
 
@@ -38,7 +41,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_run_study)
 
     p = sub.add_parser("report", help="gather every study's figures and tables into HTML/Markdown")
+    p.add_argument("--results", default="results", help="folder holding the studies' results")
     p.add_argument("--out", default="report", help="output folder")
-    from orchestrator.cli import not_done
+    p.set_defaults(func=_report)
 
-    p.set_defaults(func=not_done("report", "issue 8, studies"))
+
+def _report(args: argparse.Namespace) -> int:
+    from orchestrator.studies.report import report_command
+
+    return report_command(args)

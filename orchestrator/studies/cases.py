@@ -1,0 +1,139 @@
+"""The one door from the studies to the coupled system: :func:`run_case`.
+
+A coupled case is plain data::
+
+    {"scenario": {...},             # a scenario as TOML data (orchestrator.scenarios format)
+     "design": {...} | None,        # a design as TOML data (hydro_fmu.design); None = baseline
+     "resolution": "default",       # BEM mesh resolution for a non-baseline design's database
+     "window": [t0, t1] | None,     # time window of the statistics below [s]
+     "means": ["hydro.pitch", ...], # recorded variables averaged over the window
+     "maxima": [...]}               # recorded variables whose max |value| over the window is kept
+
+and :func:`run_case` returns a flat dict of summary figures: the master's summary keys
+(``flap_power_W``, ``wec_power_W``, ``turbine_power_W``, ``pitch_max_deg``, ...), plus
+``mean:<var>`` and ``absmax:<var>`` for the requested variables. It runs the scenario through the
+master's Python API (``orchestrator.api``, the same engine as ``hexsim run``).
+"""
+
+from __future__ import annotations
+
+import copy
+import importlib
+import tempfile
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hexsim_common.errors import HexsimInputError
+
+
+class CoupledSystemUnavailable(RuntimeError):
+    """A piece of the coupled system (master API, built FMUs, design tools) is not there yet."""
+
+
+def _module(name: str, what: str):
+    try:
+        return importlib.import_module(name)
+    except ImportError as exc:
+        raise CoupledSystemUnavailable(f"{what} ({name}) is not available: {exc}") from exc
+
+
+def builtin_scenario(name: str) -> dict[str, Any]:
+    """A built-in scenario of the master as TOML data, to derive study cases from."""
+    scen = _module("orchestrator.scenarios", "the master's scenarios")
+    return tomllib.loads(scen.builtin_text(name))
+
+
+def with_changes(base: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
+    """Deep copy of a scenario dict with ``{"waves.heading": 30.0, ...}`` applied."""
+    out = copy.deepcopy(base)
+    for dotted, value in changes.items():
+        node = out
+        *parents, last = dotted.split(".")
+        for p in parents:
+            node = node.setdefault(p, {})
+        node[last] = value
+    return out
+
+
+def _window_stats(frame, window, means, maxima) -> dict[str, float]:
+    t = np.asarray(frame["time"], dtype=float)
+    lo, hi = window if window else (t[0], t[-1])
+    sel = (t >= lo - 1e-9) & (t <= hi + 1e-9)
+    if not sel.any():
+        raise HexsimInputError("window", f"no recorded samples in [{lo}, {hi}] s")
+    res = {}
+    for var in means:
+        if var not in frame:
+            raise HexsimInputError("means", f"variable {var!r} was not recorded")
+        res[f"mean:{var}"] = float(np.mean(np.asarray(frame[var], dtype=float)[sel]))
+    for var in maxima:
+        if var not in frame:
+            raise HexsimInputError("maxima", f"variable {var!r} was not recorded")
+        res[f"absmax:{var}"] = float(np.max(np.abs(np.asarray(frame[var], dtype=float)[sel])))
+    res["window_samples"] = int(sel.sum())
+    return res
+
+
+def run_case(case: dict[str, Any]) -> dict[str, Any]:
+    """Run one coupled case through the master's Python API; its summary figures."""
+    api = _module("orchestrator.api", "the master's Python API")
+    if "scenario" not in case:
+        raise HexsimInputError("case", "needs a 'scenario'")
+    scenario_text = _toml_text(case["scenario"])
+    with tempfile.TemporaryDirectory(prefix="hexsim-case-") as tmp:
+        extra: dict[str, Any] = {}
+        if case.get("design"):
+            extra["hydro_database"] = str(
+                design_database(case["design"], case.get("resolution", "default"), Path(tmp))
+            )
+        result = api.run(scenario_text, out=Path(tmp) / "run.h5", **extra)
+        summary = dict(api.summarize(result))
+        frame = None
+        if case.get("means") or case.get("maxima"):
+            frame = api.load_frame(result)
+            summary.update(
+                _window_stats(
+                    frame, case.get("window"), case.get("means", []), case.get("maxima", [])
+                )
+            )
+    return {k: v for k, v in summary.items() if isinstance(v, (int, float, str, list, bool))}
+
+
+def design_database(design: dict[str, Any], resolution: str, folder: Path) -> Path:
+    """Hydro database (BEMIO HDF5) of a design, through the BEM issue's cached solver."""
+    cache = _module("hydro_fmu.hydro_cache", "the cached BEM database")
+    des = _module("hydro_fmu.design", "the platform design")
+    d = des.design_from_dict(design)
+    return Path(cache.database_file(d, resolution=resolution, folder=folder))
+
+
+def _toml_text(data: dict[str, Any]) -> str:
+    """Minimal TOML writer for scenario data (tables, arrays, numbers, strings, booleans)."""
+    lines: list[str] = []
+
+    def value(v: Any) -> str:
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, (int, float)):
+            return repr(v)
+        if isinstance(v, str):
+            return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        if isinstance(v, (list, tuple)):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        raise HexsimInputError("scenario", f"cannot write {type(v).__name__} as TOML")
+
+    def table(prefix: str, d: dict[str, Any]) -> None:
+        scalars = {k: v for k, v in d.items() if not isinstance(v, dict)}
+        subs = {k: v for k, v in d.items() if isinstance(v, dict)}
+        if prefix and (scalars or not subs):
+            lines.append(f"[{prefix}]")
+        for k, v in scalars.items():
+            lines.append(f'"{k}" = {value(v)}' if "." in k else f"{k} = {value(v)}")
+        for k, v in subs.items():
+            table(f"{prefix}.{k}" if prefix else k, v)
+
+    table("", data)
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,182 @@
+"""Study ``flap-pitch``: flap 1 held at −55..55°, no waves, 3 m/s wind → platform pitch.
+
+Time-domain cases: the master's ``still-water`` scenario with a steady 3 m/s wind and flap 1's
+PTO in its prescribed-angle mode holding θ1 (flaps 2 and 3 free on their dampers); the mean
+platform pitch of the last 100 s of a 600-s run. Static cases: the equilibrium of the nonlinear
+hydrostatics with θ1 fixed (flaps 2, 3 upright): heave, pitch and surge solved from
+Q(q) + F_mooring(q) = 0, and flap 1's buoyancy and weight torques about the platform's centre of
+gravity (``orchestrator.studies.statics``). One figure, two panels, as the paper's.
+
+``hexsim study flap-pitch [--step 1] [--duration 600] [--average 100] [--static-only] ...``
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from orchestrator.studies.engine import Case
+
+STUDY = "flap-pitch"
+PITCH_VAR = "hydro.pitch"
+# hydro FMU parameters of the prescribed-angle PTO mode of flap 1 (issue 4's hydro_slave)
+HOLD_MODE = "hydro.pto_mode_1"
+HOLD_ANGLE = "hydro.pto_angle_set_1"
+
+
+def angles(step_deg: float = 1.0, limit_deg: float = 55.0) -> list[float]:
+    n = int(round(2 * limit_deg / step_deg))
+    return [round(-limit_deg + i * step_deg, 6) for i in range(n + 1)]
+
+
+def time_domain_cases(
+    thetas_deg: Sequence[float], duration: float, average: float, base: dict | None = None
+) -> list[Case]:
+    from orchestrator.studies.cases import builtin_scenario, with_changes
+
+    base = base if base is not None else builtin_scenario("still-water")
+    cases = []
+    for th in thetas_deg:
+        scen = with_changes(
+            base,
+            {
+                "duration": float(duration),
+                "waves.kind": "none",
+                "wind.kind": "steady",
+                "wind.speed": 3.0,
+                "wind.direction": 0.0,
+                f"parameters.{HOLD_MODE}": 1,
+                f"parameters.{HOLD_ANGLE}": math.radians(th),
+            },
+        )
+        scen["name"] = f"flap-pitch-{th:g}deg"
+        inputs = {
+            "kind": "time-domain",
+            "flap1_deg": th,
+            "scenario": scen,
+            "window": [float(duration - average), float(duration)],
+            "means": [PITCH_VAR],
+        }
+        cases.append(Case(STUDY, inputs, label=f"time-domain theta1={th:g} deg"))
+    return cases
+
+
+def static_cases(thetas_deg: Sequence[float], design: dict | None = None) -> list[Case]:
+    return [
+        Case(
+            STUDY,
+            {"kind": "static", "flap1_deg": th, "design": design},
+            label=f"static theta1={th:g} deg",
+        )
+        for th in thetas_deg
+    ]
+
+
+def flap_pitch_case(inputs: dict[str, Any]) -> dict[str, Any]:
+    """A time-domain case through the master, or a static equilibrium."""
+    if inputs["kind"] == "static":
+        from orchestrator.studies.statics import flap_held_equilibrium
+
+        return flap_held_equilibrium(math.radians(inputs["flap1_deg"]), inputs.get("design"))
+    from orchestrator.studies.cases import run_case
+
+    res = run_case(inputs)
+    res["pitch_mean_deg"] = math.degrees(res[f"mean:{PITCH_VAR}"])
+    return res
+
+
+def post(table, out: Path) -> dict[str, Any]:
+    from orchestrator.studies.figures import column, published, pyplot, save
+
+    plt = pyplot()
+    ok = table[table["status"] == "ok"]
+    td = ok[ok["in.kind"] == "time-domain"].sort_values("in.flap1_deg")
+    st = ok[ok["in.kind"] == "static"].sort_values("in.flap1_deg")
+    pub = published()["flap_pitch_modulation"]
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+    if len(td):
+        a1.plot(
+            column(td, "in.flap1_deg"),
+            column(td, "pitch_mean_deg"),
+            "C0-",
+            label="time domain (mean of last 100 s)",
+        )
+    if len(st):
+        a1.plot(
+            column(st, "in.flap1_deg"),
+            column(st, "pitch_deg"),
+            "C1--",
+            label="static equilibrium (nonlinear hydrostatics)",
+        )
+        a2.plot(
+            column(st, "in.flap1_deg"),
+            column(st, "flap1_buoyancy_torque_Nm") / 1e6,
+            label="flap 1 buoyancy",
+        )
+        a2.plot(
+            column(st, "in.flap1_deg"),
+            column(st, "flap1_weight_torque_Nm") / 1e6,
+            label="flap 1 weight",
+        )
+        a2.plot(
+            column(st, "in.flap1_deg"),
+            (column(st, "flap1_buoyancy_torque_Nm") + column(st, "flap1_weight_torque_Nm")) / 1e6,
+            "k:",
+            label="sum",
+        )
+    a1.plot(
+        [-55, 55],
+        [pub["platform_pitch_deg_at_flap1_minus55"], pub["platform_pitch_deg_at_flap1_plus55"]],
+        "k*",
+        ms=10,
+        label="paper",
+    )
+    a1.set(xlabel="flap 1 angle θ1 [deg]", ylabel="platform pitch [deg]")
+    a1.grid(alpha=0.3)
+    a1.legend(fontsize=8)
+    a2.set(xlabel="flap 1 angle θ1 [deg]", ylabel="pitch torque about platform CoG [MN·m]")
+    a2.grid(alpha=0.3)
+    a2.legend(fontsize=8)
+    derived: dict[str, Any] = {"figures": [save(fig, out, "flap_pitch")], "published": dict(pub)}
+    for name, t, col in (("time_domain", td, "pitch_mean_deg"), ("static", st, "pitch_deg")):
+        th = column(t, "in.flap1_deg")
+        for end in (-55.0, 55.0):
+            if len(th) and np.any(np.isclose(th, end)):
+                key = f"{name}_pitch_deg_at_flap1_{'minus' if end < 0 else 'plus'}55"
+                derived[key] = float(column(t, col)[np.isclose(th, end)][0])
+    if len(td) and len(st):
+        m = np.intersect1d(column(td, "in.flap1_deg"), column(st, "in.flap1_deg"))
+        if len(m):
+            a = column(td, "pitch_mean_deg")[np.isin(column(td, "in.flap1_deg"), m)]
+            b = column(st, "pitch_deg")[np.isin(column(st, "in.flap1_deg"), m)]
+            derived["max_abs_difference_time_domain_vs_static_deg"] = float(np.max(np.abs(a - b)))
+    return derived
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``hexsim study flap-pitch``."""
+    from orchestrator.studies.options import add_engine_options, run_and_aggregate
+
+    p = argparse.ArgumentParser(prog=f"hexsim study {STUDY}", description=__doc__.split("\n")[0])
+    p.add_argument("--step", type=float, default=1.0, help="flap angle step [deg] (default 1)")
+    p.add_argument("--average", type=float, default=100.0, help="averaging window at the end [s]")
+    p.add_argument("--static-only", action="store_true", help="only the static equilibrium")
+    p.add_argument("--design", help="design TOML (default: baseline)")
+    add_engine_options(p, default_out=f"results/{STUDY}", duration=600.0)
+    args = p.parse_args(argv)
+    th = angles(args.step)
+    design = None
+    if args.design:
+        from orchestrator.studies.statics import design_dict
+
+        design = design_dict(args.design)
+    cases = static_cases(th, design)
+    if not args.static_only:
+        cases += time_domain_cases(th, args.duration, args.average)
+    run, _ = run_and_aggregate(STUDY, cases, flap_pitch_case, args, vars(args), post=post)
+    return 1 if run.failed else 0

@@ -1,0 +1,246 @@
+"""``hexsim report``: every study found in a results folder on one HTML page (and in Markdown).
+
+For each study folder (one with a ``study.json`` written by the engine, or any folder holding
+figures and CSV tables, e.g. the turbine's power curve) the report shows the settings it ran with,
+the data it used, how many cases ran and failed, its figures and tables, and the paper's published
+figures (``data/published.toml``) side by side with ours.
+"""
+
+from __future__ import annotations
+
+import argparse
+import html
+import json
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+# (what, published key in [paper.<section>], our key in study.json, unit)
+COMPARISONS: dict[str, tuple[str, list[tuple[str, str, str, str]]]] = {
+    "headings": ("direction_sweep", [
+        ("max total WEC power (heading 0°)", "total_max_kW", "total_max_kW", "kW"),
+        ("heading of each flap's peak", "flap_peak_heading_deg", "flap_peak_heading_deg", "deg"),
+        ("flap 1 power at 60°", "flap1_kW_at.h60", "flap1_kW_at.h60", "kW"),
+        ("flap 1 power at 90°", "flap1_kW_at.h90", "flap1_kW_at.h90", "kW"),
+        ("flap 1 power at 120°", "flap1_kW_at.h120", "flap1_kW_at.h120", "kW"),
+        ("flap 1 power at 240°", "flap1_kW_at.h240", "flap1_kW_at.h240", "kW"),
+    ]),
+    "flap-pitch": ("flap_pitch_modulation", [
+        ("pitch at θ1 = −55°, time domain", "platform_pitch_deg_at_flap1_minus55",
+         "time_domain_pitch_deg_at_flap1_minus55", "deg"),
+        ("pitch at θ1 = +55°, time domain", "platform_pitch_deg_at_flap1_plus55",
+         "time_domain_pitch_deg_at_flap1_plus55", "deg"),
+        ("pitch at θ1 = −55°, static", "platform_pitch_deg_at_flap1_minus55",
+         "static_pitch_deg_at_flap1_minus55", "deg"),
+        ("pitch at θ1 = +55°, static", "platform_pitch_deg_at_flap1_plus55",
+         "static_pitch_deg_at_flap1_plus55", "deg"),
+    ]),
+    "wave-aep": ("aep", [
+        ("weighted mean WEC power", "wave_mean_MW", "weighted_mean_power_MW", "MW"),
+        ("WEC AEP", "wave_GWh", "aep_GWh", "GWh"),
+        ("range of total power over sea states", "sea_state_total_power_MW_range",
+         "power_all_MW_range", "MW"),
+    ]),
+    "sensitivity": ("sensitivity", [
+        ("max pitch range", "pitch_max_deg_range", "pitch_max_deg_range", "deg"),
+        ("mean turbine power range", "turbine_power_MW_range", "turbine_power_MW_range", "MW"),
+        ("mean WEC power per flap range", "wec_power_per_flap_MW_range",
+         "wec_power_per_flap_MW_range", "MW"),
+        ("max tower-base stress range", "tower_stress_max_MPa_range", "tower_stress_max_MPa_range",
+         "MPa"),
+    ]),
+    "stability": ("stability", [
+        ("stable flap range, slurry", "slurry_stable_flap_range_deg",
+         "slurry_stable_flap_range_deg", "deg"),
+        ("stable flap range, water", "water_stable_flap_range_deg", "water_stable_flap_range_deg",
+         "deg"),
+        ("unstable below pitch", "platform_pitch_unstable_below_deg",
+         "platform_pitch_unstable_below_deg", "deg"),
+        ("unstable above pitch", "platform_pitch_unstable_above_deg",
+         "platform_pitch_unstable_above_deg", "deg"),
+        ("parametric stable range", "parametric_stable_range_deg", "parametric_stable_range_deg",
+         "deg"),
+    ]),
+}  # fmt: skip
+SKIP_SETTINGS = {"func", "no_progress", "study_args"}
+
+
+def _get(d: dict[str, Any], dotted: str) -> Any:
+    for part in dotted.split("."):
+        if not isinstance(d, dict) or part not in d:
+            return None
+        d = d[part]
+    return d
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "—"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    if isinstance(v, list):
+        return "[" + ", ".join(_fmt(x) for x in v) + "]"
+    return str(v)
+
+
+def find_studies(results: Path) -> list[dict[str, Any]]:
+    """Study records under ``results``: study.json folders first, then figure/table folders."""
+    found: list[dict[str, Any]] = []
+    seen: set[Path] = set()
+    for manifest in sorted(results.rglob("study.json")):
+        rec = json.loads(manifest.read_text())
+        rec["folder"] = manifest.parent
+        found.append(rec)
+        seen.add(manifest.parent)
+    for folder in sorted(
+        {p.parent for p in results.rglob("*.png")}
+        | {p.parent for p in results.rglob("*.csv") if p.parent.name != "cases"}
+    ):
+        if folder in seen or folder.parent in seen or folder.name == "cases":
+            continue
+        found.append({"study": folder.name, "folder": folder, "settings": {}, "generic": True})
+        seen.add(folder)
+    return found
+
+
+def _comparison_rows(rec: dict[str, Any], published: dict[str, Any]) -> list[list[str]]:
+    spec = COMPARISONS.get(rec["study"])
+    if not spec:
+        return []
+    section, items = spec
+    pub = published.get(section, {})
+    rows = []
+    for what, pkey, okey, unit in items:
+        ours = _get(rec, okey)
+        paper = _get(pub, pkey)
+        diff = "—"
+        if isinstance(ours, (int, float)) and isinstance(paper, (int, float)):
+            diff = _fmt(float(ours) - float(paper))
+        rows.append([what, _fmt(paper), _fmt(ours), diff, unit])
+    return rows
+
+
+def _figures(rec: dict[str, Any]) -> list[str]:
+    figs = list(rec.get("figures", []))
+    folder = rec["folder"]
+    for p in sorted(folder.rglob("*.png")):
+        rel = p.relative_to(folder).as_posix()
+        if rel not in figs and "cases" not in p.parts:
+            figs.append(rel)
+    return figs
+
+
+def _tables(rec: dict[str, Any]) -> list[str]:
+    return [p.relative_to(rec["folder"]).as_posix() for p in sorted(rec["folder"].glob("*.csv"))]
+
+
+def build_report(results: str | Path, out: str | Path) -> tuple[Path, Path]:
+    """Write ``<out>/report.html`` and ``<out>/report.md``; return both paths."""
+    from orchestrator.studies.figures import PUBLISHED, published
+
+    results, out = Path(results), Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    studies = find_studies(results)
+    pub = published()
+    md = [
+        "# hexsim studies report",
+        "",
+        f"Results folder: `{results}`. Paper's figures: `{PUBLISHED.name}` "
+        "(copied from the project's reference, source: the paper's tables and text).",
+        "",
+    ]
+    h = [
+        "<!doctype html><html><head><meta charset='utf-8'><title>hexsim studies</title>",
+        "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
+        "table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:2px 6px}"
+        "img{max-width:100%;border:1px solid #ddd}.fail{color:#b00}</style></head><body>",
+        "<h1>hexsim studies report</h1>",
+        f"<p>Results folder <code>{html.escape(str(results))}</code>. "
+        "Paper's figures from <code>published.toml</code> (the paper's tables and text).</p>",
+    ]
+    if not studies:
+        md.append("No study results found.")
+        h.append("<p>No study results found.</p>")
+    for rec in studies:
+        name, folder = rec["study"], rec["folder"]
+        rel = Path(os.path.relpath(folder, out))
+        md += [f"## {name}", "", f"Folder: `{folder}`", ""]
+        h += [f"<h2>{html.escape(name)}</h2>", f"<p>Folder <code>{html.escape(str(folder))}</code>"]
+        if not rec.get("generic"):
+            counts = (
+                f"{rec.get('n_cases', 0)} cases: {rec.get('n_ok', 0)} ok, "
+                f"{rec.get('n_failed', 0)} failed; {rec.get('version', '')}"
+            )
+            md += [counts, ""]
+            cls = " class='fail'" if rec.get("n_failed") else ""
+            h.append(f"<br><span{cls}>{html.escape(counts)}</span></p>")
+            data = rec.get("settings", {}).get("sea_states_source")
+            if data:
+                md += [f"Data used: {data}", ""]
+                h.append(f"<p><b>Data used:</b> {html.escape(data)}</p>")
+            settings = {
+                k: v
+                for k, v in rec.get("settings", {}).items()
+                if k not in SKIP_SETTINGS and v is not None
+            }
+            md += ["Settings: " + ", ".join(f"`{k}={_fmt(v)}`" for k, v in settings.items()), ""]
+            h.append(
+                "<p><b>Settings:</b> "
+                + ", ".join(
+                    f"<code>{html.escape(k)}={html.escape(_fmt(v))}</code>"
+                    for k, v in settings.items()
+                )
+                + "</p>"
+            )
+        else:
+            h.append("</p>")
+        rows = _comparison_rows(rec, pub)
+        if rows:
+            head = ["quantity", "paper", "ours", "ours − paper", "unit"]
+            md += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+            md += ["| " + " | ".join(r) + " |" for r in rows]
+            md.append("")
+            h.append("<table><tr>" + "".join(f"<th>{c}</th>" for c in head) + "</tr>")
+            h += ["<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>" for r in rows]
+            h.append("</table>")
+        for fig in _figures(rec):
+            src = (rel / fig).as_posix()
+            md += [f"![{name}: {fig}]({src})", ""]
+            h.append(f"<p><img src='{html.escape(src)}' alt='{html.escape(fig)}'></p>")
+        tables = _tables(rec)
+        if tables:
+            md += ["Tables: " + ", ".join(f"[{t}]({(rel / t).as_posix()})" for t in tables), ""]
+            h.append(
+                "<p>Tables: "
+                + ", ".join(
+                    f"<a href='{html.escape((rel / t).as_posix())}'>{html.escape(t)}</a>"
+                    for t in tables
+                )
+                + "</p>"
+            )
+    h.append("</body></html>")
+    html_path, md_path = out / "report.html", out / "report.md"
+    html_path.write_text("\n".join(h) + "\n")
+    md_path.write_text("\n".join(md) + "\n")
+    return html_path, md_path
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="hexsim report", description=__doc__.split("\n")[0])
+    p.add_argument("--results", default="results", help="folder holding the studies' results")
+    p.add_argument("--out", default="report", help="output folder")
+    args = p.parse_args(argv)
+    return report_command(args)
+
+
+def report_command(args: argparse.Namespace) -> int:
+    """Handler of ``hexsim report``."""
+    results = Path(args.results)
+    if not results.is_dir():
+        from hexsim_common.errors import HexsimInputError
+
+        raise HexsimInputError("--results", f"folder {results} not found")
+    html_path, md_path = build_report(results, args.out)
+    print(f"report: {html_path} and {md_path}")
+    return 0
