@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import argparse
 
-from orchestrator.cli import not_done
+
+def _build(args: argparse.Namespace) -> int:
+    from orchestrator.hexplatform import build_all
+
+    ssp = build_all(args.out, only=args.only)
+    print(f"system: {ssp}")
+    return 0
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -18,4 +24,4 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="append",
         help="build only these FMUs (repeatable)",
     )
-    p.set_defaults(func=not_done("build-fmus", "issue 7, orchestrator"))
+    p.set_defaults(func=_build)

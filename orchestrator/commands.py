@@ -3,19 +3,78 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
-from orchestrator.cli import not_done
+
+def _run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from orchestrator.runner import run_scenario
+    from orchestrator.scenarios import load_scenario
+    from orchestrator.summary import format_summary, summarize
+
+    scenario = load_scenario(args.scenario, duration=args.duration, step=args.dt)
+    out = Path(args.out or f"results/{scenario.name}.h5")
+    bar = None
+    if not args.no_progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=round(scenario.duration, 6), unit="s", desc=scenario.name,
+                   bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s [{elapsed}<{remaining}]",
+                   file=sys.stderr)  # fmt: skip
+        last = [scenario.start]
+
+        def progress(t: float) -> None:
+            bar.update(t - last[0])
+            last[0] = t
+
+    try:
+        outcome = run_scenario(
+            scenario, out, fmus_dir=args.fmus, progress=progress if bar else None
+        )
+    except KeyboardInterrupt:
+        if bar:
+            bar.close()
+        print(f"hexsim run: interrupted; {out} is readable and marked incomplete", file=sys.stderr)
+        return 130
+    if bar:
+        bar.close()
+    print(format_summary(summarize(out)))
+    print(f"results: {out}")
+    if outcome.error is not None:
+        print(f"hexsim run: stopped early: {outcome.error}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _summary(args: argparse.Namespace) -> int:
+    import json
+    from pathlib import Path
+
+    from hexsim_common.errors import HexsimInputError
+    from orchestrator.summary import format_summary, summarize
+
+    if not Path(args.file).is_file():
+        raise HexsimInputError(args.file, "no such result file")
+    s = summarize(args.file)
+    if args.json:
+        print(json.dumps(s, indent=2))
+    else:
+        print(format_summary(s))
+    return 0
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("run", help="run a coupled scenario (built-in name or TOML file)")
     p.add_argument("scenario", help="still-water, baseline-0deg, baseline-60deg, or a TOML file")
-    p.add_argument("--out", help="result HDF5 file")
+    p.add_argument("--out", help="result HDF5 file (default: results/<scenario>.h5)")
     p.add_argument("--duration", type=float, help="override the duration [s]")
     p.add_argument("--dt", type=float, help="override the communication step [s]")
-    p.set_defaults(func=not_done("run", "issue 7, orchestrator"))
+    p.add_argument("--fmus", help="folder of the built FMUs and hexplatform.ssp (default: fmus)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_run)
 
     p = sub.add_parser("summary", help="summarise a result file")
     p.add_argument("file", help="result HDF5 file")
     p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.set_defaults(func=not_done("summary", "issue 7, orchestrator"))
+    p.set_defaults(func=_summary)

@@ -24,10 +24,13 @@ from __future__ import annotations
 import ctypes
 import fnmatch
 import shutil
+import signal
 import tempfile
+import threading
 import time as _time
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -149,6 +152,28 @@ def _dispatch_logger(logger_type):
     return _LOGGER[0]
 
 
+@contextmanager
+def _deferred_sigint():
+    """While stepping, Ctrl-C sets a flag the loop checks after each step: a KeyboardInterrupt
+    raised inside an FMU's own Python code (pythonfmu runs in this interpreter) would make
+    that FMU fail fatally instead of stopping the run cleanly."""
+    flag: list[bool] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+
+    def handler(signum, frame):
+        if flag:  # second Ctrl-C: stop at once
+            raise KeyboardInterrupt
+        flag.append(True)
+
+    old = signal.signal(signal.SIGINT, handler)
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
 class FmuInstance:
     """One FMU instance: unpacked in its own folder, with its log and its fast call buffers."""
 
@@ -189,6 +214,7 @@ class FmuInstance:
         self._callbacks = cb
         _LOG_SINKS[name] = self._on_log
         self.instantiated = False
+        self.fatal = False  # after fmi2Fatal the FMI standard allows no further call
         self.substeps = 1
         self.time_s = 0.0
 
@@ -207,7 +233,12 @@ class FmuInstance:
         try:
             return getattr(self.fmu, function)(*args)
         except FMICallException as exc:
-            raise FmuError(self.name, t, exc.function, exc.status, self.messages) from None
+            raise self.error(t, exc.function, exc.status) from None
+
+    def error(self, t: float, function: str, status: int) -> FmuError:
+        """The :class:`FmuError` of a failed call (remembering a fatal status)."""
+        self.fatal = self.fatal or status >= 4
+        return FmuError(self.name, t, function, status, self.messages)
 
     def instantiate(self, t0: float, t_stop: float) -> None:
         self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
@@ -252,7 +283,7 @@ class FmuInstance:
         self.f_set, self.f_get, self.f_step = dll.fmi2SetReal, dll.fmi2GetReal, dll.fmi2DoStep
 
     def free(self) -> None:
-        if self.instantiated:
+        if self.instantiated and not self.fatal:
             try:
                 self.fmu.terminate()
             except Exception:  # noqa: BLE001 - a failed FMU may refuse to terminate
@@ -393,14 +424,14 @@ class Master:
         if inst.n_out:
             st = inst.f_get(inst.comp, inst.out_vr, inst.n_out, inst.out_ptr)
             if st > 1:
-                raise FmuError(inst.name, t, "fmi2GetReal", st, inst.messages)
+                raise inst.error(t, "fmi2GetReal", st)
 
     def _set(self, inst: FmuInstance, t: float) -> None:
         if inst.n_in:
             np.take(self.y, inst.src, out=inst.u)
             st = inst.f_set(inst.comp, inst.in_vr, inst.n_in, inst.in_buf)
             if st > 1:
-                raise FmuError(inst.name, t, "fmi2SetReal", st, inst.messages)
+                raise inst.error(t, "fmi2SetReal", st)
 
     def initialize(self) -> None:
         """Instantiate, set start values, and go through initialisation mode (in order)."""
@@ -442,6 +473,17 @@ class Master:
         Errors (FmuError, DivergenceError, KeyboardInterrupt) propagate after ``self.end_time``
         and ``self.steps_done`` are updated, so the caller can close its result file.
         """
+        self.steps_done = 0
+        self.end_time = self.settings.start_time
+        wall0 = self._wall0 = _time.perf_counter()
+        with _deferred_sigint() as interrupted:
+            self._loop(sink, progress, progress_every, interrupted)
+        self.wall_time_s = _time.perf_counter() - wall0
+        return RunResult(
+            True, "", self.end_time, self.steps_done, self.wall_time_s, self.fmu_times()
+        )
+
+    def _loop(self, sink, progress, progress_every, interrupted) -> None:
         s = self.settings
         t0, h = s.start_time, s.step
         n_steps = int(round((s.stop_time - t0) / h))
@@ -449,9 +491,6 @@ class Master:
         rec = row[1:]
         y, rec_idx, take = self.y, self.rec_idx, np.take
         every = s.record_every
-        self.steps_done = 0
-        self.end_time = t0
-        wall0 = _time.perf_counter()
         self.initialize()
         if sink is not None:
             row[0] = t0
@@ -470,7 +509,7 @@ class Master:
                     for j in range(m):
                         st = inst.f_step(inst.comp, t + j * hs, hs, 1)
                         if st > 1:
-                            raise FmuError(inst.name, t + j * hs, "fmi2DoStep", st, inst.messages)
+                            raise inst.error(t + j * hs, "fmi2DoStep", st)
                     self._get(inst, t + h)
                     inst.time_s += clock() - c0
             else:
@@ -480,7 +519,7 @@ class Master:
                     for j in range(m):
                         st = inst.f_step(inst.comp, t + j * hs, hs, 1)
                         if st > 1:
-                            raise FmuError(inst.name, t + j * hs, "fmi2DoStep", st, inst.messages)
+                            raise inst.error(t + j * hs, "fmi2DoStep", st)
                     inst.time_s += clock() - c0
                 for inst, _, _ in subs:
                     c0 = clock()
@@ -496,10 +535,8 @@ class Master:
                 sink(row)
             if progress is not None and (k + 1) % progress_every == 0:
                 progress(t1)
-        self.wall_time_s = _time.perf_counter() - wall0
-        return RunResult(
-            True, "", self.end_time, self.steps_done, self.wall_time_s, self.fmu_times()
-        )
+            if interrupted:
+                raise KeyboardInterrupt
 
     def fmu_times(self) -> dict[str, float]:
         return {i.name: i.time_s for i in self.instances}

@@ -1,0 +1,155 @@
+"""The hexplatform system: build hydro.fmu, turbine.fmu, mooring.fmu and ``hexplatform.ssp``.
+
+The connections follow the interface contract (``interfaces.md``, copied here as data):
+
+    hydro --pose, velocity, acceleration--> turbine --aero loads--> hydro (aero_*)
+    hydro --pose, velocity-------------->   mooring --mooring loads--> hydro (moor_*)
+
+Each FMU is built by its package's own builder, ``<package>.build.build_<name>_fmu(dest)``, when
+it has one, otherwise by :func:`orchestrator.fmu_build.build_fmu` with ``<name>_slave``. The SSP
+is written from the FMUs' model descriptions: a contract connection is made when the receiving
+FMU declares that input (an FMU that needs fewer signals simply takes fewer), every output
+becomes a connector (so SSP tools can plot it), and the master's check then refuses any input
+left unconnected.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+from hexsim_common.errors import HexsimInputError
+from hexsim_common.logs import get_logger
+from orchestrator.ssp import Component, Connection, Connector, SystemDescription, write_ssp
+
+log = get_logger("build")
+
+ROOT = Path(__file__).resolve().parent.parent
+NAMES = ("hydro", "turbine", "mooring")
+SSP_NAME = "hexplatform.ssp"
+POSE = ("x", "y", "z", "roll", "pitch", "yaw")
+VELOCITY = ("vx", "vy", "vz", "wx", "wy", "wz")
+ACCELERATION = ("ax", "ay", "az", "alphax", "alphay", "alphaz")
+LOAD = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+
+# (from component, output) -> (to component, input), from the interface contract
+CONTRACT: list[tuple[str, str, str, str]] = (
+    [("hydro", s, "turbine", s) for s in POSE + VELOCITY + ACCELERATION]
+    + [("hydro", s, "mooring", s) for s in POSE + VELOCITY]
+    + [("turbine", s, "hydro", f"aero_{s}") for s in LOAD]
+    + [("mooring", s, "hydro", f"moor_{s}") for s in LOAD]
+)
+
+
+def default_fmus_dir() -> Path:
+    """``<project>/fmus`` in a source checkout, else ``./fmus``."""
+    if (ROOT / "pyproject.toml").is_file():
+        return ROOT / "fmus"
+    return Path.cwd() / "fmus"
+
+
+def _sources(name: str) -> Iterable[Path]:
+    for pkg in (f"{name}_fmu", "hexsim_common"):
+        yield from (ROOT / pkg).rglob("*")
+    yield ROOT / "orchestrator" / "fmu_build.py"
+
+
+def is_stale(fmus_dir: str | Path, names: Sequence[str] = NAMES) -> list[str]:
+    """The FMUs (and "ssp") that are missing or older than their sources."""
+    fmus_dir = Path(fmus_dir)
+    stale = []
+    for name in names:
+        fmu = fmus_dir / f"{name}.fmu"
+        if not fmu.is_file():
+            stale.append(name)
+            continue
+        newest = max((p.stat().st_mtime for p in _sources(name) if p.is_file()), default=0.0)
+        if newest > fmu.stat().st_mtime:
+            stale.append(name)
+    ssp = fmus_dir / SSP_NAME
+    here = Path(__file__).stat().st_mtime
+    if (
+        stale
+        or not ssp.is_file()
+        or ssp.stat().st_mtime
+        < max(here, *((fmus_dir / f"{n}.fmu").stat().st_mtime for n in names))
+    ):
+        stale.append("ssp")
+    return stale
+
+
+def build_one(name: str, dest: Path) -> Path:
+    """Build ``<name>.fmu`` with its package's builder (or the generic one)."""
+    package = f"{name}_fmu"
+    if not (ROOT / package / f"{name}_slave.py").is_file():
+        raise HexsimInputError(package, f"no {name}_slave.py yet: the {name} FMU cannot be built")
+    try:
+        mod = importlib.import_module(f"{package}.build")
+        builder = getattr(mod, f"build_{name}_fmu", None) or getattr(mod, "build_fmu", None)
+    except ModuleNotFoundError:
+        builder = None
+    if builder is not None:
+        log.info("building %s with %s.%s", dest, builder.__module__, builder.__name__)
+        return Path(builder(dest))
+    from orchestrator.fmu_build import build_fmu
+
+    log.info("building %s with orchestrator.fmu_build.build_fmu", dest)
+    return build_fmu(package, f"{name}_slave", dest)
+
+
+def system_description(fmus: dict[str, Path]) -> SystemDescription:
+    """The hexplatform SSP description for the FMUs ``fmus`` (name -> .fmu file)."""
+    from fmpy import read_model_description
+
+    mds = {n: read_model_description(str(p)) for n, p in fmus.items()}
+    inputs = {n: {v.name for v in md.modelVariables if v.causality == "input"} for n, md in
+              mds.items()}  # fmt: skip
+    cons = []
+    for a, out, b, inp in CONTRACT:
+        if a in mds and b in mds:
+            if inp in inputs[b]:
+                cons.append(Connection(a, out, b, inp))
+            else:
+                log.info("%s takes no %s: not connected", b, inp)
+    comps = []
+    for n, md in mds.items():
+        connected = {c.end_connector for c in cons if c.end_element == n}
+        conns = [
+            Connector(v.name, v.causality)
+            for v in md.modelVariables
+            if v.type == "Real"
+            and (v.causality == "output" or (v.causality == "input" and v.name in connected))
+        ]
+        comps.append(Component(n, f"resources/{n}.fmu", conns))
+    return SystemDescription("hexplatform", comps, cons, stop_time=600.0, step_size=0.02)
+
+
+def write_system(fmus_dir: str | Path, names: Sequence[str] = NAMES) -> Path:
+    """Write ``<fmus_dir>/hexplatform.ssp`` from the built FMUs."""
+    fmus_dir = Path(fmus_dir)
+    fmus = {n: fmus_dir / f"{n}.fmu" for n in names}
+    desc = system_description(fmus)
+    return write_ssp(desc, fmus_dir / SSP_NAME, {f"resources/{n}.fmu": p for n, p in fmus.items()})
+
+
+def build_all(fmus_dir: str | Path | None = None, only: Sequence[str] | None = None) -> Path:
+    """Build the FMUs (all, or ``only``) into ``fmus_dir`` and write the SSP. Returns the SSP."""
+    fmus_dir = Path(fmus_dir or default_fmus_dir())
+    fmus_dir.mkdir(parents=True, exist_ok=True)
+    for name in only or NAMES:
+        build_one(name, (fmus_dir / f"{name}.fmu").resolve())
+    return write_system(fmus_dir)
+
+
+def ensure_built(fmus_dir: str | Path | None = None) -> Path:
+    """Build what is missing or older than its sources; return the SSP path."""
+    fmus_dir = Path(fmus_dir or default_fmus_dir())
+    stale = is_stale(fmus_dir)
+    fmu_stale = [n for n in stale if n != "ssp"]
+    if fmu_stale:
+        log.info("building FMUs (missing or older than their sources): %s", ", ".join(fmu_stale))
+        return build_all(fmus_dir, only=fmu_stale)
+    if stale:
+        return write_system(fmus_dir)
+    return fmus_dir / SSP_NAME

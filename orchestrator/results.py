@@ -1,0 +1,130 @@
+"""Result files: HDF5 (h5py) written through :class:`hexsim_common.h5buffer.BufferedH5Table`.
+
+Layout of a result file::
+
+    /                       attrs: complete (bool), stop_reason, n_rows, scenario_name,
+                            scenario_toml (the scenario text), overrides (JSON), system_file,
+                            system_ssd (the SystemStructure.ssd text), fmu_guids (JSON),
+                            start_values (JSON), algorithm, step, start_time, stop_time,
+                            software (JSON versions), created (UTC), and at the end
+                            end_time, n_steps, wall_time_s, fmu_time_s (JSON, per FMU)
+    /timeseries/time        float64 [s]
+    /timeseries/<comp.var>  float64, attrs unit, description (from the FMU's model description)
+
+The file is marked incomplete from the start and flushed a chunk at a time, so a run that stops
+early (Ctrl-C, an FMU error, a diverging state) leaves everything up to then readable.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+from collections.abc import Mapping
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from hexsim_common.h5buffer import BufferedH5Table
+
+GROUP = "timeseries"
+
+
+def software_versions() -> dict[str, str]:
+    """Versions of the software a result was made with."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {"python": platform.python_version()}
+    for dist in ("hexsim", "fmpy", "pythonfmu", "numpy", "scipy", "h5py"):
+        try:
+            out[dist] = version(dist)
+        except PackageNotFoundError:
+            out[dist] = "not installed"
+    return out
+
+
+class ResultWriter:
+    """Rows from the master go to a buffered HDF5 table with the run's metadata."""
+
+    def __init__(
+        self,
+        path: str | Path,
+        records: list[str],
+        units: Mapping[str, str],
+        descriptions: Mapping[str, str],
+        meta: Mapping[str, Any],
+        chunk_rows: int = 4096,
+    ):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        attrs = {"created": datetime.now(UTC).isoformat(timespec="seconds")}
+        attrs["software"] = json.dumps(software_versions())
+        for k, v in meta.items():
+            attrs[k] = json.dumps(v) if isinstance(v, dict | list) else v
+        self.table = BufferedH5Table(
+            self.path,
+            ["time", *records],
+            units={"time": "s", **units},
+            descriptions={"time": "simulation time", **descriptions},
+            group=GROUP,
+            chunk_rows=chunk_rows,
+            attrs=attrs,
+        )
+        self.append = self.table.append  # the master's sink
+
+    def close(self, complete: bool, reason: str = "", **final: Any) -> None:
+        """Write the final attributes, flush, mark (in)complete and close. Idempotent."""
+        f = self.table.file
+        if f.id.valid:
+            for k, v in final.items():
+                f.attrs[k] = json.dumps(v) if isinstance(v, dict | list) else v
+        self.table.close(complete, reason)
+
+
+def read_meta(path: str | Path) -> dict[str, Any]:
+    """The root attributes of a result file, JSON ones decoded."""
+    out: dict[str, Any] = {}
+    with h5py.File(path, "r") as f:
+        for k, v in f.attrs.items():
+            if isinstance(v, bytes):
+                v = v.decode()
+            if isinstance(v, np.generic):
+                v = v.item()
+            if k in ("software", "fmu_guids", "start_values", "overrides", "fmu_time_s"):
+                v = json.loads(v)
+            out[k] = v
+    return out
+
+
+def read_units(path: str | Path) -> dict[str, str]:
+    with h5py.File(path, "r") as f:
+        g = f[GROUP]
+        return {str(n): str(g[str(n)].attrs.get("unit", "")) for n in g.attrs["columns"]}
+
+
+def load_results(path: str | Path):
+    """The time series as a pandas DataFrame indexed by ``time`` [s].
+
+    ``df.attrs`` holds ``units`` (column -> unit) and ``meta`` (see :func:`read_meta`).
+    """
+    import pandas as pd
+
+    from hexsim_common.h5buffer import read_table
+
+    cols = read_table(path, group=GROUP)
+    df = pd.DataFrame(cols).set_index("time")
+    df.attrs["units"] = read_units(path)
+    df.attrs["meta"] = read_meta(path)
+    return df
+
+
+def export_csv(path: str | Path, csv_path: str | Path) -> Path:
+    """Write the time series of a result file as CSV, headers ``name [unit]``."""
+    df = load_results(path)
+    units = df.attrs["units"]
+    out = df.rename(columns=lambda c: f"{c} [{units.get(c, '')}]" if units.get(c) else c)
+    out.index.name = "time [s]"
+    out.to_csv(csv_path, float_format="%.10g")
+    return Path(csv_path)
