@@ -1,0 +1,153 @@
+"""Python API: load a system, set a scenario, run, get results -- the engine ``hexsim run`` uses.
+
+from orchestrator import api
+
+system = api.load_system()                      # fmus/hexplatform.ssp, built if needed
+scenario = api.load_scenario("baseline-0deg", duration=120.0)
+scenario.parameters["hydro.wave_height"] = 2.0  # any FMU variable by name
+result = api.run(system, scenario, out="results/b0.h5")
+result.df["hydro.pitch"].max(); result.summary()["turbine_power_W"]
+
+system.swap("mooring", "my_mooring.fmu")        # another FMU with the same interface
+system.save("fmus/my-platform.ssp")             # a new SSP file other tools can open
+"""
+
+from __future__ import annotations
+
+import copy
+import shutil
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from hexsim_common.errors import HexsimInputError
+from orchestrator.results import export_csv, load_results, read_meta
+from orchestrator.runner import RunOutcome, run_scenario
+from orchestrator.scenarios import Scenario, load_scenario, parse_scenario
+from orchestrator.ssp import SystemDescription, read_ssp, write_ssp
+
+__all__ = [
+    "System",
+    "Result",
+    "load_system",
+    "load_scenario",
+    "parse_scenario",
+    "run",
+    "open_result",
+]
+
+
+class System:
+    """A system of FMUs read from an SSP file (unpacked into a private temporary folder)."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self._tmp = Path(tempfile.mkdtemp(prefix="hexsim_system_"))
+        self.description: SystemDescription = read_ssp(self.path, self._tmp)
+
+    @property
+    def components(self) -> list[str]:
+        return [c.name for c in self.description.components]
+
+    @property
+    def connections(self) -> list[tuple[str, str]]:
+        return [(c.start, c.end) for c in self.description.connections]
+
+    def swap(self, component: str, fmu: str | Path) -> None:
+        """Use ``fmu`` for ``component`` (it is checked against the connections at run time)."""
+        fmu = Path(fmu)
+        if not fmu.is_file():
+            raise HexsimInputError(str(fmu), "FMU file not found")
+        try:
+            comp = self.description.component(component)
+        except KeyError:
+            raise HexsimInputError(component, f"no such component ({self.components})") from None
+        comp.fmu_path = fmu.resolve()
+
+    def save(self, path: str | Path) -> Path:
+        """Write the system (with its current FMUs) as a new ``.ssp``."""
+        desc = copy.deepcopy(self.description)
+        fmus = {}
+        for c in desc.components:
+            c.source = f"resources/{c.name}.fmu"
+            fmus[c.source] = c.fmu_path
+        return write_ssp(desc, path, fmus)
+
+    def close(self) -> None:
+        shutil.rmtree(self._tmp, ignore_errors=True)
+
+    def __del__(self):
+        self.close()
+
+
+class Result:
+    """A result file with its time series, metadata and summary."""
+
+    def __init__(self, path: str | Path, outcome: RunOutcome | None = None):
+        self.path = Path(path)
+        self.outcome = outcome
+        self._df = None
+
+    @property
+    def df(self):
+        """The time series as a pandas DataFrame indexed by time [s]."""
+        if self._df is None:
+            self._df = load_results(self.path)
+        return self._df
+
+    @property
+    def meta(self) -> dict[str, Any]:
+        return read_meta(self.path)
+
+    @property
+    def complete(self) -> bool:
+        return bool(self.meta["complete"])
+
+    def summary(self) -> dict[str, Any]:
+        from orchestrator.summary import summarize
+
+        return summarize(self.path)
+
+    def to_csv(self, path: str | Path) -> Path:
+        return export_csv(self.path, path)
+
+
+def load_system(path: str | Path | None = None, build: bool = True) -> System:
+    """The system in ``path``, or the built hexplatform system (built first if needed)."""
+    if path is None:
+        from orchestrator.hexplatform import default_fmus_dir, ensure_built
+
+        path = ensure_built(default_fmus_dir()) if build else default_fmus_dir() / "hexplatform.ssp"
+    return System(path)
+
+
+def run(
+    system: System | str | Path | None,
+    scenario: Scenario | str | Path,
+    out: str | Path | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> Result:
+    """Run ``scenario`` on ``system`` (None: the scenario's own system); write ``out``.
+
+    Without ``out`` the result goes to a temporary file (``result.path``). An FMU error or a
+    diverging state ends the run early: the result is then incomplete and ``result.outcome.error``
+    says why.
+    """
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    if out is None:
+        out = Path(tempfile.mkdtemp(prefix="hexsim_result_")) / f"{scenario.name}.h5"
+    if isinstance(system, System):
+        target = system.description
+    else:
+        target = system  # a path, or None for the scenario's own system
+    outcome = run_scenario(scenario, out, system=target, progress=progress)
+    return Result(out, outcome)
+
+
+def open_result(path: str | Path) -> Result:
+    """A result file written earlier."""
+    if not Path(path).is_file():
+        raise HexsimInputError(str(path), "no such result file")
+    return Result(path)
