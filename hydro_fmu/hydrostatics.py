@@ -36,7 +36,6 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from hexsim_common.frames import rotation_about_axis, rotation_matrix
 from hydro_fmu.design import Design
 from hydro_fmu.geometry import build_geometry, wet_integrals
 from hydro_fmu.kinematics import body_jacobian, reference_points
@@ -206,13 +205,6 @@ class HydrostaticModel:
             )
         return C
 
-    def body_stiffness(self, body: int) -> Array:
-        """6 x 6 hydrostatic + gravity stiffness of one body alone about its reference point,
-        the others fixed (C_b = -dF_b/dxi_b for a rigid displacement xi_b of that body)."""
-        # pose a single body through the kinematics: platform via q[0:6]; a flap only by theta,
-        # so use direct rigid displacement of the body's triangles instead
-        raise NotImplementedError("use linear_stiffness (generalised coordinates)")
-
     def mooring_pull_vector(self) -> Array:
         """(9,) generalised force of the vertical mooring pull at rest, taken at the origin."""
         out = np.zeros(9)
@@ -234,5 +226,78 @@ def linear_stiffness(
     return HydrostaticModel(design, mass_props).linear_stiffness(q0)
 
 
-def _unused() -> None:  # keep imports used by type checkers
-    rotation_about_axis, rotation_matrix
+class RigidBody:
+    """Hydrostatics of one rigid closed body (prisms or triangles), for checks and single bodies.
+
+    ``pose`` = (x, y, z, roll, pitch, yaw) of the body about ``ref`` (rest: zeros).
+    """
+
+    def __init__(
+        self,
+        tris: Array,
+        mass: float,
+        cog: ArrayLike,
+        ref: ArrayLike = (0, 0, 0),
+        rho: float = 1025.0,
+        g: float = 9.81,
+    ):
+        self.tris = np.asarray(tris, dtype=float)
+        self.mass = float(mass)
+        self.cog = np.asarray(cog, dtype=float)
+        self.ref = np.asarray(ref, dtype=float)
+        self.rho, self.g = rho, g
+
+    def _posed(self, pose: ArrayLike) -> tuple[Array, Array]:
+        pose = np.asarray(pose, dtype=float)
+        R = _rot_batch(pose[None, 3:6])[0]
+        T = (self.tris - self.ref) @ R.T + self.ref + pose[:3]
+        return T, (self.cog - self.ref) @ R.T + self.ref + pose[:3]
+
+    def state(self, pose: ArrayLike = (0.0,) * 6) -> dict[str, Array | float]:
+        """V, cob, waterplane area/centre/moments, GM (as HydrostaticModel.states)."""
+        T, cog = self._posed(pose)
+        w = wet_integrals(T)
+        V, A = float(w["volume"]), float(w["area"])
+        cob = w["first"] / V
+        c = w["wp_first"] / A if A > 0 else np.zeros(2)
+        I_yy = w["wp_second"][0] - A * c[0] ** 2
+        I_xx = w["wp_second"][1] - A * c[1] ** 2
+        bg = cob[2] - cog[2]
+        return {
+            "V": V,
+            "cob": cob,
+            "cog": cog,
+            "area": A,
+            "wp_centre": c,
+            "I_xx": I_xx,
+            "I_yy": I_yy,
+            "gm_long": I_yy / V + bg,
+            "gm_trans": I_xx / V + bg,
+            "gm_origin_long": w["wp_second"][0] / V + bg,
+            "gm_origin_trans": w["wp_second"][1] / V + bg,
+        }
+
+    def loads(self, pose: ArrayLike) -> Array:
+        """(6,) buoyancy + weight, force and moment about the posed reference point."""
+        pose = np.asarray(pose, dtype=float)
+        T, cog = self._posed(pose)
+        w = wet_integrals(T)
+        r = self.ref + pose[:3]
+        fb = self.rho * self.g * float(w["volume"])
+        z = np.array([0.0, 0.0, 1.0])
+        out = np.zeros(6)
+        out[:3] = (fb - self.mass * self.g) * z
+        if fb > 0:
+            out[3:] += np.cross(w["first"] / float(w["volume"]) - r, fb * z)
+        out[3:] += np.cross(cog - r, -self.mass * self.g * z)
+        return out
+
+    def stiffness(self, pose0: ArrayLike = (0.0,) * 6, step: float = 1e-5) -> Array:
+        """6 x 6 C = -d loads / d pose by central differences."""
+        pose0 = np.asarray(pose0, dtype=float)
+        C = np.zeros((6, 6))
+        for j in range(6):
+            d = np.zeros(6)
+            d[j] = step
+            C[:, j] = -(self.loads(pose0 + d) - self.loads(pose0 - d)) / (2 * step)
+        return C

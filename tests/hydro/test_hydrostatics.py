@@ -1,0 +1,174 @@
+"""Hydrostatics: analytic box and cylinder, capytaine's own hydrostatics, the baseline system."""
+
+import numpy as np
+import pytest
+
+from hydro_fmu.design import baseline
+from hydro_fmu.geometry import Prism
+from hydro_fmu.hydrostatics import HydrostaticModel, RigidBody
+
+RHO, G = 1025.0, 9.81
+
+
+def box(L=10.0, B=6.0, T=3.0, F=2.0):
+    poly = np.array([[-L / 2, -B / 2], [L / 2, -B / 2], [L / 2, B / 2], [-L / 2, B / 2]])
+    return Prism(poly, -T, F, (True,) * 4, cap="quad4")
+
+
+def cylinder(R=4.0, T=5.0, F=2.0, n=96):
+    a = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    # equal-area regular polygon
+    Rp = R * np.sqrt(2 * np.pi / (n * np.sin(2 * np.pi / n)))
+    return Prism(np.column_stack([np.cos(a), np.sin(a)]) * Rp, -T, F, (True,) * n)
+
+
+def test_box_analytic():
+    L, B, T, zg = 10.0, 6.0, 3.0, -1.0
+    V = L * B * T
+    body = RigidBody(box(L, B, T).triangles(), RHO * V, (0, 0, zg))
+    s = body.state()
+    assert s["V"] == pytest.approx(V, rel=1e-12)
+    assert s["cob"] == pytest.approx([0, 0, -T / 2], abs=1e-12)
+    assert s["area"] == pytest.approx(L * B, rel=1e-12)
+    gm_t = B**2 / (12 * T) - T / 2 - zg
+    gm_l = L**2 / (12 * T) - T / 2 - zg
+    assert s["gm_trans"] == pytest.approx(gm_t, rel=0.005)
+    assert s["gm_long"] == pytest.approx(gm_l, rel=0.005)
+    C = body.stiffness()
+    assert C[2, 2] == pytest.approx(RHO * G * L * B, rel=0.005)
+    assert C[3, 3] == pytest.approx(RHO * G * V * gm_t, rel=0.005)
+    assert C[4, 4] == pytest.approx(RHO * G * V * gm_l, rel=0.005)
+
+
+def test_vertical_cylinder_analytic():
+    R, T, zg = 4.0, 5.0, -1.0
+    V = np.pi * R**2 * T
+    body = RigidBody(cylinder(R, T).triangles(), RHO * V, (0, 0, zg))
+    s = body.state()
+    assert s["V"] == pytest.approx(V, rel=0.005)
+    assert s["cob"][2] == pytest.approx(-T / 2, rel=0.005)
+    assert s["area"] == pytest.approx(np.pi * R**2, rel=0.005)
+    gm = R**2 / (4 * T) - T / 2 - zg
+    assert s["gm_trans"] == pytest.approx(gm, rel=0.005)
+    assert s["gm_long"] == pytest.approx(gm, rel=0.005)
+    assert body.stiffness()[2, 2] == pytest.approx(RHO * G * np.pi * R**2, rel=0.005)
+
+
+@pytest.mark.parametrize("roll_deg, pitch_deg", [(15.0, 0.0), (0.0, -20.0), (10.0, 25.0)])
+def test_rotated_body_vs_capytaine(roll_deg, pitch_deg):
+    import capytaine as cpt
+
+    from hydro_fmu.hydrostatics import _rot_batch
+    from hydro_fmu.meshes import _mesh_from_panels, prism_panels
+
+    prism = box(12.0, 8.0, 3.0, 3.0)
+    cog = np.array([0.3, -0.2, -1.0])
+    body = RigidBody(prism.triangles(), 2.0e5, cog)
+    pose = np.array([0, 0, 0, np.radians(roll_deg), np.radians(pitch_deg), 0.0])
+    s = body.state(pose)
+    R = _rot_batch(pose[None, 3:6])[0]
+    # capytaine's panel quadrature converges to the exact values as O(h^2): 0.25 m panels
+    mesh = _mesh_from_panels([p @ R.T for p in prism_panels(prism, 0.25)], "box")
+    fb = cpt.FloatingBody(mesh=mesh, center_of_mass=R @ cog, mass=2.0e5)
+    hs = fb.compute_hydrostatics(rho=RHO, g=G)
+    assert s["V"] == pytest.approx(hs["disp_volume"], rel=1e-6)
+    assert s["cob"] == pytest.approx(hs["center_of_buoyancy"], abs=2e-3)
+    assert s["area"] == pytest.approx(hs["waterplane_area"], rel=1e-6)
+    # capytaine takes the waterplane moments about the axes through the origin
+    assert s["gm_origin_trans"] == pytest.approx(hs["transversal_metacentric_height"], rel=0.005)
+    assert s["gm_origin_long"] == pytest.approx(hs["longitudinal_metacentric_height"], rel=0.005)
+
+
+def test_free_box_stiffness_vs_capytaine():
+    import capytaine as cpt
+
+    from hydro_fmu.meshes import _mesh_from_panels, prism_panels
+
+    prism = box(10.0, 6.0, 3.0, 2.0)
+    V = 180.0
+    cog = np.array([0.0, 0.0, -0.5])
+    body = RigidBody(prism.triangles(), RHO * V, cog)
+    mesh = _mesh_from_panels(prism_panels(prism, 0.5), "box")
+    fb = cpt.FloatingBody(
+        mesh=mesh,
+        dofs=cpt.rigid_body_dofs(rotation_center=(0, 0, 0)),
+        center_of_mass=cog,
+        mass=RHO * V,
+    )
+    K = fb.immersed_part().compute_hydrostatic_stiffness(rho=RHO, g=G).values
+    C = body.stiffness()
+    scale = np.abs(K).max()
+    assert np.abs(C - K).max() < 0.005 * scale
+
+
+@pytest.fixture(scope="module")
+def model():
+    return HydrostaticModel(baseline())
+
+
+def test_still_water_equilibrium_all_coordinates(model):
+    Q = model.generalized_force(np.zeros(9)) + model.mooring_pull_vector()
+    rgV = model.rho_g * model.state(np.zeros(9))["V"]
+    assert np.all(np.abs(Q) < 1e-6 * rgV)  # forces [N] and moments [N m per m of arm]
+
+
+def test_baseline_hydrostatics(model):
+    s = model.state(np.zeros(9))
+    assert s["area"] == pytest.approx(3 * 25 * 5.5 + np.pi / 4 * 5.5**2, rel=1e-3)  # 436 m2
+    assert s["I_yy"] == pytest.approx(1.39e5, rel=0.01)  # baseline.md, both axes
+    assert s["I_xx"] == pytest.approx(s["I_yy"], rel=1e-9)
+    assert s["cob_total"][2] == pytest.approx(-9.3, abs=0.1)
+    assert s["gm_long"] > 0 and s["gm_trans"] > 0
+    assert s["gm_long"] == pytest.approx(18.0, abs=1.0)  # baseline.md: about 18 m
+
+
+def test_stiffness_with_flaps_locked_is_rho_g_V_GM(model):
+    s = model.state(np.zeros(9))
+    C = model.linear_stiffness()
+    rgV = model.rho_g * s["V"]
+    assert C[2, 2] == pytest.approx(model.rho_g * s["area"], rel=1e-6)  # K33 = rho g A_w
+    # exactly, the weight is rho g V - F_moor: C55 = rho g V GM_L + F_moor z_G
+    zG = s["cog_total"][2]
+    assert C[4, 4] == pytest.approx(
+        rgV * s["gm_long"] + model.mass_props.mooring_target * zG, rel=1e-6
+    )
+    assert C[3, 3] == pytest.approx(
+        rgV * s["gm_trans"] + model.mass_props.mooring_target * zG, rel=1e-6
+    )
+    assert C[4, 4] / rgV == pytest.approx(s["gm_long"], rel=0.01)
+    assert np.allclose(C, C.T, atol=1e-6 * np.abs(C).max())  # conservative at equilibrium
+
+
+def test_flap_hinge_stiffness_analytic(model):
+    d = baseline()
+    mp = model.mass_props
+    C = model.linear_stiffness()
+    zh = d.z_hinge
+    V_f = d.l_f * d.w_f * (-zh)
+    I_f = d.l_f * d.w_f**3 / 12  # waterplane of the flap about its hinge line
+    k = model.rho_g * (I_f + V_f * (zh / 2 - zh)) - mp.mass[1] * d.g * (mp.cog[1, 2] - zh)
+    for i in range(3):
+        assert C[6 + i, 6 + i] == pytest.approx(k, rel=1e-6)
+    assert k == pytest.approx(1.6e8, rel=0.05)  # baseline.md
+
+
+def test_generalized_force_is_minus_gradient_of_potential(model):
+    """Q = J^T F_24 against -dU/dq, U = sum m g z_G - rho g int_sub z dV (no platform rotation,
+    where the Euler rates are the angular velocity)."""
+    mp = model.mass_props
+
+    def U(q):
+        s = model.state(q)
+        return float(
+            np.sum(mp.mass * model.design.g * s["cog"][:, 2])
+            - model.rho_g * np.sum(s["volume"] * s["cob"][:, 2])
+        )
+
+    q = np.array([0.5, -0.3, 0.4, 0.0, 0.0, 0.0, 0.3, -0.4, 0.2])
+    Q = model.generalized_force(q)
+    h = 1e-5
+    for j in range(9):
+        dq = np.zeros(9)
+        dq[j] = h
+        grad = (U(q + dq) - U(q - dq)) / (2 * h)
+        assert -grad == pytest.approx(Q[j], abs=1e-6 * model.rho_g * 8000)

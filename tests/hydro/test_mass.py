@@ -1,0 +1,81 @@
+"""Mass allocation: the paper's flowchart figures, conservation, flap cog, analytic inertia."""
+
+import numpy as np
+import pytest
+
+from hexsim_common.errors import HexsimInputError
+from hydro_fmu.design import Design, baseline
+from hydro_fmu.mass import allocate
+
+
+@pytest.fixture(scope="module")
+def mp():
+    return allocate(baseline())
+
+
+def test_flowchart_figures(mp):
+    d = baseline()
+    assert mp.buoyancy == pytest.approx(8.0e7, rel=0.03)  # paper: about 0.8e8 N
+    assert mp.mooring_target == pytest.approx(1.05e6, rel=0.03)  # paper eq. f_bouy
+    assert mp.displaced_volume / 13917 == pytest.approx(0.57, abs=0.01)  # paper: 57 % of OC4
+    # total mass balances buoyancy minus the mooring pull
+    assert mp.total_mass * d.g == pytest.approx(mp.buoyancy - mp.mooring_target, rel=1e-12)
+    rest = mp.total_mass - mp.tower_mass - mp.rna_mass
+    plat = mp.mass[0] - mp.tower_mass - mp.rna_mass
+    assert plat == pytest.approx(0.4 * rest, rel=1e-12)
+    assert mp.mass[1:] == pytest.approx([0.2 * rest] * 3, rel=1e-12)
+    assert mp.mass[1] == pytest.approx(1.49e6, rel=0.01)  # baseline.md step 5
+    # shell + ballast = allotted mass, ballast fits and fills from the bottom
+    assert np.all(mp.ballast_volume < mp.inside_volume)
+    assert mp.fill_level[0] < d.z_dr + d.w_z  # slurry stays in the pontoon layer
+    # orders of magnitude of baseline.md: system cog about -9.7 m, flaps about -14 m
+    assert mp.system_cog[2] == pytest.approx(-9.7, abs=0.3)
+    assert mp.cog[1, 2] == pytest.approx(-14.0, abs=0.3)
+
+
+def test_tower_from_geometry_vs_paper():
+    # the OC4 floating tower (6.5 m at the base): the paper's 249 t with cog 43.34 m above SWL
+    mp = allocate(Design(d_b=6.5))
+    assert mp.tower_mass == pytest.approx(249.0e3, rel=0.005)
+    assert mp.tower_cog_z == pytest.approx(43.34, abs=0.05)
+    # the baseline's land-based 6.0 m base gives a lighter tower (noted in the report)
+    assert allocate(baseline()).tower_mass == pytest.approx(237.0e3, rel=0.005)
+
+
+def test_flap_cog_on_the_hinge_vertical(mp):
+    for i in range(3):
+        dxy = mp.cog[1 + i, :2] - mp.hinge_points[i, :2]
+        assert np.linalg.norm(dxy) < 1e-9
+
+
+def test_flap_inertia_about_hinge_analytic(mp):
+    """Shell = outer box - inner box, ballast = box at the bottom of the inside, about the hinge."""
+    d = baseline()
+    t = d.wall_flap
+    rho_s = d.rho_steel
+
+    def box_about_hinge(rho, w, h, z0):  # solid w (radial) x h box, bottom z0 above the hinge
+        m = rho * d.l_f * w * h if w == d.w_f else rho * (d.l_f - 2 * t) * w * h
+        zc = z0 + h / 2
+        return m, m * ((w**2 + h**2) / 12 + zc**2)
+
+    _, I_out = box_about_hinge(rho_s, d.w_f, d.h_f, 0.0)
+    _, I_in = box_about_hinge(rho_s, d.w_f - 2 * t, d.h_f - 2 * t, t)
+    hb = mp.fill_level[1] - (d.z_hinge + t)
+    _, I_b = box_about_hinge(mp.ballast_density[1], d.w_f - 2 * t, hb, t)
+    assert mp.flap_inertia_about_hinge(1) == pytest.approx(I_out - I_in + I_b, rel=1e-9)
+    assert mp.flap_inertia_about_hinge(1) == pytest.approx(5.0e7, rel=0.1)  # baseline.md
+
+
+def test_mass_matrix_symmetric_positive(mp):
+    for M in mp.mass_matrices():
+        assert np.allclose(M, M.T)
+        assert np.all(np.linalg.eigvalsh(M) > 0)
+
+
+def test_ballast_that_does_not_fit_names_the_field():
+    with pytest.raises(HexsimInputError) as e:
+        allocate(baseline().with_ballast("water"))  # 2,545 m3 of water, 1,305 m3 inside
+    assert e.value.field == "ballast.platform"
+    mp = allocate(baseline().replace(ballast_flaps="water"))
+    assert mp.cog[1, 2] > allocate(baseline()).cog[1, 2]  # water ballast sits higher
