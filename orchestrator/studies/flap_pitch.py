@@ -66,11 +66,14 @@ def time_domain_cases(
     return cases
 
 
-def static_cases(thetas_deg: Sequence[float], design: dict | None = None) -> list[Case]:
+def static_cases(
+    thetas_deg: Sequence[float], design: dict | None = None, free_flaps: bool = True
+) -> list[Case]:
+    """Static equilibria; flaps 2 and 3 free (as on their dampers in the time domain) or locked."""
     return [
         Case(
             STUDY,
-            {"kind": "static", "flap1_deg": th, "design": design},
+            {"kind": "static", "flap1_deg": th, "design": design, "free_flaps": free_flaps},
             label=f"static theta1={th:g} deg",
         )
         for th in thetas_deg
@@ -82,7 +85,9 @@ def flap_pitch_case(inputs: dict[str, Any]) -> dict[str, Any]:
     if inputs["kind"] == "static":
         from orchestrator.studies.statics import flap_held_equilibrium
 
-        return flap_held_equilibrium(math.radians(inputs["flap1_deg"]), inputs.get("design"))
+        return flap_held_equilibrium(
+            math.radians(inputs["flap1_deg"]), inputs.get("design"), inputs.get("free_flaps", True)
+        )
     from orchestrator.studies.cases import run_case
 
     res = run_case(inputs)
@@ -167,6 +172,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--average", type=float, default=100.0, help="averaging window at the end [s]")
     p.add_argument("--static-only", action="store_true", help="only the static equilibrium")
     p.add_argument("--design", help="design TOML (default: baseline)")
+    p.add_argument(
+        "--static-flaps",
+        choices=("free", "locked"),
+        default="free",
+        help="flaps 2 and 3 in the static version (default free, as in the runs)",
+    )
     add_engine_options(p, default_out=f"results/{STUDY}", duration=600.0)
     args = p.parse_args(argv)
     th = angles(args.step)
@@ -175,7 +186,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         from orchestrator.studies.statics import design_dict
 
         design = design_dict(args.design)
-    cases = static_cases(th, design)
+    cases = static_cases(th, design, free_flaps=args.static_flaps == "free")
     if not args.static_only:
         cases += time_domain_cases(th, args.duration, args.average)
     run, _ = run_and_aggregate(STUDY, cases, flap_pitch_case, args, vars(args), post=post)
