@@ -152,6 +152,36 @@ def _dispatch_logger(logger_type):
     return _LOGGER[0]
 
 
+# pythonfmu FMUs share this interpreter: a bundle imported by one instance stays in sys.modules
+# with its files in that instance's unzip folder, and later instances of the same FMU use it.
+# So unzip folders live as long as the process (removed at exit), one per (instance, FMU file
+# content), reused by later runs of the same FMU: never deleted under a cached module.
+_UNZIP: dict[str, Path] = {}
+_IN_USE: set[Path] = set()
+
+
+def _unzip_dir(name: str, fmu: Path, root: Path | None) -> tuple[Path, bool]:
+    """A folder for instance ``name`` of ``fmu`` and whether it must be extracted."""
+    import atexit
+    import hashlib
+
+    if root is None:
+        if "root" not in _UNZIP:
+            _UNZIP["root"] = Path(tempfile.mkdtemp(prefix="hexsim_fmus_"))
+            atexit.register(shutil.rmtree, _UNZIP["root"], True)
+        root = _UNZIP["root"]
+    digest = hashlib.sha256(fmu.read_bytes()).hexdigest()[:16]
+    n = 0
+    while True:
+        d = Path(root) / f"{name}-{digest}" / str(n)
+        if d not in _IN_USE:
+            break
+        n += 1
+    _IN_USE.add(d)
+    fresh = not (d / "modelDescription.xml").is_file()
+    return d, fresh
+
+
 @contextmanager
 def _deferred_sigint():
     """While stepping, Ctrl-C sets a flag the loop checks after each step: a KeyboardInterrupt
@@ -177,7 +207,7 @@ def _deferred_sigint():
 class FmuInstance:
     """One FMU instance: unpacked in its own folder, with its log and its fast call buffers."""
 
-    def __init__(self, name: str, fmu_path: Path, unzip_root: Path, md=None):
+    def __init__(self, name: str, fmu_path: Path, unzip_root: Path | None = None, md=None):
         from fmpy import calloc, extract, free, read_model_description
         from fmpy.fmi2 import (
             FMU2Slave,
@@ -189,12 +219,13 @@ class FmuInstance:
 
         self.name = name
         self.path = Path(fmu_path)
-        self.unzipdir = unzip_root / name
+        self.unzipdir, fresh = _unzip_dir(name, self.path, unzip_root)
         check_archive(self.path, self.unzipdir)
         self.md = md or read_model_description(str(self.path))
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.messages: deque[str] = deque(maxlen=20)
-        extract(str(self.path), self.unzipdir)
+        if fresh:
+            extract(str(self.path), self.unzipdir)
         self.fmu = FMU2Slave(
             guid=self.md.guid,
             unzipDirectory=str(self.unzipdir),
@@ -214,6 +245,7 @@ class FmuInstance:
         self._callbacks = cb
         _LOG_SINKS[name] = self._on_log
         self.instantiated = False
+        self.worst = 0  # worst status of a logged message (pythonfmu may return OK regardless)
         self.fatal = False  # after fmi2Fatal the FMI standard allows no further call
         self.substeps = 1
         self.time_s = 0.0
@@ -221,6 +253,7 @@ class FmuInstance:
     def _on_log(self, component, instance_name, status, category, message) -> None:
         text = message.decode("utf-8", "replace") if message else ""
         self.messages.append(text)
+        self.worst = max(self.worst, int(status))
         if status >= 1:
             log.warning("%s: %s", self.name, text.strip())
         else:
@@ -295,7 +328,7 @@ class FmuInstance:
             self.instantiated = False
         if _LOG_SINKS.get(self.name) == self._on_log:
             del _LOG_SINKS[self.name]
-        shutil.rmtree(self.unzipdir, ignore_errors=True)
+        _IN_USE.discard(self.unzipdir)
 
 
 def resolve_records(patterns: Sequence[str], instances: Sequence[FmuInstance]) -> list[str]:
@@ -359,7 +392,7 @@ class Master:
         self.instances: list[FmuInstance] = []
         try:
             for c in system.components:
-                inst = FmuInstance(c.name, c.fmu_path, self.workdir / "fmus", mds[c.name])
+                inst = FmuInstance(c.name, c.fmu_path, None, mds[c.name])
                 inst.substeps = int(settings.substeps.get(c.name, 1))
                 self.instances.append(inst)
             self.records = resolve_records(settings.record, self.instances)
@@ -448,7 +481,10 @@ class Master:
             self._get(inst, t0)
         for inst in self.order:
             self._set(inst, t0)
+            inst.worst = 0
             inst.call(t0, "exitInitializationMode")
+            if inst.worst >= 3:  # pythonfmu ignores a failed exit_initialization_mode
+                raise inst.error(t0, "fmi2ExitInitializationMode", inst.worst)
             self._get(inst, t0)
         self._check_finite(t0)
 

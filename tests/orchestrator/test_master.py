@@ -138,3 +138,29 @@ def test_diverging_state_stops_the_run(test_fmus, tmp_path):
     t_expected = np.log(2 * 1e6 * 2) / np.sqrt(3)  # 0.5 e^{at}/2 (x) or F = 4 |x| larger
     assert abs(e.value.time - t_expected) < 1.5
     assert e.value.variable.startswith(("mass", "spring"))
+
+
+def test_failed_initialisation_is_reported(test_fmus, tmp_path):
+    desc = two_oscillators(m=-1.0)  # the mass FMU refuses a negative mass in initialize()
+    ssp = write_ssp(
+        desc,
+        tmp_path / "s.ssp",
+        {"resources/mass.fmu": test_fmus["mass"], "resources/spring.fmu": test_fmus["spring"]},
+    )
+    with pytest.raises(FmuError) as e:
+        run(ssp, tmp_path, "jacobi", step=0.01, stop=1.0)
+    assert e.value.function == "fmi2ExitInitializationMode" and e.value.time == 0.0
+    assert "m: must be > 0" in str(e.value) and e.value.component == "mass1"
+
+
+def test_instances_have_own_folders_kept_for_later_runs(osc_ssp, tmp_path):
+    # pythonfmu bundles stay imported after a run: their folder must outlive the run
+    desc = read_ssp(osc_ssp, tmp_path / "a")
+    s = MasterSettings(stop_time=0.1, step=0.01)
+    with Master(desc, s) as m:
+        dirs = {i.name: i.unzipdir for i in m.instances}
+    assert dirs["mass1"] != dirs["mass2"]
+    assert all((d / "modelDescription.xml").is_file() for d in dirs.values())
+    with Master(read_ssp(osc_ssp, tmp_path / "b"), s) as m:
+        assert {i.name: i.unzipdir for i in m.instances} == dirs  # same FMU: same folder
+        m.run()
