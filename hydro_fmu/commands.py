@@ -7,15 +7,83 @@ import argparse
 from orchestrator.cli import not_done
 
 
+def _load(path: str | None):
+    from hydro_fmu.design import baseline, load_design
+
+    return load_design(path) if path else baseline()
+
+
+def _design_command(args: argparse.Namespace) -> int:
+    """``hexsim design [FILE] [--json]``: derived properties of a design."""
+    import json
+
+    from hydro_fmu.stability import design_report
+
+    r = design_report(_load(args.file))
+    if args.json:
+        print(json.dumps(r, indent=2))
+        return 0
+    for k, v in r.items():
+        if k == "bodies":
+            for name, b in v.items():
+                cog = ", ".join(f"{c:.3f}" for c in b["cog_m"])
+                print(
+                    f"{name:>8}: mass {b['mass_kg']:.4g} kg, cog ({cog}) m, "
+                    f"ballast {b['ballast_mass_kg']:.4g} kg to z = {b['ballast_fill_level_m']:.2f} m"
+                )
+        elif isinstance(v, float):
+            print(f"{k:>42}: {v:.6g}")
+        else:
+            print(f"{k:>42}: {v}")
+    return 0
+
+
+def _stability_command(args: argparse.Namespace) -> int:
+    """``hexsim stability a|b|c|d``: run a study, write CSV + PNG + JSON, print the summary."""
+    import json
+
+    from hydro_fmu import stability
+
+    d = _load(args.design)
+    if args.study == "a":
+        kinds = (args.ballast,) if args.ballast else ("slurry", "water")
+        s = stability.study_a(d, args.out, ballasts=kinds)
+    else:
+        if args.ballast:
+            d, _ = stability.ballast_variant(d, args.ballast)
+        if args.study == "b":
+            s = stability.study_b(d, args.out)
+        elif args.study == "c":
+            s = stability.study_c(d, args.out)
+        else:
+            s = stability.study_d(d, args.out, n=args.n, seed=args.seed)
+    print(json.dumps(s, indent=2))
+    if args.study == "d" and not s["stable"]:
+        return 1
+    return 0
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("design", help="print a design's derived properties")
     p.add_argument("file", nargs="?", help="design TOML (default: the baseline)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.set_defaults(func=not_done("design", "issue 3, platform model"))
+    p.set_defaults(func=_design_command)
 
     p = sub.add_parser("stability", help="run one of the hydrostatic stability studies")
-    p.add_argument("study", help="a, b, c or d (see --help of each)")
-    p.set_defaults(func=not_done("stability", "issue 3, platform model"))
+    p.add_argument(
+        "study",
+        choices=["a", "b", "c", "d"],
+        help="a: flap 1 at 60 deg, flaps 2/3 swept; b: platform pitch; "
+        "c: 61 pitch x 5^3 flap orientations; d: min GM over N random flap orientations",
+    )
+    p.add_argument("--design", help="design TOML (default: the baseline)")
+    p.add_argument("--out", default="stability", help="output directory (CSV, PNG, JSON)")
+    p.add_argument(
+        "--ballast", choices=["slurry", "water"], help="study a: one ballast (default both)"
+    )
+    p.add_argument("--n", type=int, default=1000, help="study d: number of orientations")
+    p.add_argument("--seed", type=int, default=0, help="study d: random seed")
+    p.set_defaults(func=_stability_command)
 
     p = sub.add_parser("hydro-db", help="compute (or fetch from cache) the BEM hydro database")
     p.add_argument("--design", help="design TOML (default: the baseline)")
