@@ -29,7 +29,8 @@ def _design_command(args: argparse.Namespace) -> int:
                 cog = ", ".join(f"{c:.3f}" for c in b["cog_m"])
                 print(
                     f"{name:>8}: mass {b['mass_kg']:.4g} kg, cog ({cog}) m, "
-                    f"ballast {b['ballast_mass_kg']:.4g} kg to z = {b['ballast_fill_level_m']:.2f} m"
+                    f"ballast {b['ballast_mass_kg']:.4g} kg "
+                    f"to z = {b['ballast_fill_level_m']:.2f} m"
                 )
         elif isinstance(v, float):
             print(f"{k:>42}: {v:.6g}")

@@ -30,7 +30,6 @@ import dataclasses
 import math
 import tomllib
 from dataclasses import dataclass, fields
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -310,5 +309,5 @@ def save_design(d: Design, path: str | Path) -> None:
 
 def baseline() -> Design:
     """The packaged baseline design (hydro_fmu/data/baseline.toml)."""
-    text = resources.files("hydro_fmu").joinpath("data/baseline.toml").read_text()
+    text = (Path(__file__).resolve().parent / "data" / "baseline.toml").read_text()
     return design_from_dict(tomllib.loads(text), source="baseline.toml")

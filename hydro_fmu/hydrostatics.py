@@ -74,7 +74,7 @@ class HydrostaticModel:
     def __init__(self, design: Design, mass_props: MassProperties | None = None, per_gap: int = 6):
         self.design = design
         self.geo = build_geometry(design, per_gap=per_gap)
-        self.mass_props = mass_props or allocate(design)
+        self.mass_props = mass_props or allocate(design, self.geo)
         self.tris = [self.geo.body_triangles(b) for b in range(4)]
         self.hinge_points = self.geo.hinge_points
         self.hinge_axes = self.geo.hinge_axes
