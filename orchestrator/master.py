@@ -245,6 +245,7 @@ class FmuInstance:
         self._callbacks = cb
         _LOG_SINKS[name] = self._on_log
         self.instantiated = False
+        self.init_time_s = 0.0
         self.worst = 0  # worst status of a logged message (pythonfmu may return OK regardless)
         self.fatal = False  # after fmi2Fatal the FMI standard allows no further call
         self.substeps = 1
@@ -470,22 +471,25 @@ class Master:
         """Instantiate, set start values, and go through initialisation mode (in order)."""
         s = self.settings
         t0 = s.start_time
+        clock = _time.perf_counter
         for inst in self.instances:
+            c0 = clock()
             inst.instantiate(t0, s.stop_time)
             values = {k: v for k, (_, v) in self.system.component(inst.name).parameters.items()}
             values.update(self.start_values.get(inst.name, {}))
             inst.set_start_values(t0, values)
-        for inst in self.instances:
             inst.call(t0, "enterInitializationMode")
-        for inst in self.instances:  # start outputs, so that inputs have sensible values
-            self._get(inst, t0)
+            self._get(inst, t0)  # start outputs, so that inputs have sensible values
+            inst.init_time_s = clock() - c0
         for inst in self.order:
+            c0 = clock()
             self._set(inst, t0)
             inst.worst = 0
             inst.call(t0, "exitInitializationMode")
             if inst.worst >= 3:  # pythonfmu ignores a failed exit_initialization_mode
                 raise inst.error(t0, "fmi2ExitInitializationMode", inst.worst)
             self._get(inst, t0)
+            inst.init_time_s += clock() - c0
         self._check_finite(t0)
 
     def _check_finite(self, t: float) -> None:
@@ -527,7 +531,9 @@ class Master:
         rec = row[1:]
         y, rec_idx, take = self.y, self.rec_idx, np.take
         every = s.record_every
+        c_init = _time.perf_counter()
         self.initialize()
+        self.init_time_s = _time.perf_counter() - c_init
         if sink is not None:
             row[0] = t0
             take(y, rec_idx, out=rec)
@@ -575,7 +581,12 @@ class Master:
                 raise KeyboardInterrupt
 
     def fmu_times(self) -> dict[str, float]:
+        """Seconds spent in each FMU's step calls (set inputs, doStep, get outputs)."""
         return {i.name: i.time_s for i in self.instances}
+
+    def init_times(self) -> dict[str, float]:
+        """Seconds spent instantiating and initialising each FMU."""
+        return {i.name: i.init_time_s for i in self.instances}
 
     def close(self) -> None:
         """Terminate and free every instance, remove their folders."""

@@ -7,7 +7,8 @@ Layout of a result file::
                             system_ssd (the SystemStructure.ssd text), fmu_guids (JSON),
                             start_values (JSON), algorithm, step, start_time, stop_time,
                             software (JSON versions), created (UTC), and at the end
-                            end_time, n_steps, wall_time_s, fmu_time_s (JSON, per FMU)
+                            end_time, n_steps, wall_time_s, fmu_time_s and fmu_init_s (JSON, seconds
+                            per FMU stepping and initialising)
     /timeseries/time        float64 [s]
     /timeseries/<comp.var>  float64, attrs unit, description (from the FMU's model description)
 
@@ -92,7 +93,14 @@ def read_meta(path: str | Path) -> dict[str, Any]:
                 v = v.decode()
             if isinstance(v, np.generic):
                 v = v.item()
-            if k in ("software", "fmu_guids", "start_values", "overrides", "fmu_time_s"):
+            if k in (
+                "software",
+                "fmu_guids",
+                "start_values",
+                "overrides",
+                "fmu_time_s",
+                "fmu_init_s",
+            ):
                 v = json.loads(v)
             out[k] = v
     return out

@@ -27,6 +27,7 @@ class RunOutcome:
     n_steps: int
     wall_time_s: float
     fmu_time_s: dict[str, float] = field(default_factory=dict)
+    fmu_init_s: dict[str, float] = field(default_factory=dict)
     stop_reason: str = ""
     error: BaseException | None = None
 
@@ -111,6 +112,7 @@ def run_scenario(
                 getattr(master, "steps_done", 0),
                 wall if complete else master_wall(master),
                 master.fmu_times(),
+                master.init_times(),
                 reason,
                 error,
             )
@@ -121,6 +123,7 @@ def run_scenario(
                 n_steps=outcome.n_steps,
                 wall_time_s=outcome.wall_time_s,
                 fmu_time_s=outcome.fmu_time_s,
+                fmu_init_s=outcome.fmu_init_s,
             )
         finally:
             master.close()

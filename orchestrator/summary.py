@@ -74,6 +74,7 @@ def summarize(path: str | Path) -> dict[str, Any]:
         "algorithm": meta.get("algorithm", ""),
         "step_s": meta.get("step"),
         "fmu_time_s": meta.get("fmu_time_s", {}),
+        "fmu_init_s": meta.get("fmu_init_s", {}),
     }
 
 
@@ -103,10 +104,14 @@ def format_summary(s: dict[str, Any]) -> str:
         f"  {s['algorithm']}, h = {s['step_s']} s; means/maxima after the {s['ramp_s']:g} s ramp",
     ]
     if s["wall_time_s"]:
-        split = ", ".join(f"{k} {v:.1f} s" for k, v in s["fmu_time_s"].items())
         lines.append(
-            f"  wall time {s['wall_time_s']:.1f} s ({s['realtime_factor']:.1f}x real time; {split})"
+            f"  wall time {s['wall_time_s']:.1f} s ({s['realtime_factor']:.1f}x real time)"
         )
+        init = s["fmu_init_s"]
+        split = ", ".join(
+            f"{k} {v:.2f} s + init {init.get(k, 0.0):.2f} s" for k, v in s["fmu_time_s"].items()
+        )
+        lines.append(f"  time in FMUs: {split}")
     head = f"  {'':30s} {'hexsim':>10s}"
     if paper:
         head += f" {'paper':>10s}"
