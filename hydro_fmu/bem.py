@@ -8,11 +8,13 @@ irregular frequencies (the flaps' and the column's first irregular frequencies, 
 2.8 rad/s, fall inside the 0.05-3 rad/s range).
 
 Solved per frequency: radiation of all 24 DOFs and diffraction for every heading (capytaine
-reuses one LU decomposition per frequency, so the headings cost little: the default is 0..355 deg
-by 5 deg, the heading study's own grid, and the time-domain side interpolates linearly between
-headings for any other). Also the radiation problems at omega = inf (infinite-frequency added
-mass). Radiation impulse responses K(t) = (2/pi) int_0^omega_max B(omega) cos(omega t) d omega
-(trapezoidal rule, B taken to fall linearly to 0 at omega = 0; truncated at omega_max).
+reuses one LU decomposition per frequency, so a heading costs one back-substitution: the default
+is 0..350 deg by 10 deg, 36 headings; the heading study's 5 deg steps and any other heading are
+interpolated between them by the time-domain side). Also the radiation problems at omega = inf
+(infinite-frequency added mass). Radiation impulse responses
+K(t) = (2/pi) int_0^omega_max B(omega) cos(omega t) d omega (trapezoidal rule, B taken to fall
+linearly to 0 at omega = 0; truncated at omega_max). Above k h = 2 pi the solver uses the
+deep-water Green function (a third of the cost; the depth terms are then below 4e-6).
 
 Conventions: capytaine's (see ``hydro_fmu.database``): exp(-i omega t), excitation per unit wave
 amplitude, headings the direction of travel, counter-clockwise from +x. Matrices are stored
@@ -21,6 +23,7 @@ amplitude, headings the direction of travel, counter-clockwise from +x. Matrices
 
 from __future__ import annotations
 
+import json
 import logging
 import time
 from collections.abc import Sequence
@@ -47,7 +50,7 @@ class BemSettings:
     omega_min: float = 0.05  # rad/s
     omega_max: float = 3.0  # rad/s
     n_omega: int = 40  # linearly spaced (uniform spacing keeps the IRF integral clean)
-    headings_deg: tuple[float, ...] = tuple(float(b) for b in range(0, 360, 5))
+    headings_deg: tuple[float, ...] = tuple(float(b) for b in range(0, 360, 10))
     water_depth: float = WATER_DEPTH  # m; np.inf for deep water
     rho: float = RHO_WATER
     g: float = G
@@ -56,6 +59,7 @@ class BemSettings:
     irf_t_end: float = 60.0  # s
     irf_dt: float = 0.05  # s
     method: str = "indirect"
+    deep_kh: float = 2.0 * np.pi  # above this k h the solver uses its deep-water Green function
     extra: dict[str, str] = field(default_factory=dict)
 
     def omegas(self) -> Array:
@@ -108,16 +112,80 @@ def make_body(mesh, name: str, reference_point: Sequence[float], *, lid: bool, l
     hull = mesh.immersed_part()
     if hull.nb_faces == 0:
         raise HexsimInputError(f"mesh of {name}", "has no submerged panel")
-    lid_mesh = None
-    if lid and hull.vertices[:, 2].max() > -1e-6:  # pierces the free surface
-        candidate = hull.generate_lid(z=-abs(lid_depth))
-        lid_mesh = candidate if candidate.nb_faces > 0 else None
+    lid_mesh = make_lid(hull, lid_depth) if lid else None
     return cpt.FloatingBody(
         mesh=hull,
         lid_mesh=lid_mesh,
         dofs=cpt.rigid_body_dofs(rotation_center=np.asarray(reference_point, dtype=float)),
         name=name,
     )
+
+
+def make_lid(hull, depth: float, panel: float | None = None):
+    """Internal lid of a surface-piercing hull, ``depth`` below the free surface (None if none).
+
+    A rectangle of quads fitted to the waterline's bounding box in its principal axes (panel size
+    about the hull's waterline panels, at least 6 across), keeping the quads whose four corners
+    are inside the hull: a vertical ray down from the corner crosses an odd number of hull
+    panels (capytaine's own test in ``generate_lid``, which instead grids the whole hull's box
+    with one isotropic size and so either misses narrow flaps or over-refines long ones).
+    """
+    import capytaine as cpt
+
+    corners = hull.vertices[hull.faces]  # (nf, 4, 3)
+    touching = corners[:, :, 2].max(axis=1) > -1e-6
+    if not np.any(touching):
+        return None
+    xy = corners[touching][:, :, :2].reshape(-1, 2)
+    centre = 0.5 * (xy.min(axis=0) + xy.max(axis=0))
+    _, _, vt = np.linalg.svd(xy - xy.mean(axis=0), full_matrices=False)
+    axes = vt  # rows: principal horizontal directions
+    local = (xy - centre) @ axes.T
+    lo, hi = local.min(axis=0), local.max(axis=0)
+    centre = centre + (0.5 * (lo + hi)) @ axes
+    size = hi - lo
+    h = panel if panel is not None else float(np.mean(hull.faces_radiuses[touching])) * 1.4
+    n = np.maximum(6, np.ceil(size / h)).astype(int)
+    u = np.linspace(-0.5, 0.5, n[0] + 1) * size[0]
+    v = np.linspace(-0.5, 0.5, n[1] + 1) * size[1]
+    uu, vv = np.meshgrid(u, v, indexing="ij")
+    pts = centre + uu[..., None] * axes[0] + vv[..., None] * axes[1]  # (n0+1, n1+1, 2)
+    # test points pulled 1e-3 toward the centre and nudged off the hull's panel edges
+    probe = centre + (pts - centre) * (1.0 - 1e-3) + np.array([1.234e-4, 2.718e-4]) * h
+    inside = _inside_by_parity(hull, probe.reshape(-1, 2), -abs(depth)).reshape(uu.shape)
+    vertices = np.column_stack(
+        [pts.reshape(-1, 2), np.full(pts.shape[0] * pts.shape[1], -abs(depth))]
+    )
+    idx = np.arange(uu.size).reshape(uu.shape)
+    faces = []
+    for i in range(n[0]):
+        for j in range(n[1]):
+            quad = [idx[i, j], idx[i + 1, j], idx[i + 1, j + 1], idx[i, j + 1]]
+            if all(inside.flat[q] for q in quad):
+                faces.append(quad)
+    if not faces:
+        return None
+    return cpt.Mesh(vertices, np.array(faces), name=f"lid of {hull.name}")
+
+
+def _inside_by_parity(hull, points_xy, z: float):
+    """For points at height z: does a vertical ray downward cross an odd number of hull panels?"""
+    corners = hull.vertices[hull.faces]
+    below = corners[:, :, 2].mean(axis=1) < z
+    quads = corners[below][:, :, :2]  # (nf, 4, 2)
+    edges = quads[:, [1, 2, 3, 0], :] - quads
+    rel = points_xy[:, None, None, :] - quads[None, :, :, :]  # (np, nf, 4, 2)
+    cross = rel[..., 0] * edges[None, ..., 1] - rel[..., 1] * edges[None, ..., 0]
+    degenerate = np.linalg.norm(edges, axis=-1) < 1e-12  # triangles stored as quads
+    cross = np.where(degenerate[None], 0.0, cross)
+    over = np.all(cross <= 1e-9, axis=-1) | np.all(cross >= -1e-9, axis=-1)
+    # vertical walls project on a line: exclude panels of (near) zero projected area
+    area = 0.5 * np.abs(
+        np.sum(quads[:, :, 0] * np.roll(quads[:, :, 1], -1, axis=1), axis=1)
+        - np.sum(quads[:, :, 1] * np.roll(quads[:, :, 0], -1, axis=1), axis=1)
+    )
+    over &= (area > 1e-9)[None, :]
+    return np.sum(over, axis=1) % 2 == 1
 
 
 def make_multibody(
@@ -155,35 +223,71 @@ class BemResult:
     solve_time_s: float
 
 
+def effective_depth(omega: float, settings: BemSettings) -> float:
+    """The depth given to the solver at omega: infinite once k h > ``deep_kh`` (h > lambda for
+    2 pi); the finite-depth terms then scale as exp(-2 k h) < 4e-6, and the deep-water Green
+    function costs a third of the finite-depth one."""
+    h = settings.water_depth
+    if np.isinf(h) or not np.isfinite(omega):
+        return np.inf
+    return np.inf if wavenumber(omega, h, settings.g)[0] * h > settings.deep_kh else h
+
+
 def solve_bem(multibody, settings: BemSettings, *, progress: bool = False) -> BemResult:
-    """Radiation (24 DOFs) and diffraction (all headings) at every frequency, plus omega = inf."""
+    """Radiation (24 DOFs) and diffraction (all headings) at every frequency, plus omega = inf.
+
+    One frequency at a time (capytaine keeps one influence matrix and its LU decomposition for
+    all problems of a frequency). omega = inf is solved in deep water (the bottom at 200 m
+    changes A_inf of bodies of 20 m draft by far less than the mesh error).
+    """
     import capytaine as cpt
+    import xarray as xr
 
     settings.validate()
     dofs = dof_names()
     solver = cpt.BEMSolver(method=settings.method)
-    common = dict(water_depth=settings.water_depth, rho=settings.rho, g=settings.g)
-    problems = []
-    for w in settings.omegas():
-        problems += [
+    t0 = time.perf_counter()
+    groups: dict[float, list] = {}
+    omegas = settings.omegas()
+    for n, w in enumerate(omegas):
+        depth = effective_depth(w, settings)
+        common = dict(water_depth=depth, rho=settings.rho, g=settings.g)
+        problems = [
             cpt.RadiationProblem(body=multibody, omega=w, radiating_dof=d, **common) for d in dofs
         ]
         problems += [
             cpt.DiffractionProblem(body=multibody, omega=w, wave_direction=b, **common)
             for b in settings.headings()
         ]
-    t0 = time.perf_counter()
-    results = solver.solve_all(problems, keep_details=False, progress_bar=progress)
-    failed = [r for r in results if hasattr(r, "exception")]
-    if failed:
-        raise RuntimeError(f"{len(failed)} BEM problems failed, first: {failed[0]}")
+        results = solver.solve_all(problems, keep_details=False, progress_bar=False)
+        failed = [r for r in results if hasattr(r, "exception")]
+        if failed:
+            raise RuntimeError(f"{len(failed)} BEM problems failed at omega={w}: {failed[0]}")
+        groups.setdefault(depth, []).extend(results)
+        msg = f"BEM omega {n + 1}/{len(omegas)} = {w:.3f} rad/s, {time.perf_counter() - t0:.0f} s"
+        LOG.info(msg)
+        if progress:
+            print(msg, flush=True)
+    common = dict(water_depth=np.inf, rho=settings.rho, g=settings.g)
     inf_problems = [
         cpt.RadiationProblem(body=multibody, omega=np.inf, radiating_dof=d, **common) for d in dofs
     ]
     inf_results = solver.solve_all(inf_problems, keep_details=False, progress_bar=False)
     elapsed = time.perf_counter() - t0
-    ds = cpt.assemble_dataset(results, hydrostatics=False)
+    parts = []
+    for results in groups.values():
+        part = cpt.assemble_dataset(results, hydrostatics=False)
+        part = part.drop_vars("water_depth", errors="ignore")
+        parts.append(part)
+    ds = xr.concat(parts, dim="omega", coords="minimal", compat="override", join="outer")
+    ds = ds.sortby("omega").assign_coords(water_depth=float(settings.water_depth))
+    ds.attrs["deep_water_kh"] = float(settings.deep_kh)
     a_inf = _added_mass_inf_from_results(inf_results, dofs)
+    ds["added_mass_inf"] = xr.DataArray(
+        a_inf,
+        dims=("influenced_dof", "radiating_dof"),
+        coords={"influenced_dof": dofs, "radiating_dof": dofs},
+    )
     lid_mesh = multibody.lid_mesh
     return BemResult(
         dataset=ds,
@@ -381,3 +485,78 @@ def project(matrix: Array, u: Array, v: Array | None = None) -> Array:
     """u^T M v over the last two axes (v = u by default)."""
     v = u if v is None else v
     return np.einsum("i,...ij,j->...", u, matrix, v)
+
+
+# ----------------------------------------------------------------------------------------------
+# the whole chain for a design
+
+
+REGENERATE = "hexsim hydro-db --resolution {resolution} --out {out}"
+
+
+def build_hydro_database(
+    design=None,
+    resolution: str = "default",
+    settings: BemSettings | None = None,
+    *,
+    use_cache: bool = True,
+    progress: bool = False,
+) -> HydroDatabase:
+    """The hydro database of ``design`` (default: the baseline), from the cache when unchanged.
+
+    Meshes (hydro_fmu.meshes at ``resolution``), mass allocation (hydro_fmu.mass) and the exact
+    hydrostatics (hydro_fmu.hydrostatics) come from the platform model; the BEM is solved here.
+    ``hydrostatic_stiffness`` is capytaine's per-body matrix about each reference point with the
+    body's own mass and cog; ``generalized_stiffness`` the 9x9 C = -dQ/dq of the whole system.
+    """
+    import capytaine
+
+    from hydro_fmu import design as design_mod
+    from hydro_fmu import hydro_cache, hydrostatics, mass, meshes
+    from hydro_fmu.geometry import build_geometry
+
+    d = design_mod.baseline() if design is None else design
+    if resolution not in RESOLUTIONS:
+        raise HexsimInputError("resolution", f"one of {RESOLUTIONS}, got {resolution!r}")
+    settings = default_settings(resolution) if settings is None else settings
+    settings.validate()
+    toml = design_mod.design_to_toml(d)
+    key = hydro_cache.cache_key(toml, resolution, settings.as_dict())
+    if use_cache:
+        cached = hydro_cache.load(key)
+        if cached is not None:
+            return cached
+    geo = build_geometry(d)
+    props = mass.allocate(d)
+    refs = np.asarray(meshes.reference_points(d), dtype=float)
+    hull_meshes = meshes.submerged_meshes(d, resolution=resolution)
+    mb = make_multibody(hull_meshes, refs, lid=settings.lid, lid_depth=settings.lid_depth)
+    result = solve_bem(mb, settings, progress=progress)
+    k24 = capytaine_hydrostatic_stiffness(mb, props.mass, props.cog, rho=settings.rho, g=settings.g)
+    volumes = np.array([float(b.mesh.volume) for b in mb.bodies])
+    cobs = np.array([np.asarray(b.mesh.center_of_buoyancy, dtype=float) for b in mb.bodies])
+    attrs = {
+        "cache_key": key,
+        "resolution": resolution,
+        "capytaine_version": capytaine.__version__,
+        "settings": json.dumps(settings.as_dict(), default=str),
+        "regenerate": REGENERATE.format(resolution=resolution, out="FILE.h5"),
+    }
+    db = database_from_result(
+        result,
+        settings,
+        reference_points=refs,
+        hinge_axes=np.asarray(geo.hinge_axes, dtype=float),
+        hydrostatic_stiffness=k24,
+        mass_matrices=props.mass_matrices(),
+        design_toml=toml,
+        attrs=attrs,
+    )
+    db.displaced_volumes = volumes
+    db.centers_of_buoyancy = cobs
+    db.generalized_stiffness = np.asarray(
+        hydrostatics.linear_stiffness(d, mass_props=props), dtype=float
+    )
+    if use_cache:
+        hydro_cache.store(key, db, result.dataset)
+    return db

@@ -184,6 +184,7 @@ def write_bemio_h5(db: HydroDatabase, path: str | Path) -> Path:
         hx["hinge_axes"] = db.hinge_axes
         hx["mass_matrices"] = db.mass_matrices
         hx["hydrostatic_stiffness"] = db.hydrostatic_stiffness
+        hx["generalized_stiffness"] = db.generalized_stiffness
         hx["design_toml"] = db.design_toml
         hx["attrs"] = json.dumps(db.attrs)
         hx.attrs["convention"] = "file: WEC-Sim exp(+iwt), normalised; hexsim: capytaine exp(-iwt)"
@@ -358,6 +359,9 @@ def read_database(path: str | Path) -> HydroDatabase:
         g=data.g,
         design_toml=text.decode() if isinstance(text, bytes) else str(text),
         attrs=json.loads(attrs.decode() if isinstance(attrs, bytes) else attrs),
+        generalized_stiffness=np.asarray(
+            ex.get("generalized_stiffness", np.zeros((9, 9))), dtype=float
+        ),
         displaced_volumes=data.disp_vol,
         centers_of_buoyancy=data.cb,
     )

@@ -1,0 +1,77 @@
+"""On-disk cache of hydro databases, keyed by a hash of everything that determines them.
+
+Key: SHA-256 of a canonical JSON of the design TOML, the mesh resolution, the BEM solver settings,
+the capytaine version and the database format version. Folder: ``$HEXSIM_CACHE_DIR`` or
+``~/.cache/hexsim``, sub-folder ``hydro``; one ``<key>.h5`` (our BEMIO layout, read back by
+``bemio.read_database``) and one ``<key>.nc`` (capytaine's dataset) per entry. Files are written
+to a temporary name and renamed, so a crash never leaves a half-written entry. No pickle.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from pathlib import Path
+
+from hydro_fmu.database import HydroDatabase
+
+FORMAT_VERSION = "hexsim-hydro-db-1"
+
+
+def cache_dir() -> Path:
+    """The cache folder (created on demand)."""
+    root = os.environ.get("HEXSIM_CACHE_DIR")
+    base = Path(root) if root else Path.home() / ".cache" / "hexsim"
+    path = base / "hydro"
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def cache_key(design_toml: str, resolution: str, settings: dict) -> str:
+    """Hex digest identifying one database request."""
+    import capytaine
+
+    payload = {
+        "format": FORMAT_VERSION,
+        "capytaine": capytaine.__version__,
+        "design": design_toml,
+        "resolution": resolution,
+        "settings": settings,
+    }
+    text = json.dumps(payload, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def entry_paths(key: str) -> tuple[Path, Path]:
+    """(BEMIO .h5, capytaine .nc) paths of a cache entry."""
+    d = cache_dir()
+    return d / f"{key}.h5", d / f"{key}.nc"
+
+
+def load(key: str) -> HydroDatabase | None:
+    """The cached database for ``key``, or None when absent or unreadable."""
+    from hydro_fmu.bemio import read_database
+
+    h5, _ = entry_paths(key)
+    if not h5.exists():
+        return None
+    try:
+        return read_database(h5)
+    except (OSError, KeyError, ValueError):
+        return None
+
+
+def store(key: str, db: HydroDatabase, dataset=None) -> Path:
+    """Write ``db`` (and capytaine's ``dataset`` if given) under ``key``; returns the .h5 path."""
+    from hydro_fmu.bemio import write_bemio_h5, write_capytaine_netcdf
+
+    h5, nc = entry_paths(key)
+    tmp = h5.with_suffix(f".tmp{os.getpid()}.h5")
+    write_bemio_h5(db, tmp)
+    os.replace(tmp, h5)
+    if dataset is not None:
+        tmpn = nc.with_suffix(f".tmp{os.getpid()}.nc")
+        write_capytaine_netcdf(dataset, tmpn)
+        os.replace(tmpn, nc)
+    return h5
