@@ -1,0 +1,71 @@
+"""The hexplatform system file: contract connections from the FMUs' model descriptions, staleness.
+
+Uses the real turbine and mooring FMUs (skipped while their packages cannot be built) and the
+rigid-platform stand-in as the hydro FMU, so it does not wait for the hydro FMU.
+"""
+
+import os
+import shutil
+from pathlib import Path
+
+import pytest
+from fmpy import read_model_description
+
+from orchestrator import hexplatform as hx
+from orchestrator.checks import check_system
+from orchestrator.fmu_build import build_fmu
+from orchestrator.ssp import read_ssp
+
+FIXTURES = Path(__file__).parent / "fixtures"
+
+
+@pytest.fixture(scope="module")
+def fmus_dir(tmp_path_factory):
+    d = tmp_path_factory.mktemp("hexfmus")
+    build_fmu("rigid_platform_fmu", "rigid_slave", d / "hydro.fmu", ("numpy",), root=FIXTURES)
+    for name in ("turbine", "mooring"):
+        try:
+            hx.build_one(name, d / f"{name}.fmu")
+        except Exception as exc:  # noqa: BLE001 - another issue's FMU, in progress
+            pytest.skip(f"{name} FMU cannot be built yet: {exc}")
+    return d
+
+
+def test_contract_connections_and_check(fmus_dir, tmp_path):
+    ssp = hx.write_system(fmus_dir)
+    desc = read_ssp(ssp, tmp_path)
+    cons = {(c.start, c.end) for c in desc.connections}
+    assert ("hydro.pitch", "turbine.pitch") in cons and ("hydro.alphay", "turbine.alphay") in cons
+    assert ("hydro.vx", "mooring.vx") in cons and ("mooring.Fz", "hydro.moor_Fz") in cons
+    assert ("turbine.My", "hydro.aero_My") in cons
+    expected = {(f"{a}.{o}", f"{b}.{i}") for a, o, b, i in hx.CONTRACT}
+    inputs = {
+        n: {v.name for v in read_model_description(str(fmus_dir / f"{n}.fmu")).modelVariables
+            if v.causality == "input"}
+        for n in hx.NAMES
+    }  # fmt: skip
+    assert cons == {(s, e) for s, e in expected if e.split(".")[1] in inputs[e.split(".")[0]]}
+    mds = {c.name: read_model_description(str(c.fmu_path)) for c in desc.components}
+    check_system(desc, mds)  # every input connected, causalities and types right
+
+    from fmpy.ssp.ssd import read_ssd
+
+    read_ssd(str(ssp), validate=True)
+
+
+def test_staleness(fmus_dir, tmp_path):
+    d = tmp_path / "f"
+    shutil.copytree(fmus_dir, d)
+    import time
+
+    future = time.time() + 86400  # newer than any source being edited right now
+    for n in hx.NAMES:
+        os.utime(d / f"{n}.fmu", (future, future))
+    hx.write_system(d)
+    os.utime(d / hx.SSP_NAME, (future + 1, future + 1))
+    assert hx.is_stale(d) == []
+    old = (d / "mooring.fmu").stat().st_mtime - 10 * 365 * 86400
+    os.utime(d / "mooring.fmu", (old, old))  # older than the mooring sources
+    assert hx.is_stale(d) == ["mooring", "ssp"]
+    (d / "turbine.fmu").unlink()
+    assert hx.is_stale(d) == ["turbine", "mooring", "ssp"]
