@@ -28,6 +28,8 @@ import numpy as np
 
 from hexsim_common.errors import HexsimInputError
 
+DATABASE_PARAMETER = "hydro.database_file"  # hydro FMU parameter: BEMIO HDF5 of the design
+
 
 class CoupledSystemUnavailable(RuntimeError):
     """A piece of the coupled system (master API, built FMUs, design tools) is not there yet."""
@@ -59,7 +61,8 @@ def with_changes(base: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any
 
 
 def _window_stats(frame, window, means, maxima) -> dict[str, float]:
-    t = np.asarray(frame["time"], dtype=float)
+    """Means and max |x| of recorded variables over [t0, t1] (frame indexed by time)."""
+    t = np.asarray(frame["time"] if "time" in frame else frame.index, dtype=float)
     lo, hi = window if window else (t[0], t[-1])
     sel = (t >= lo - 1e-9) & (t <= hi + 1e-9)
     if not sel.any():
@@ -77,26 +80,41 @@ def _window_stats(frame, window, means, maxima) -> dict[str, float]:
     return res
 
 
-def run_case(case: dict[str, Any]) -> dict[str, Any]:
-    """Run one coupled case through the master's Python API; its summary figures."""
+def prepare_system() -> tuple[str, str]:
+    """Build the FMUs and the SSP system if stale (once, before the cases); (path, id).
+
+    The id (SHA-256 of the .ssp, which holds the three FMUs) goes into every coupled case's
+    inputs, so results of other FMU builds are never mixed into a study.
+    """
+    import hashlib
+
+    hx = _module("orchestrator.hexplatform", "the master's system builder")
+    path = Path(hx.ensure_built(hx.default_fmus_dir()))
+    return str(path), hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+
+
+def run_case(case: dict[str, Any], system: str | None = None) -> dict[str, Any]:
+    """Run one coupled case through the master's Python API; its summary figures.
+
+    ``system`` is the .ssp to run (from :func:`prepare_system`); None lets the master resolve
+    (and if needed build) the scenario's own system.
+    """
     api = _module("orchestrator.api", "the master's Python API")
     if "scenario" not in case:
         raise HexsimInputError("case", "needs a 'scenario'")
-    scenario_text = _toml_text(case["scenario"])
+    scenario = api.parse_scenario(_toml_text(case["scenario"]), source="study case")
     with tempfile.TemporaryDirectory(prefix="hexsim-case-") as tmp:
-        extra: dict[str, Any] = {}
         if case.get("design"):
-            extra["hydro_database"] = str(
-                design_database(case["design"], case.get("resolution", "default"), Path(tmp))
-            )
-        result = api.run(scenario_text, out=Path(tmp) / "run.h5", **extra)
-        summary = dict(api.summarize(result))
-        frame = None
+            db = design_database(case["design"], case.get("resolution", "default"), Path(tmp))
+            scenario.parameters[DATABASE_PARAMETER] = str(db)
+        result = api.run(system, scenario, out=Path(tmp) / "run.h5")
+        if result.outcome is not None and result.outcome.error:
+            raise RuntimeError(f"coupled run stopped early: {result.outcome.error}")
+        summary = dict(result.summary())
         if case.get("means") or case.get("maxima"):
-            frame = api.load_frame(result)
             summary.update(
                 _window_stats(
-                    frame, case.get("window"), case.get("means", []), case.get("maxima", [])
+                    result.df, case.get("window"), case.get("means", []), case.get("maxima", [])
                 )
             )
     return {k: v for k, v in summary.items() if isinstance(v, (int, float, str, list, bool))}

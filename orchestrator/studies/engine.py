@@ -273,12 +273,22 @@ def _store(out: Path, case: Case, res: Mapping[str, Any], run: StudyRun) -> None
     write_error(out, case, res)
     run.ran.append(case.key)
     run.failed.append(case.key)
-    log.warning("case %s (%s) failed: %s", case.key, case.label, res.get("message"))
+    if len(run.failed) <= 3:
+        log.warning("case %s (%s) failed: %s", case.key, case.label, res.get("message"))
+    elif len(run.failed) == 4:
+        log.warning("more cases failed: see %s/*.error.json", case_dir(out))
 
 
 def default_workers() -> int:
     """One worker per core."""
     return max(1, os.cpu_count() or 1)
+
+
+def _prepend_sys_path(path: str) -> None:
+    import sys
+
+    if path not in sys.path:
+        sys.path.insert(0, path)
 
 
 class DaskPool:
@@ -306,6 +316,11 @@ class DaskPool:
                 silence_logs=40,
             )
             self.client = Client(self.cluster)
+            # local workers import the same code as this process: put the project root first
+            # (an editable install made before a package had its __init__.py maps it as a
+            # namespace package, which breaks importlib.resources in the workers)
+            root = str(Path(__file__).resolve().parents[2])
+            self.client.run(_prepend_sys_path, root)
 
     def __enter__(self) -> DaskPool:
         return self

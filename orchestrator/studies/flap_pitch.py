@@ -80,7 +80,7 @@ def static_cases(
     ]
 
 
-def flap_pitch_case(inputs: dict[str, Any]) -> dict[str, Any]:
+def flap_pitch_case(inputs: dict[str, Any], system: str | None = None) -> dict[str, Any]:
     """A time-domain case through the master, or a static equilibrium."""
     if inputs["kind"] == "static":
         from orchestrator.studies.statics import flap_held_equilibrium
@@ -90,7 +90,7 @@ def flap_pitch_case(inputs: dict[str, Any]) -> dict[str, Any]:
         )
     from orchestrator.studies.cases import run_case
 
-    res = run_case(inputs)
+    res = run_case(inputs, system=system)
     res["pitch_mean_deg"] = math.degrees(res[f"mean:{PITCH_VAR}"])
     return res
 
@@ -165,7 +165,7 @@ def post(table, out: Path) -> dict[str, Any]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``hexsim study flap-pitch``."""
-    from orchestrator.studies.options import add_engine_options, run_and_aggregate
+    from orchestrator.studies.options import add_engine_options, run_and_aggregate, with_system
 
     p = argparse.ArgumentParser(prog=f"hexsim study {STUDY}", description=__doc__.split("\n")[0])
     p.add_argument("--step", type=float, default=1.0, help="flap angle step [deg] (default 1)")
@@ -187,7 +187,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         design = design_dict(args.design)
     cases = static_cases(th, design, free_flaps=args.static_flaps == "free")
+    func, settings = flap_pitch_case, dict(vars(args))
     if not args.static_only:
-        cases += time_domain_cases(th, args.duration, args.average)
-    run, _ = run_and_aggregate(STUDY, cases, flap_pitch_case, args, vars(args), post=post)
+        cases, func, settings["system"] = with_system(
+            cases + time_domain_cases(th, args.duration, args.average),
+            flap_pitch_case,
+            only=lambda c: c.inputs["kind"] == "time-domain",
+        )
+    run, _ = run_and_aggregate(STUDY, cases, func, args, settings, post=post)
     return 1 if run.failed else 0

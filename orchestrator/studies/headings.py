@@ -76,13 +76,13 @@ def post(table, out: Path) -> dict[str, Any]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``hexsim study headings``."""
-    from orchestrator.studies.cases import run_case
-    from orchestrator.studies.options import add_engine_options, run_and_aggregate
+    from orchestrator.studies.options import add_engine_options, run_and_aggregate, with_system
 
     p = argparse.ArgumentParser(prog=f"hexsim study {STUDY}", description=__doc__.split("\n")[0])
     p.add_argument("--step", type=float, default=5.0, help="heading step [deg] (default 5)")
     add_engine_options(p, default_out=f"results/{STUDY}", duration=600.0)
     args = p.parse_args(argv)
-    cases = headings_cases(args.duration, args.step)
-    run, _ = run_and_aggregate(STUDY, cases, run_case, args, vars(args), post=post)
+    cases, func, system = with_system(headings_cases(args.duration, args.step))
+    settings = {**vars(args), "system": system}
+    run, _ = run_and_aggregate(STUDY, cases, func, args, settings, post=post)
     return 1 if run.failed else 0

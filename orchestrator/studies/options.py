@@ -43,6 +43,26 @@ def add_engine_options(
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+def with_system(cases: Sequence[Case], func: Callable | None = None, only=None):
+    """Build the FMUs once; the case function bound to the system, cases keyed by its id.
+
+    ``only(case) -> bool`` selects the cases that run the coupled system (default: all).
+    """
+    import functools
+
+    from orchestrator.studies.cases import prepare_system, run_case
+
+    path, system_id = prepare_system()
+    bound = functools.partial(func or run_case, system=path)
+    out = [
+        Case(c.study, {**c.inputs, "system_id": system_id}, c.label)
+        if only is None or only(c)
+        else c
+        for c in cases
+    ]
+    return out, bound, path
+
+
 def run_and_aggregate(
     study: str,
     cases: Sequence[Case],

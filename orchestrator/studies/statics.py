@@ -86,14 +86,23 @@ def flap_held_equilibrium(
         total[:6] += f6  # mooring loads about the reference point: rows (v, omega) of q
         return total[idx] / scale
 
-    # Newton with a central-difference Jacobian, continued from upright in steps of <= 5 deg
+    # Newton with a central-difference Jacobian, continued from upright in steps of <= 5 deg.
+    # Converged at 1e-5 of the scales (1 N in surge, 10 N in heave, 1 kN m in moments: below
+    # the catenary solver's own tolerance; a pitch error under 1e-6 rad).
+    tol = 1e-5
     u = np.zeros(len(idx))
+    u_prev = u.copy()
     n_steps = max(1, math.ceil(abs(math.degrees(theta1)) / 5.0))
+    jac = None
     r = residual(u, 0.0)
-    for th in np.linspace(0.0, theta1, n_steps + 1)[1:]:
+    for k, th in enumerate(np.linspace(0.0, theta1, n_steps + 1)[1:]):
+        if k > 0:  # secant predictor from the last two steps
+            u, u_prev = 2 * u - u_prev, u
+        else:
+            u_prev = u.copy()
         r = residual(u, th)
-        for _ in range(30):
-            if np.max(np.abs(r)) < 1e-7:
+        for _ in range(20):
+            if np.max(np.abs(r)) < tol:
                 break
             jac = np.empty((len(idx), len(idx)))
             for j, h in enumerate(steps):
@@ -107,8 +116,10 @@ def flap_held_equilibrium(
                 if np.linalg.norm(r_new) < np.linalg.norm(r):
                     break
                 lam /= 2
+            if lam <= 1e-3:
+                break  # no further progress at this step
             u, r = u + lam * du, r_new
-    if np.max(np.abs(r)) > 1e-5:
+    if np.max(np.abs(r)) > 10 * tol:
         raise HexsimInputError(
             "theta1",
             f"no static equilibrium found at {math.degrees(theta1):.1f} deg "

@@ -157,8 +157,7 @@ def load_states(args: argparse.Namespace):
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``hexsim study wave-aep``."""
-    from orchestrator.studies.cases import run_case
-    from orchestrator.studies.options import add_engine_options, run_and_aggregate
+    from orchestrator.studies.options import add_engine_options, run_and_aggregate, with_system
 
     p = argparse.ArgumentParser(prog=f"hexsim study {STUDY}", description=__doc__.split("\n")[0])
     p.add_argument("--record", help="CDIP-style CSV of half-hourly Hm0/Te records")
@@ -170,10 +169,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     add_engine_options(p, default_out=f"results/{STUDY}", duration=600.0)
     args = p.parse_args(argv)
     states, source = load_states(args)
-    cases = wave_aep_cases(states, args.duration, args.discard)
+    cases, func, system = with_system(wave_aep_cases(states, args.duration, args.discard))
     note = "(EXAMPLE data)" if "EXAMPLE" in source else ""
-    settings = {**vars(args), "sea_states_source": source}
+    settings = {**vars(args), "sea_states_source": source, "system": system}
     run, _ = run_and_aggregate(
-        STUDY, cases, run_case, args, settings, post=lambda t, o: post(t, o, note)
+        STUDY, cases, func, args, settings, post=lambda t, o: post(t, o, note)
     )
     return 1 if run.failed else 0
