@@ -7,6 +7,7 @@ from pathlib import Path
 from mooring_fmu.table import DEFAULT_TABLE
 
 REQUIREMENTS = ("numpy", "scipy", "h5py")
+MOORDYN_PACKAGE = "mooring_md_fmu"
 
 
 def build_mooring_fmu(
@@ -21,3 +22,36 @@ def build_mooring_fmu(
 
     resources = {DEFAULT_TABLE.name: Path(table)} if table is not None else None
     return build_fmu("mooring_fmu", "mooring_slave", dest, REQUIREMENTS, resources)
+
+
+def build_moordyn_fmu(dest: str | Path = "fmus/mooring_moordyn.fmu") -> Path:
+    """Build the dynamic (MoorDyn) mooring FMU at ``dest``; same interface as mooring.fmu.
+
+    It is bundled as its own package (``_hexsim_mooring_md_fmu``), so that it and mooring.fmu can
+    be loaded in one process without sharing modules, and without the table (its default line
+    system travels as ``resources/moordyn_line_system.json``).
+    """
+    import json
+    import re
+    import shutil
+    import tempfile
+
+    from mooring_fmu.moordyn_slave import SPEC_RESOURCE, default_spec
+    from orchestrator.fmu_build import build_fmu
+
+    src = Path(__file__).resolve().parent
+    with tempfile.TemporaryDirectory(prefix="hexsim_md_") as tmp:
+        pkg = Path(tmp) / MOORDYN_PACKAGE
+        shutil.copytree(src, pkg, ignore=shutil.ignore_patterns("__pycache__", "*.h5", "*.pyc"))
+        for py in pkg.rglob("*.py"):
+            py.write_text(re.sub(r"(?<![\w.])mooring_fmu\b", MOORDYN_PACKAGE, py.read_text()))
+        spec_file = Path(tmp) / SPEC_RESOURCE
+        spec_file.write_text(json.dumps(default_spec().describe()))
+        return build_fmu(
+            MOORDYN_PACKAGE,
+            "moordyn_slave",
+            dest,
+            (*REQUIREMENTS, "moordyn"),
+            {SPEC_RESOURCE: spec_file},
+            root=tmp,
+        )

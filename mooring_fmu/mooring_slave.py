@@ -17,7 +17,7 @@ from pythonfmu.enums import Fmi2Status
 from hexsim_common.errors import HexsimInputError, check_finite, check_positive
 from hexsim_common.fmi_slave import HexsimSlave
 from mooring_fmu.interp import TableInterpolator
-from mooring_fmu.table import DEFAULT_TABLE, load_table
+from mooring_fmu.table import load_table, shipped_table
 
 POSE = ("x", "y", "z", "roll", "pitch", "yaw")
 VEL = ("vx", "vy", "vz", "wx", "wy", "wz")
@@ -56,11 +56,7 @@ class HexsimMooring(HexsimSlave):
     def _table_path(self) -> Path:
         if self.table_file:
             return Path(self.table_file)
-        if self.resources:
-            shipped = Path(self.resources) / DEFAULT_TABLE.name
-            if shipped.is_file():
-                return shipped
-        return DEFAULT_TABLE
+        return shipped_table(self.resources)
 
     def initialize(self) -> None:
         damp = np.diag([check_positive(n, getattr(self, n), allow_zero=True) for n in DAMP])

@@ -144,6 +144,23 @@ class MooringTable:
         return float(np.linalg.norm(self.loads[..., 3:], axis=-1).max())
 
 
+def shipped_table(resources: str | None) -> Path:
+    """The default table of this FMU instance.
+
+    A table given at build time (``resources/<name>``) comes first, then the package data of the
+    bundle inside this instance's resources folder. (Not the module's DEFAULT_TABLE: the bundle
+    is imported once per process, from the first instance's folder, which fmpy may have deleted.)
+    """
+    if resources:
+        for path in (
+            Path(resources) / DEFAULT_TABLE.name,
+            Path(resources).joinpath(*DEFAULT_TABLE.parts[-3:]),  # <bundle>/data/<name>
+        ):
+            if path.is_file():
+                return path
+    return DEFAULT_TABLE
+
+
 # -- generation -----------------------------------------------------------------------------------
 _WORKER: MooringSystem | None = None
 

@@ -105,3 +105,13 @@ def test_missing_or_corrupt_table_is_an_fmi_error(fmu, tmp_path, kind):
     assert any(m.startswith("initialisation: bad input: table_file") and str(path) in m
                for m in messages), messages  # fmt: skip
     assert r["time"][-1] < 1.0  # no step is taken, the host lives
+
+
+def test_default_table_fmu_runs_twice_in_one_process(tmp_path):
+    """The shipped table is found in each instance's own resources (fmpy deletes the folder of
+    the first run, whose bundle stays imported)."""
+    fmu = str(build_mooring_fmu(tmp_path / "mooring.fmu"))
+    for _ in range(2):
+        r, messages = _run(fmu, _inputs(np.array([0.0, 1.0])), stop=1.0)
+        assert r["time"][-1] == pytest.approx(1.0), messages
+        assert r["Fz"][0] == pytest.approx(-1.05e6, rel=0.01)
