@@ -501,6 +501,7 @@ def build_hydro_database(
     *,
     use_cache: bool = True,
     progress: bool = False,
+    check_stability: bool = True,
 ) -> HydroDatabase:
     """The hydro database of ``design`` (default: the baseline), from the cache when unchanged.
 
@@ -508,6 +509,8 @@ def build_hydro_database(
     hydrostatics (hydro_fmu.hydrostatics) come from the platform model; the BEM is solved here.
     ``hydrostatic_stiffness`` is capytaine's per-body matrix about each reference point with the
     body's own mass and cog; ``generalized_stiffness`` the 9x9 C = -dQ/dq of the whole system.
+    A design whose minimum GM over random flap orientations is negative is refused before the
+    solve (hydro_fmu.stability.require_stable), unless ``check_stability`` is False.
     """
     import capytaine
 
@@ -526,6 +529,10 @@ def build_hydro_database(
         cached = hydro_cache.load(key)
         if cached is not None:
             return cached
+    if check_stability:
+        from hydro_fmu.stability import require_stable
+
+        require_stable(d)
     geo = build_geometry(d)
     props = mass.allocate(d)
     refs = np.asarray(meshes.reference_points(d), dtype=float)
@@ -560,3 +567,54 @@ def build_hydro_database(
     if use_cache:
         hydro_cache.store(key, db, result.dataset)
     return db
+
+
+def pitch_coefficients(db: HydroDatabase, about: str = "global") -> dict[str, tuple[Array, Array]]:
+    """A/rho [m^5] and B/(rho omega) [m^5] in pitch of the four bodies, each about its reference
+    point (flaps: the hinge midpoint): ``about="global"`` the rotation about the global y axis
+    (the paper's pitch DOF: flap 1 then differs from flaps 2 and 3, which are mirror images), or
+    ``about="hinge"`` each flap's rotation about its own hinge axis (equal for the three flaps,
+    the layout being three-fold symmetric)."""
+    if about not in ("global", "hinge"):
+        raise HexsimInputError("about", f"'global' or 'hinge', got {about!r}")
+    out = {}
+    for b, name in enumerate(BODIES):
+        v = np.zeros(24)
+        if b == 0 or about == "global":
+            v[6 * b + 4] = 1.0
+        else:
+            v = hinge_dof_vector(b, db.hinge_axes)
+        a = project(db.added_mass, v) / db.rho
+        bb = project(db.radiation_damping, v) / (db.rho * db.omega)
+        out[name] = (a, bb)
+    return out
+
+
+def plot_pitch_coefficients(db: HydroDatabase, path) -> None:
+    """Figure like the paper's: (a) A/rho and (b) B/(rho omega) in pitch for the four bodies."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for name, (a, b) in pitch_coefficients(db, "global").items():
+        style = "--" if name == "flap3" else "-"
+        axes[0].plot(db.omega, a, style, label=name)
+        axes[1].plot(db.omega, b, style, label=name)
+    a_h, b_h = pitch_coefficients(db, "hinge")["flap1"]
+    axes[0].plot(db.omega, a_h, ":", color="k", label="flaps about hinge")
+    axes[1].plot(db.omega, b_h, ":", color="k", label="flaps about hinge")
+    axes[0].set_ylabel(r"$A/\rho$ [m$^5$]")
+    axes[1].set_ylabel(r"$B/(\rho\omega)$ [m$^5$]")
+    for ax, t in zip(axes, ("(a) added mass", "(b) radiation damping"), strict=True):
+        ax.set_xlabel(r"$\omega$ [rad/s]")
+        ax.set_title(t)
+        ax.grid(alpha=0.3)
+        ax.legend()
+    res = db.attrs.get("resolution", "?")
+    n = db.attrs.get("n_panels")
+    fig.suptitle(f"Pitch about each body's reference point (flaps: hinge), {res} mesh, {n} panels")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

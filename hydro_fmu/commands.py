@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-from orchestrator.cli import not_done
-
 
 def _load(path: str | None):
     from hydro_fmu.design import baseline, load_design
@@ -64,6 +62,37 @@ def _stability_command(args: argparse.Namespace) -> int:
     return 0
 
 
+def _hydro_db_command(args: argparse.Namespace) -> int:
+    """``hexsim hydro-db``: the BEM hydro database (cached), written as BEMIO HDF5 / netCDF."""
+    import shutil
+    import time
+
+    from hydro_fmu import bem, bemio, hydro_cache
+
+    t0 = time.perf_counter()
+    db = bem.build_hydro_database(
+        _load(args.design), args.resolution, use_cache=not args.no_cache, progress=True
+    )
+    print(
+        f"hydro database {db.attrs.get('cache_key')}: {args.resolution} mesh, "
+        f"{db.attrs.get('n_panels')} + {db.attrs.get('n_lid_panels')} lid panels, "
+        f"solve {db.attrs.get('solve_time_s')} s, this call {time.perf_counter() - t0:.2f} s"
+    )
+    if args.out:
+        print(f"BEMIO HDF5: {bemio.write_bemio_h5(db, args.out)}")
+    if args.nc:
+        _, nc = hydro_cache.entry_paths(db.attrs.get("cache_key", ""))
+        if nc.exists():
+            shutil.copyfile(nc, args.nc)
+            print(f"capytaine netCDF: {args.nc}")
+        else:
+            print("capytaine netCDF: not in the cache (rerun with --no-cache)")
+    if args.plot:
+        bem.plot_pitch_coefficients(db, args.plot)
+        print(f"figure: {args.plot}")
+    return 0
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("design", help="print a design's derived properties")
     p.add_argument("file", nargs="?", help="design TOML (default: the baseline)")
@@ -90,4 +119,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--design", help="design TOML (default: the baseline)")
     p.add_argument("--resolution", choices=["coarse", "default", "fine"], default="default")
     p.add_argument("--out", help="output BEMIO-layout HDF5 file")
-    p.set_defaults(func=not_done("hydro-db", "issue 3, platform model"))
+    p.add_argument("--nc", help="also write capytaine's netCDF here")
+    p.add_argument("--plot", help="figure of A/rho, B/(rho w) in pitch (PNG)")
+    p.add_argument("--no-cache", action="store_true", help="solve again, do not use the cache")
+    p.set_defaults(func=_hydro_db_command)
