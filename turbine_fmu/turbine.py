@@ -90,6 +90,10 @@ class Turbine:
         self.rotor_speed = om
         self.pitch = beta
         self.builtin.reset(max(v0, 0.0))
+        if v0 < 0.5:  # no wind: parked rotor, no torque
+            self.rotor_speed = 0.0
+            self.builtin.reset(0.0, rotor_speed=0.0)
+            self.builtin.torque = self.builtin.i_vs = 0.0
         self.gen_torque = self.builtin.torque
         if self.controller is not None:
             self.controller.reset(max(v0, 0.0), om, beta, self.gen_torque)

@@ -12,9 +12,15 @@ from pathlib import Path
 from hexsim_common.errors import HexsimInputError, check_finite, check_positive, check_range
 from hexsim_common.fmi_slave import HexsimSlave
 from turbine_fmu.controller import ControllerParams
+from turbine_fmu.discon import DisconController
 from turbine_fmu.spec import TurbineSpec
 from turbine_fmu.tables import DEFAULT_TABLES, RotorTables
 from turbine_fmu.turbine import Turbine, WindSetup
+from turbine_fmu.wind import generate_turbulence, parse_steps, read_bts
+
+# every module is imported here, at load time: pythonfmu FMUs of one process share sys.modules,
+# and a later instance's import must not depend on the first instance's (maybe deleted) folder
+TABLE_RESOURCE = DEFAULT_TABLES.name
 
 _POSE = [
     ("x", "m", "surge of the platform reference point"),
@@ -135,7 +141,12 @@ class HexsimTurbine(HexsimSlave):
             check_positive(name, getattr(self, name), allow_zero=name in ("kp_float",))
         if self.tower_base_thickness * 2 >= self.tower_base_diameter:
             raise HexsimInputError("tower_base_thickness", "must be less than half the diameter")
-        table = self._resolve("table_file", self.table_file) if self.table_file else DEFAULT_TABLES
+        if self.table_file:
+            table = self._resolve("table_file", self.table_file)
+        elif self.resources and (Path(self.resources) / TABLE_RESOURCE).is_file():
+            table = Path(self.resources) / TABLE_RESOURCE  # this instance's own copy
+        else:
+            table = DEFAULT_TABLES
         tables = RotorTables.from_file(table)
         spec = TurbineSpec(
             tower_base_diameter=self.tower_base_diameter,
@@ -152,23 +163,17 @@ class HexsimTurbine(HexsimSlave):
         hub_z = spec.hub_body[2]
         wind = WindSetup(kind=kind, speed=speed, direction=direction, shear=shear, ref_height=hub_z)
         if kind == 1:
-            from turbine_fmu.wind import generate_turbulence
-
             ti = check_range("turbulence_intensity", self.turbulence_intensity, 0.0, 0.99)
             dur = check_positive("wind_duration", self.wind_duration)
             wind.field = generate_turbulence(
                 speed, ti, hub_z, int(self.wind_seed), duration=dur, shear=shear
             )
         elif kind == 2:
-            from turbine_fmu.wind import read_bts
-
             if not self.wind_file:
                 raise HexsimInputError("wind_file", "required for wind_kind 2")
             wind.field, uhub, zhub = read_bts(self._resolve("wind_file", self.wind_file))
             wind.ref_height = zhub
         elif kind == 3:
-            from turbine_fmu.wind import parse_steps
-
             wind.steps = parse_steps(self.wind_steps)
         params = ControllerParams(
             omega_vs=self.omega_vs,
@@ -181,8 +186,6 @@ class HexsimTurbine(HexsimSlave):
         )
         controller = None
         if int(self.controller_kind) == 1:
-            from turbine_fmu.discon import DisconController
-
             if not self.discon_library:
                 raise HexsimInputError("discon_library", "required for controller_kind 1")
             lib = self._resolve("discon_library", self.discon_library)

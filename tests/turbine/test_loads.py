@@ -1,0 +1,88 @@
+"""Loads: the aero 6-vector at the platform reference point and tower-base moment and stress,
+against hexsim_common.frames (numpy) and hand formulas."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hexsim_common.frames import body_point_global, rotation_matrix, transfer_load
+from turbine_fmu.spec import TurbineSpec
+from turbine_fmu.turbine import Turbine, WindSetup
+
+G = 9.81
+S = TurbineSpec()
+TILT = math.radians(5.0)
+
+
+def _turbine(tables, wind=11.0, pose=(0.0,) * 6, vel=(0.0,) * 6, acc=(0.0,) * 6):
+    tb = Turbine(tables, wind=WindSetup(speed=wind))
+    tb.set_inputs(list(pose) + list(vel) + list(acc))
+    tb.evaluate()
+    return tb
+
+
+def test_aero_loads_transferred_to_reference_point(tables):
+    pose = (3.0, -2.0, 0.5, 0.03, 0.06, -0.2)
+    tb = _turbine(tables, 12.0, pose)
+    R = rotation_matrix(*pose[3:])
+    n = R @ np.array(S.shaft_axis_body)
+    hub = body_point_global(pose, S.hub_body)
+    load_at_hub = np.r_[tb.thrust * n, S.gearbox_ratio * tb.gen_torque * n]
+    expected = transfer_load(load_at_hub, hub, np.array(pose[:3]))
+    np.testing.assert_allclose(tb.loads, expected, rtol=1e-9, atol=1e-6)
+    # thrust pushes the tower top downwind: positive pitch moment, force mostly +x
+    tb0 = _turbine(tables, 12.0)
+    assert tb0.loads[0] > 0 and tb0.loads[4] > 0
+    assert tb0.loads[2] == pytest.approx(-tb0.thrust * math.sin(TILT), rel=1e-12)
+
+
+def test_no_wind_no_aero_loads_weight_only_stress(tables):
+    tb = _turbine(tables, wind=0.0)
+    assert np.allclose(tb.loads, 0.0)
+    area = S.tower_section(6.0, 0.027)["area"]
+    weight = (S.rna_mass + S.tower_mass) * G
+    assert tb.tower_base_moment == pytest.approx(0.0, abs=1e-6)
+    assert tb.tower_base_stress == pytest.approx(weight / area, rel=1e-9)
+    assert tb.tower_base_stress / 1e6 == pytest.approx(11.6, abs=0.2)  # 5.88 MN on 0.507 m2
+
+
+def test_static_platform_pitch_bending(tables):
+    th = math.radians(4.0)
+    tb = _turbine(tables, wind=0.0, pose=(0, 0, 0, 0, th, 0))
+    arm = S.rna_mass * (S.rna_cog - S.tower_base) + S.tower_mass * (S.tower_cog - S.tower_base)
+    assert tb.tower_base_moment == pytest.approx(G * math.sin(th) * arm, rel=1e-9)
+
+
+def test_surge_acceleration_bending(tables):
+    a = 0.5
+    tb = _turbine(tables, wind=0.0, acc=(a, 0, 0, 0, 0, 0))
+    arm = S.rna_mass * (S.rna_cog - S.tower_base) + S.tower_mass * (S.tower_cog - S.tower_base)
+    assert tb.tower_base_moment == pytest.approx(a * arm, rel=1e-9)
+
+
+def test_pitch_acceleration_adds_tower_rotational_inertia(tables):
+    al = 0.01
+    tb = _turbine(tables, wind=0.0, acc=(0, 0, 0, 0, al, 0))
+    lin = sum(
+        m * z * (z - S.tower_base)
+        for m, z in ((S.rna_mass, S.rna_cog), (S.tower_mass, S.tower_cog))
+    )
+    rot = S.tower_mass * (S.tower_top - S.tower_base) ** 2 / 12
+    assert tb.tower_base_moment == pytest.approx(al * (lin + rot), rel=1e-9)
+
+
+def test_thrust_bending_and_von_mises(tables):
+    tb = _turbine(tables, wind=11.0)
+    hx, _, hz = S.hub_body
+    t, q = tb.thrust, S.gearbox_ratio * tb.gen_torque
+    my = t * ((hz - S.tower_base) * math.cos(TILT) + hx * math.sin(TILT))
+    mx = q * math.cos(TILT)
+    assert tb.tower_base_moment == pytest.approx(math.hypot(mx, my), rel=1e-9)
+    sec = S.tower_section(6.0, 0.027)
+    n = (S.rna_mass + S.tower_mass) * G + t * math.sin(TILT)
+    sigma = n / sec["area"] + math.hypot(mx, my) / sec["modulus"]
+    tau = 2 * t * math.cos(TILT) / sec["area"] + q * math.sin(TILT) * 3.0 / sec["polar"]
+    assert tb.tower_base_stress == pytest.approx(math.sqrt(sigma**2 + 3 * tau**2), rel=1e-9)
+    # order of magnitude of the paper (75 MPa mean at 11.35 m/s with waves and platform pitch)
+    assert 50e6 < tb.tower_base_stress < 120e6

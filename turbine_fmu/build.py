@@ -1,0 +1,24 @@
+"""Build ``turbine.fmu`` from this package (``python -m turbine_fmu.build [dest]``)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+
+def build_turbine_fmu(dest: str | Path = "fmus/turbine.fmu") -> Path:
+    """Build the turbine FMU at ``dest``, with the NREL 5 MW tables as a resource file."""
+    from orchestrator.fmu_build import build_fmu
+    from turbine_fmu.tables import DEFAULT_TABLES
+
+    return build_fmu(
+        "turbine_fmu",
+        "turbine_slave",
+        dest,
+        requirements=["numpy", "scipy"],
+        resources={DEFAULT_TABLES.name: DEFAULT_TABLES},
+    )
+
+
+if __name__ == "__main__":
+    print(build_turbine_fmu(*sys.argv[1:2]))
