@@ -1,4 +1,4 @@
-"""ROSCO's compiled DISCON through avrSWAP against the built-in controller (skipped without rosco)."""
+"""ROSCO's compiled DISCON via avrSWAP against the built-in controller (skipped without rosco)."""
 
 import math
 from pathlib import Path
