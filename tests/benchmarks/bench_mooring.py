@@ -1,6 +1,6 @@
 """Mooring benchmarks: FMI step cost, interpolation cost, MoorPy cost per pose, table generation.
 
-    python tests/benchmarks/bench_mooring.py            # quick (generation timed on 1/49 grid)
+    python tests/benchmarks/bench_mooring.py            # quick (generation timed on 9/169 grid)
     python tests/benchmarks/bench_mooring.py --full     # also time the full default table
 
 Prints figures; asserts nothing (targets: step <= 30 us median, default table <= 10 min on 2
@@ -86,6 +86,24 @@ def bench_moorpy(spec, n: int = 500) -> float:
     return (time.perf_counter() - t0) / n * 1e3
 
 
+def bench_moordyn(spec, n: int = 250) -> float | None:
+    """MoorDyn (dynamic FMU's model) cost per 0.02 s step, moving platform [us]."""
+    try:
+        from mooring_fmu.moordyn_model import MoorDynMooring
+    except ImportError:
+        return None
+    md = MoorDynMooring(spec)
+    h = 0.02
+    t0 = time.perf_counter()
+    for k in range(n):
+        t = k * h
+        x = 2.0 * np.sin(0.3 * t)
+        md.step([x, 0, 0, 0, 0, 0], [0.6 * np.cos(0.3 * t), 0, 0, 0, 0, 0], t, h)
+    cost = (time.perf_counter() - t0) / n * 1e6
+    md.close()
+    return cost
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--full", action="store_true", help="time the full default table (minutes)")
@@ -102,10 +120,13 @@ def main() -> None:
     print(f"interpolation alone, per call:             {bench_interp(table):8.1f} us")
     per_pose = bench_moorpy(spec)
     print(f"MoorPy direct solve, per pose:             {per_pose:8.2f} ms")
+    md = bench_moordyn(spec)
+    if md is not None:
+        print(f"MoorDyn step (h = 0.02 s, dtM = 0.5 ms):     {md:8.0f} us")
     grid = GridSpec()
     if args.full:
         sub = grid
-    else:  # every axis but surge/sway at full resolution: 1/(13*13/ (3*3)) ... a 3x3 slice
+    else:  # a 3 x 3 surge-sway slice of the default grid, all other axes at full resolution
         sub = GridSpec(grid.half_range, (3, 3, *grid.counts[2:]), grid.horizontal_power)
     t0 = time.perf_counter()
     generate_table(spec, sub, workers=args.workers)
