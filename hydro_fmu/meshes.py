@@ -4,6 +4,7 @@ Public API (used by the BEM database, hydro_fmu/bem.py):
 
     body_meshes(design, q=None, resolution="default") -> list[cpt.Mesh]      # 4 closed meshes
     submerged_meshes(design, q=None, resolution="default") -> list[cpt.Mesh]  # 4 wetted meshes
+    lid_meshes(design, resolution="default", z=None) -> list[cpt.Mesh]  # 4 lids at rest
     floating_bodies(design, q=None, resolution="default", mass_props=None, lid=False)
         -> list[cpt.FloatingBody]   # submerged, 6 rigid DOFs each about its reference point
 
@@ -201,8 +202,27 @@ def submerged_meshes(
     for b in range(len(geo.bodies)):
         wet = []
         for f in _body_panels(geo, b, q, h):
-            wet += [g for g in _clip_below(f, 1e-9) if _area(g) > 1e-4 * h * h]
+            z = f[:, 2]
+            if z.max() <= 1e-9:
+                wet.append(f)
+            elif z.min() < -1e-9:
+                wet += [g for g in _clip_below(f, 1e-9) if _area(g) > 1e-4 * h * h]
         out.append(_mesh_from_panels(wet, BODY_NAMES[b]))
+    return out
+
+
+def lid_meshes(
+    design: Design | Geometry, resolution: str | float = "default", z: float | None = None
+) -> list:
+    """Lids (internal free surface, normals down) of the 4 bodies at rest at height z
+    (default -0.01 h), for irregular-frequency removal; exact cross-sections of the prisms."""
+    h = panel_size(resolution)
+    geo = _geometry(design, h)
+    zl = -0.01 * h if z is None else float(z)
+    out = []
+    for b, prisms in enumerate(geo.bodies):
+        panels = [f[::-1] for p in prisms if p.z0 < zl < p.z1 for f in _cap_panels(p, zl, h)]
+        out.append(_mesh_from_panels(panels, f"lid for {BODY_NAMES[b]}"))
     return out
 
 
@@ -223,18 +243,23 @@ def floating_bodies(
 ) -> list:
     """capytaine FloatingBody per body: submerged mesh, 6 rigid DOFs about its reference point,
     mass and centre of gravity from ``mass_props`` (hydro_fmu.mass.MassProperties) if given,
-    a lid on the free surface (irregular frequencies) if ``lid``. Rest pose only for lids."""
+    a lid just below the free surface (irregular frequencies) if ``lid`` (``lid_meshes`` at
+    rest, capytaine's generate_lid when posed)."""
     import capytaine as cpt
 
     geo = build_geometry(design.design if isinstance(design, Geometry) else design)
     refs = reference_points(geo, q)
+    lids = lid_meshes(geo, resolution) if lid else None
     out = []
     for b, mesh in enumerate(submerged_meshes(geo, q, resolution)):
         kw = {}
         if mass_props is not None:
             kw["mass"] = float(mass_props.mass[b])
             kw["center_of_mass"] = mass_props.cog_at(q, b)
-        lid_mesh = mesh.generate_lid(z=-0.01 * panel_size(resolution)) if lid else None
+        lid_mesh = None
+        if lid:
+            rest = q is None or not np.any(np.asarray(q, dtype=float) != 0.0)
+            lid_mesh = lids[b] if rest else mesh.generate_lid(z=-0.01 * panel_size(resolution))
         body = cpt.FloatingBody(
             mesh=mesh,
             lid_mesh=lid_mesh,

@@ -56,3 +56,23 @@ def test_resolutions_change_panel_count(design):
         for r in ("coarse", "default", "fine")
     ]
     assert n[0] < n[1] < n[2]
+
+
+def test_lids_and_floating_bodies(design):
+    from hydro_fmu.mass import allocate
+    from hydro_fmu.meshes import floating_bodies, lid_meshes
+
+    lids = lid_meshes(design, "coarse")
+    assert lids[1].faces_areas.sum() == pytest.approx(25 * 5.5, rel=1e-9)
+    assert lids[0].faces_areas.sum() == pytest.approx(np.pi / 4 * 5.5**2, rel=1e-3)
+    for lid in lids:
+        assert np.allclose(lid.faces_normals[:, 2], -1.0)
+    mp = allocate(design)
+    bodies = floating_bodies(design, resolution="coarse", mass_props=mp, lid=True)
+    assert [b.nb_dofs for b in bodies] == [6] * 4
+    # capytaine's own hydrostatics of our wetted meshes: buoyancy and waterplane of the system
+    V = sum(b.disp_volume for b in bodies)
+    Aw = sum(b.waterplane_area for b in bodies)
+    assert V == pytest.approx(mp.displaced_volume, rel=1e-3)
+    assert Aw == pytest.approx(3 * 25 * 5.5 + np.pi / 4 * 5.5**2, rel=2e-3)
+    assert bodies[1].rotation_center == pytest.approx(mp.hinge_points[0])
