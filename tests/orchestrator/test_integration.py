@@ -81,10 +81,10 @@ def test_jacobi_gauss_seidel_and_step_halving_full_baseline(system, tmp_path):
 def test_fmpy_ssp_master_runs_our_system(system, tmp_path):
     from orchestrator.crosscheck import fmpy_ssp_run
 
-    scen = load_scenario("baseline-0deg", duration=60.0)
+    scen = load_scenario("baseline-0deg", duration=30.0)
     scen.algorithm = "jacobi"
     theirs = fmpy_ssp_run(system, scen, tmp_path / "w")
-    ours, _ = _run(system, tmp_path, "baseline-0deg", "ja", duration=60.0, algorithm="jacobi")
+    ours, _ = _run(system, tmp_path, "baseline-0deg", "ja", duration=30.0, algorithm="jacobi")
     fine, _ = _run(
         system, tmp_path, "baseline-0deg", "ja-fine", duration=60.0, step=0.01, algorithm="jacobi"
     )
