@@ -67,8 +67,7 @@ class HexsimMoorDyn(HexsimSlave):
         for i in range(1, 4):
             self.declare(f"tension{i}", "output", 0.0, "N", f"fairlead tension of line {i}")
         self.declare(
-            "out_of_table", "output", 0, description="always 0 (no table)", kind="integer",
-            variability="discrete",
+            "out_of_table", "output", 0.0, "", "always 0 (no table; interface of the table FMU)"
         )  # fmt: skip
         self._md = None
 

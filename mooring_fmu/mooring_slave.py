@@ -45,8 +45,9 @@ class HexsimMooring(HexsimSlave):
         for i in range(1, 4):
             self.declare(f"tension{i}", "output", 0.0, "N", f"fairlead tension of line {i}")
         self.declare(
-            "out_of_table", "output", 0, description="1 if the pose was clamped to the table",
-            kind="integer", variability="discrete",
+            "out_of_table", "output", 0.0, "",
+            "1 if the pose was outside the table in this step (clamped), else 0 (Real, so the "
+            "master records it)",
         )  # fmt: skip
         self._interp = None
         self._damping = np.zeros((6, 6))
@@ -74,7 +75,7 @@ class HexsimMooring(HexsimSlave):
         self.Fx, self.Fy, self.Fz, self.Mx, self.My, self.Mz = loads.tolist()
         tens = values[6:9].tolist() + [0.0] * (3 - len(values[6:9]))
         self.tension1, self.tension2, self.tension3 = tens
-        self.out_of_table = int(clamped)
+        self.out_of_table = 1.0 if clamped else 0.0
         if clamped and not self._warned:
             self._warned = True
             lo, hi = self._interp.table.bounds()
