@@ -98,6 +98,11 @@ def run_scenario(
                 out, master.records, master.units(), master.descriptions(), meta, chunk_rows
             )
             error: BaseException | None = None
+            log.info(
+                "initialising %s; then %g s at h = %g s (%s)",
+                ", ".join(c.name for c in desc.components), scenario.duration, scenario.step,
+                scenario.algorithm,
+            )  # fmt: skip
             try:
                 res = master.run(sink=writer.append, progress=progress)
                 complete, reason, wall = True, "", res.wall_time_s

@@ -13,10 +13,18 @@ Example (every key optional except ``duration`` and ``step``)::
     [substeps]                      # per-FMU step multiples (multi-rate)
     hydro = 1
     [waves]                         # -> hydro.wave_*  (kind: none, regular, jonswap)
-    kind = "jonswap"; height = 2.85; period = 10.04; period_type = "Te"; heading = 0.0
-    gamma = 3.3; ramp = 20.0
+    kind = "jonswap"
+    height = 2.85                   # H or Hm0 [m]
+    period = 10.04                  # [s]
+    period_type = "Te"              # or "Tp" (default)
+    heading = 0.0                   # deg, direction the waves travel to
+    gamma = 3.3
+    ramp = 50.0                     # s
     [wind]                          # -> turbine.wind_*  (kind: steady, turbulent, file)
-    kind = "turbulent"; speed = 11.35; turbulence_intensity = 0.174; direction = 0.0
+    kind = "turbulent"
+    speed = 11.35                   # mean at hub [m/s]
+    turbulence_intensity = 0.174
+    direction = 0.0                 # deg
     [pto]                           # -> hydro.pto_damping_1..3, hydro.pto_stiffness_1..3
     damping = [1e7, 1e7, 1e7]
     [controller]                    # -> turbine.<name>, by the turbine FMU's parameter names

@@ -126,3 +126,17 @@ def test_not_toml_and_unknown_name():
         load_scenario("baseline-45deg")
     with pytest.raises(HexsimInputErrors, match="whole number of steps"):
         load_scenario("still-water", step=0.03)
+
+
+def test_documented_examples_parse():
+    import textwrap
+    from pathlib import Path
+
+    import orchestrator.scenarios as mod
+
+    doc = mod.__doc__.split("``step``)::")[1].split("Headings and")[0]
+    s = parse_scenario(textwrap.dedent(doc))
+    assert s.start_values()["hydro"]["wave_heading"] == 0.0
+    readme = (Path(mod.__file__).parent / "README.md").read_text()
+    s = parse_scenario(readme.split("```toml")[1].split("```")[0])
+    assert s.record_every == 5 and s.start_values()["hydro"]["pto_damping_1"] == 2e7
