@@ -15,6 +15,8 @@ STUDIES: dict[str, str] = {
     "headings": "orchestrator.studies.headings:main",
     "flap-pitch": "orchestrator.studies.flap_pitch:main",
     "wave-aep": "orchestrator.studies.wave_aep:main",
+    "sensitivity": "orchestrator.studies.sensitivity:main",
+    "stability": "orchestrator.studies.stability:main",
     "demo": "orchestrator.studies.demo:main",  # engine check: forced damped oscillators
 }
 

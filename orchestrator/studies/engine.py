@@ -311,7 +311,7 @@ class DaskPool:
                 threads_per_worker=1,
                 processes=True,
                 host="127.0.0.1",
-                dashboard_address=None,
+                dashboard_address="127.0.0.1:0",  # loopback only, any free port
                 memory_limit=memory_limit,
                 silence_logs=40,
             )

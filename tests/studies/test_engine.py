@@ -148,3 +148,14 @@ def test_resume_after_kill_runs_only_missing_cases(tmp_path):
     run_study("demo", cases, oscillator_case, ref, n_workers=0, progress=False)
     aggregate("demo", cases, ref)
     assert (out / "demo.csv").read_bytes() == (ref / "demo.csv").read_bytes()
+
+
+def test_local_cluster_listens_on_loopback_only():
+    from orchestrator.studies.engine import DaskPool
+
+    with DaskPool(n_workers=1) as pool:
+        info = pool.client.scheduler_info()
+        assert pool.client.scheduler.address.startswith("tcp://127.0.0.1:")
+        assert all(w.startswith("tcp://127.0.0.1:") for w in info["workers"])
+        assert pool.client.dashboard_link.startswith("http://127.0.0.1:")
+        assert all(w["nthreads"] == 1 for w in info["workers"].values())

@@ -1,0 +1,241 @@
+"""Study ``sensitivity``: 12 design variables × 9 levels (±20 %) = 108 designs.
+
+Each design is the baseline with one variable scaled by 0.8, 0.85, ..., 1.2 (the paper's table:
+z_dr, z_fr, l_s, w_xy, w_z, d_c, l_f, h_f, m_p^f, l_t, b_b, b_t). Stage 1, statics (per design):
+the mass allocation (``hydro_fmu.mass``) and the minimum GM over 1000 random flap orientations
+within ±45° (``hydro_fmu.stability.check_stable``); a design that cannot be built (e.g. flaps
+longer than a side) is recorded as invalid with the reason. Stage 2, coupled (stable designs
+only, unless ``--statics-only``): the design's hydro database (``--resolution``, cached by the
+BEM issue) and a ``--duration`` coupled run of the representative case → max pitch, mean turbine
+power, mean WEC power, max tower-base stress. Heatmaps: variables × levels for each figure.
+
+``hexsim study sensitivity [--statics-only] [--duration 600] [--resolution coarse] ...``
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from orchestrator.studies.engine import Case
+
+STUDY = "sensitivity"
+# (Design field, TOML section, key, label of the paper's table)
+VARIABLES = [
+    ("z_dr", "platform", "z_dr", "z_dr"),
+    ("z_fr", "platform", "z_fr", "z_fr"),
+    ("l_s", "platform", "l_s", "l_s"),
+    ("w_xy", "platform", "w_xy", "w_xy"),
+    ("w_z", "platform", "w_z", "w_z"),
+    ("d_c", "platform", "d_c", "d_c"),
+    ("l_f", "flap", "l_f", "l_f"),
+    ("h_f", "flap", "h_f", "h_f"),
+    ("platform_mass_fraction", "mass", "platform_fraction", "m_p^f"),
+    ("l_t", "tower", "l_t", "l_t"),
+    ("b_b", "tower", "b_b", "b_b"),
+    ("b_t", "tower", "b_t", "b_t"),
+]
+LEVELS = [round(float(x), 6) for x in np.linspace(-0.2, 0.2, 9)]
+
+
+def design_cases() -> list[Case]:
+    """The 108 one-at-a-time designs (sparse design dicts: the changed field only)."""
+    from hydro_fmu.design import baseline
+
+    base = baseline()
+    cases = []
+    for name, sec, key, label in VARIABLES:
+        for lev in LEVELS:
+            value = round(getattr(base, name) * (1.0 + lev), 9)
+            inputs = {
+                "kind": "statics",
+                "variable": label,
+                "level": lev,
+                "design": {sec: {key: value}},
+                "n_orientations": 1000,
+                "seed": 0,
+            }
+            cases.append(Case(STUDY, inputs, label=f"{label} {lev:+.0%}"))
+    return cases
+
+
+def statics_case(inputs: dict[str, Any]) -> dict[str, Any]:
+    """Mass allocation and minimum GM of one design (invalid designs reported, not raised)."""
+    from hexsim_common.errors import HexsimInputError
+    from hydro_fmu.mass import allocate
+    from hydro_fmu.stability import check_stable
+    from orchestrator.studies.statics import make_design
+
+    try:
+        d = make_design(inputs["design"])
+        mp = allocate(d)
+    except HexsimInputError as exc:
+        return {"valid": False, "stable": False, "reason": str(exc)}
+    v = check_stable(d, n=inputs["n_orientations"], seed=inputs["seed"])
+    return {
+        "valid": True,
+        "reason": "",
+        "stable": v.stable,
+        "min_gm_m": v.min_gm_m,
+        "worst_flaps_deg": list(v.worst_flaps_deg),
+        "total_mass_kg": mp.total_mass,
+        "body_mass_kg": [float(m) for m in mp.mass],
+        "ballast_mass_kg": [float(m) for m in mp.ballast_mass],
+        "system_cog_z_m": float(mp.system_cog[2]),
+        "mooring_target_N": mp.mooring_target,
+    }
+
+
+def coupled_cases(statics_table, duration: float, resolution: str) -> list[Case]:
+    """One coupled case per stable design of the statics table."""
+    from orchestrator.studies.cases import builtin_scenario, with_changes
+
+    base = with_changes(builtin_scenario("baseline-0deg"), {"duration": float(duration)})
+    cases = []
+    ok = statics_table[(statics_table["status"] == "ok")]
+    for _, row in ok.iterrows():
+        if not bool(row.get("stable", False)):
+            continue
+        var, lev = row["in.variable"], float(row["in.level"])
+        sec, key = next((s, k) for _, s, k, lab in VARIABLES if lab == var)
+        value = float(row[f"in.design.{sec}.{key}"])
+        inputs = {
+            "kind": "coupled",
+            "variable": var,
+            "level": lev,
+            "design": {sec: {key: value}},
+            "resolution": resolution,
+            "scenario": base,
+        }
+        cases.append(Case(STUDY, inputs, label=f"coupled {var} {lev:+.0%}"))
+    return cases
+
+
+def sensitivity_case(inputs: dict[str, Any], system: str | None = None) -> dict[str, Any]:
+    if inputs["kind"] == "statics":
+        return statics_case(inputs)
+    from orchestrator.studies.cases import run_case
+
+    return run_case(inputs, system=system)
+
+
+def _grid(t, column: str) -> np.ndarray:
+    """levels × variables matrix of a column (NaN where missing)."""
+    g = np.full((len(LEVELS), len(VARIABLES)), np.nan)
+    if column not in t:
+        return g
+    labels = [v[3] for v in VARIABLES]
+    for _, row in t.iterrows():
+        try:
+            i = LEVELS.index(round(float(row["in.level"]), 6))
+            j = labels.index(row["in.variable"])
+        except ValueError:
+            continue
+        try:
+            g[i, j] = float(row[column])
+        except (TypeError, ValueError):
+            pass
+    return g
+
+
+def _heatmap(ax, g, title, fmt="{:.1f}", cmap="viridis"):
+    im = ax.imshow(g, cmap=cmap, aspect="auto", origin="lower")
+    ax.set_xticks(range(len(VARIABLES)), [v[3] for v in VARIABLES], rotation=60, fontsize=8)
+    ax.set_yticks(range(len(LEVELS)), [f"{x:+.0%}" for x in LEVELS], fontsize=8)
+    for (i, j), v in np.ndenumerate(g):
+        if np.isfinite(v):
+            ax.text(j, i, fmt.format(v), ha="center", va="center", fontsize=6, color="w")
+    ax.set_title(title, fontsize=10)
+    return im
+
+
+def post(table, out: Path) -> dict[str, Any]:
+    from orchestrator.studies.figures import published, pyplot, save
+
+    plt = pyplot()
+    ok = table[table["status"] == "ok"]
+    st = ok[ok["in.kind"] == "statics"]
+    cp = ok[ok["in.kind"] == "coupled"]
+    figs = []
+    fig, ax = plt.subplots(figsize=(9, 5))
+    g = _grid(st, "min_gm_m")
+    fig.colorbar(
+        _heatmap(
+            ax,
+            g,
+            "minimum GM over 1000 random flap orientations (±45°) [m]",
+            cmap="RdBu",
+            fmt="{:.1f}",
+        ),
+        ax=ax,
+    )
+    figs.append(save(fig, out, "sensitivity_min_gm"))
+    derived: dict[str, Any] = {
+        "designs": int((table["in.kind"] == "statics").sum()),
+        "valid": int(st["valid"].astype(bool).sum()) if "valid" in st else 0,
+        "stable": int(st["stable"].astype(bool).sum()) if "stable" in st else 0,
+        "min_gm_baseline_m": float(g[LEVELS.index(0.0), 0]),
+        "coupled_ok": int(len(cp)),
+        "published": dict(published()["sensitivity"]),
+    }
+    if len(cp):
+        fig, axs = plt.subplots(2, 2, figsize=(14, 9))
+        panels = [
+            ("pitch_max_deg", 1.0, "(a) max platform pitch [deg]", "pitch_max_deg_range"),
+            ("turbine_power_W", 1e-6, "(b) mean turbine power [MW]", "turbine_power_MW_range"),
+            (
+                "wec_power_W",
+                1e-6 / 3,
+                "(c) mean WEC power per flap [MW]",
+                "wec_power_per_flap_MW_range",
+            ),
+            (
+                "tower_stress_max_Pa",
+                1e-6,
+                "(d) max tower-base stress [MPa]",
+                "tower_stress_max_MPa_range",
+            ),
+        ]
+        for ax, (col, k, title, rkey) in zip(axs.ravel(), panels, strict=True):
+            gc = _grid(cp, col) * k
+            fig.colorbar(_heatmap(ax, gc, title, fmt="{:.2f}"), ax=ax)
+            if np.isfinite(gc).any():
+                derived[rkey] = [float(np.nanmin(gc)), float(np.nanmax(gc))]
+        fig.tight_layout()
+        figs.append(save(fig, out, "sensitivity_time_domain"))
+    derived["figures"] = figs
+    return derived
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``hexsim study sensitivity``: statics of all designs, then coupled runs of stable ones."""
+    from orchestrator.studies.engine import aggregate, run_study
+    from orchestrator.studies.options import add_engine_options, run_and_aggregate, with_system
+
+    p = argparse.ArgumentParser(prog=f"hexsim study {STUDY}", description=__doc__.split("\n")[0])
+    p.add_argument("--statics-only", action="store_true", help="mass allocation and GM only")
+    add_engine_options(p, default_out=f"results/{STUDY}", duration=600.0)
+    args = p.parse_args(argv)
+    cases = design_cases()
+    func = sensitivity_case
+    settings = dict(vars(args))
+    if not args.statics_only:  # stage 1 first: stable designs are known only after it
+        run_study(
+            STUDY,
+            cases,
+            statics_case,
+            args.out,
+            n_workers=args.workers,
+            scheduler=args.scheduler,
+            progress=not args.no_progress,
+        )
+        statics = aggregate(STUDY, cases, args.out)
+        coupled = coupled_cases(statics, args.duration, args.resolution)
+        coupled, func, settings["system"] = with_system(coupled, sensitivity_case)
+        cases = cases + coupled
+    run, _ = run_and_aggregate(STUDY, cases, func, args, settings, post=post)
+    return 1 if run.failed else 0
