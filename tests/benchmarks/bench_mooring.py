@@ -66,13 +66,16 @@ def bench_fmi(fmu_path: str, n: int = 5000) -> tuple[float, float]:
 
 
 def bench_interp(table, n: int = 20000) -> float:
+    """Median cost of one interpolation call [us]."""
     interp = TableInterpolator(table)
     lo, hi = table.bounds()
     poses = np.random.default_rng(1).uniform(lo, hi, (n, 6)).tolist()
-    t0 = time.perf_counter()
+    ns = []
     for p in poses:
+        t0 = time.perf_counter_ns()
         interp(p)
-    return (time.perf_counter() - t0) / n * 1e6
+        ns.append(time.perf_counter_ns() - t0)
+    return statistics.median(ns) / 1e3
 
 
 def bench_moorpy(spec, n: int = 500) -> float:
@@ -117,7 +120,7 @@ def main() -> None:
         step_us, full_us = bench_fmi(fmu)
     print(f"FMI doStep median:                         {step_us:8.1f} us")
     print(f"FMI setReal(12) + doStep + getReal(9):     {full_us:8.1f} us")
-    print(f"interpolation alone, per call:             {bench_interp(table):8.1f} us")
+    print(f"interpolation alone, median per call:      {bench_interp(table):8.1f} us")
     per_pose = bench_moorpy(spec)
     print(f"MoorPy direct solve, per pose:             {per_pose:8.2f} ms")
     md = bench_moordyn(spec)
