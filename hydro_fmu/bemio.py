@@ -367,3 +367,13 @@ def read_database(path: str | Path) -> HydroDatabase:
     )
     db.validate()
     return db
+
+
+BASELINE_FILE = Path(__file__).resolve().parent / "data" / "baseline_hydro.h5"
+
+
+def load_baseline() -> HydroDatabase:
+    """The shipped hydro database of the baseline design (see its attrs["regenerate"])."""
+    if not BASELINE_FILE.exists():
+        raise HexsimInputError("baseline hydro database", f"{BASELINE_FILE} is missing")
+    return read_database(BASELINE_FILE)

@@ -67,11 +67,22 @@ def _hydro_db_command(args: argparse.Namespace) -> int:
     import shutil
     import time
 
+    import numpy as np
+
     from hydro_fmu import bem, bemio, hydro_cache
 
     t0 = time.perf_counter()
+    base = bem.default_settings(args.resolution)
+    settings = bem.BemSettings(
+        omega_min=args.omega_min if args.omega_min is not None else base.omega_min,
+        omega_max=args.omega_max if args.omega_max is not None else base.omega_max,
+        n_omega=args.n_omega if args.n_omega is not None else base.n_omega,
+        headings_deg=base.headings_deg
+        if args.heading_step is None
+        else tuple(float(b) for b in np.arange(0.0, 360.0 - 1e-9, args.heading_step)),
+    )
     db = bem.build_hydro_database(
-        _load(args.design), args.resolution, use_cache=not args.no_cache, progress=True
+        _load(args.design), args.resolution, settings, use_cache=not args.no_cache, progress=True
     )
     print(
         f"hydro database {db.attrs.get('cache_key')}: {args.resolution} mesh, "
@@ -122,4 +133,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--nc", help="also write capytaine's netCDF here")
     p.add_argument("--plot", help="figure of A/rho, B/(rho w) in pitch (PNG)")
     p.add_argument("--no-cache", action="store_true", help="solve again, do not use the cache")
+    p.add_argument("--n-omega", type=int, help="number of frequencies (default 40)")
+    p.add_argument("--omega-min", type=float, help="lowest frequency [rad/s] (default 0.05)")
+    p.add_argument("--omega-max", type=float, help="highest frequency [rad/s] (default 3)")
+    p.add_argument("--heading-step", type=float, help="heading step [deg] (default 10)")
     p.set_defaults(func=_hydro_db_command)

@@ -1,0 +1,142 @@
+"""BEM hydro database of the baseline on the coarse mesh (a few frequencies, 36 headings).
+
+Checks against independent references: mirror symmetry of the layout about the x axis (flaps 2
+and 3 at heading 0), reciprocity (A and B symmetric), energy (B positive), the Haskind / energy-
+flux relation between damping and excitation, the impulse response of an analytic B(omega), and
+the cache (a hit returns the same database without solving).
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from hexsim_common.errors import HexsimInputError
+from hydro_fmu import bem
+
+OMEGAS = (0.4, 1.2, 3)  # omega_min, omega_max, n: 0.4, 0.8, 1.2 rad/s (the coarse mesh is
+# accurate there: 4 m panels against wavelengths of 43..385 m)
+SETTINGS = bem.BemSettings(omega_min=OMEGAS[0], omega_max=OMEGAS[1], n_omega=OMEGAS[2])
+
+
+@pytest.fixture(scope="module")
+def cache_dir(tmp_path_factory):
+    d = tmp_path_factory.mktemp("hexsim_cache")
+    old = os.environ.get("HEXSIM_CACHE_DIR")
+    os.environ["HEXSIM_CACHE_DIR"] = str(d)
+    yield d
+    if old is None:
+        os.environ.pop("HEXSIM_CACHE_DIR", None)
+    else:
+        os.environ["HEXSIM_CACHE_DIR"] = old
+
+
+@pytest.fixture(scope="module")
+def db(cache_dir):
+    return bem.build_hydro_database(resolution="coarse", settings=SETTINGS)
+
+
+def _hinge(db, flap):
+    return bem.hinge_dof_vector(flap, db.hinge_axes)
+
+
+def test_database_shapes_and_contents(db):
+    db.validate()
+    assert db.n_dof == 24
+    assert len(db.headings) == 36
+    np.testing.assert_allclose(db.omega, [0.4, 0.8, 1.2])
+    assert db.water_depth == 200.0
+    # flap hinge axes e_i = n_i x z (kinematics convention)
+    np.testing.assert_allclose(db.hinge_axes[0], [0.0, 1.0, 0.0], atol=1e-12)
+    # mass of the whole system = displaced mass minus the mooring pull at rest / g (part A)
+    m_total = db.mass_matrices[:, 0, 0].sum()
+    assert 7.5e6 < m_total < 8.5e6
+    # excitation = Froude-Krylov + diffraction, and both are non-trivial
+    assert np.abs(db.excitation - db.froude_krylov).max() > 0.01 * np.abs(db.excitation).max()
+
+
+def test_flaps_2_and_3_mirror_at_heading_0(db):
+    """Flap 2 (300 deg) and flap 3 (60 deg) are mirror images about the x axis; at heading 0 their
+    hinge-rotation coefficients are equal (the hinge DOFs map onto each other with the same sign:
+    rotation is a pseudo-vector, -M e2 = e3)."""
+    v2, v3 = _hinge(db, 2), _hinge(db, 3)
+    a2, a3 = bem.project(db.added_mass, v2), bem.project(db.added_mass, v3)
+    b2, b3 = bem.project(db.radiation_damping, v2), bem.project(db.radiation_damping, v3)
+    x2, x3 = db.excitation[:, 0] @ v2, db.excitation[:, 0] @ v3
+    np.testing.assert_allclose(a2, a3, rtol=0.01)
+    np.testing.assert_allclose(b2, b3, rtol=0.01)
+    np.testing.assert_allclose(x2, x3, rtol=0.01)
+    # heave of flaps 2 and 3 likewise; sway of the two is mirrored (opposite sign)
+    np.testing.assert_allclose(db.excitation[:, 0, 14], db.excitation[:, 0, 20], rtol=0.01)
+    np.testing.assert_allclose(db.excitation[:, 0, 13], -db.excitation[:, 0, 19], rtol=0.01)
+
+
+def test_added_mass_and_damping_symmetric(db):
+    for name, m in (("A", db.added_mass), ("B", db.radiation_damping)):
+        scale = np.abs(m).max()
+        asym = np.abs(m - m.transpose(0, 2, 1)).max() / scale
+        assert asym < 0.02, f"{name} asymmetry {asym:.3%} of its largest entry"
+    a_inf = db.added_mass_inf
+    assert np.abs(a_inf - a_inf.T).max() / np.abs(a_inf).max() < 0.02
+
+
+def test_damping_diagonal_non_negative(db):
+    diag = np.diagonal(db.radiation_damping, axis1=1, axis2=2)
+    assert diag.min() >= -1e-3 * np.abs(db.radiation_damping).max()
+    # energy: the radiated power of any motion is >= 0 (symmetric part positive semi-definite)
+    for b in db.radiation_damping:
+        ev = np.linalg.eigvalsh(0.5 * (b + b.T))
+        assert ev.min() >= -0.03 * ev.max()
+
+
+def test_haskind_relation_flap1(db):
+    """B_vv = k / (8 pi rho g c_g) int |X_v(beta)|^2 d beta for flap 1's hinge rotation."""
+    v = _hinge(db, 1)
+    b = bem.project(db.radiation_damping, v)
+    b_haskind = bem.haskind_damping(db, v)
+    np.testing.assert_allclose(b_haskind, b, rtol=0.05)
+
+
+def test_added_mass_inf_positive(db):
+    """A_inf is finite, symmetric, with positive diagonal (heave, pitch of every body)."""
+    d = np.diagonal(db.added_mass_inf)
+    assert np.all(d[[2, 8, 14, 20]] > 0) and np.all(d[[4, 10, 16, 22]] > 0)
+
+
+def test_irf_of_an_analytic_damping():
+    """B(w) = w^2 exp(-w^2): K(t) = (2/pi) int_0^inf B cos(wt) dw, known in closed form."""
+    w = np.linspace(0.01, 8.0, 800)
+    b = (w**2 * np.exp(-(w**2)))[:, None, None]
+    t = np.linspace(0.0, 6.0, 61)
+    k = bem.radiation_irf(w, b, t)[:, 0, 0]
+    # int_0^inf w^2 e^{-w^2} cos(wt) dw = sqrt(pi)/8 (2 - t^2) e^{-t^2/4}
+    exact = (2.0 / np.pi) * np.sqrt(np.pi) / 8.0 * (2.0 - t**2) * np.exp(-(t**2) / 4.0)
+    np.testing.assert_allclose(k, exact, atol=2e-4 * np.abs(exact).max())
+
+
+def test_cache_hit_returns_same_database_without_solving(db, monkeypatch):
+    def no_solve(*args, **kwargs):
+        raise AssertionError("the cache should have answered")
+
+    monkeypatch.setattr(bem, "solve_bem", no_solve)
+    again = bem.build_hydro_database(resolution="coarse", settings=SETTINGS)
+    # the file stores BEMIO-normalised values: equal to rounding
+    np.testing.assert_allclose(again.added_mass, db.added_mass, rtol=1e-12)
+    np.testing.assert_allclose(again.excitation, db.excitation, rtol=1e-12)
+    np.testing.assert_allclose(again.irf, db.irf, rtol=1e-12)
+    assert again.attrs["cache_key"] == db.attrs["cache_key"]
+    # a different solver setting is a different key
+    other = bem.BemSettings(omega_min=0.4, omega_max=1.2, n_omega=4)
+    with pytest.raises(AssertionError):
+        bem.build_hydro_database(resolution="coarse", settings=other)
+
+
+def test_bad_inputs_are_refused():
+    with pytest.raises(HexsimInputError, match="resolution"):
+        bem.build_hydro_database(resolution="medium")
+    with pytest.raises(HexsimInputError, match="omega"):
+        bem.BemSettings(omega_min=2.0, omega_max=1.0).validate()
+    with pytest.raises(HexsimInputError, match="water_depth"):
+        bem.BemSettings(water_depth=-5.0).validate()
