@@ -41,6 +41,14 @@ def _copy_tree(src: Path, dst: Path, package: str, bundle: str) -> None:
         py.write_text(_rewrite_imports(py.read_text(), package, bundle))
 
 
+def _forget_modules(bundle: str, slave_module: str) -> None:
+    import sys
+
+    for name in [m for m in sys.modules if m == bundle or m.startswith(bundle + ".")]:
+        del sys.modules[name]
+    sys.modules.pop(slave_module, None)
+
+
 def build_fmu(
     package: str,
     slave_module: str,
@@ -56,7 +64,6 @@ def build_fmu(
     sibling layout (the project root by default). The slave module's name must be unique across
     FMUs (``hydro_slave``, not ``slave``): pythonfmu imports it by that name. Returns the FMU path.
     """
-    import sys
 
     from pythonfmu.builder import FmuBuilder
 
@@ -82,13 +89,12 @@ def build_fmu(
         for name, path in (resources or {}).items():
             shutil.copy2(path, extra / name)
         project_files = [pkg_dst, *sorted(extra.iterdir())]
+        _forget_modules(bundle, slave_module)  # a bundle loaded earlier must not be reused
         try:
             out = FmuBuilder.build_FMU(script, dest=dest, project_files=project_files)
         finally:
             # the build imported the bundle from a temporary folder: forget it, so that loading
             # the FMU later in this process imports the FMU's own copy
-            for name in [m for m in sys.modules if m == bundle or m.startswith(bundle + ".")]:
-                del sys.modules[name]
-            sys.modules.pop(slave_module, None)
+            _forget_modules(bundle, slave_module)
     log.info("built %s", out)
     return Path(out)
