@@ -248,9 +248,11 @@ def build_geometry(design: Design, per_gap: int = 8) -> Geometry:
 # fields F = (0, 0, f(x, y, z) (z - L)) gives volume integrals as integrals over the part of S
 # below L only, because the cap on z = L (where z - L = 0) contributes nothing. With z' = z - L:
 #   V = int z' n_z dA,  int x dV = int x z' n_z dA,  int z' dV = int z'^2/2 n_z dA,
-#   int x^2 dV = int x^2 z' n_z dA,  int x z' dV = int x z'^2/2 n_z dA,  int z'^2 dV = int z'^3/3 ...
+#   int x^2 dV = int x^2 z' n_z dA,  int x z' dV = int x z'^2/2 n_z dA,
+#   int z'^2 dV = int z'^3/3 n_z dA, ...
 # and the cap's own integrals (waterplane area and moments) from int_S g(x, y) n_z dA = 0:
-#   A_w = -int_wet n_z dA,  int_cap x dA = -int_wet x n_z dA,  int_cap x^2 dA = -int_wet x^2 n_z dA.
+#   A_w = -int_wet n_z dA,  int_cap x dA = -int_wet x n_z dA,
+#   int_cap x^2 dA = -int_wet x^2 n_z dA.
 # Triangles are clipped exactly (vectorised); the integrands are polynomials of degree <= 3,
 # integrated exactly by a 6-point degree-4 rule.
 
@@ -321,13 +323,13 @@ def solid_moments(tris: Array, level: float | Array = np.inf) -> dict[str, Array
     x, y, zp = pts[..., 0], pts[..., 1], pts[..., 2] - Lx
     w = _BARY_W
 
-    def I(f):  # sum over triangles of S_z * mean(f)
+    def integ(f):  # sum over triangles of S_z * mean(f)
         return np.sum(sz * np.tensordot(f, w, axes=([-1], [0])), axis=-1)
 
-    V = I(zp)
-    fx, fy, fzp = I(x * zp), I(y * zp), I(0.5 * zp**2)
-    sxx, syy, szz = I(x * x * zp), I(y * y * zp), I(zp**3 / 3.0)
-    sxy, sxz, syz = I(x * y * zp), I(0.5 * x * zp**2), I(0.5 * y * zp**2)
+    V = integ(zp)
+    fx, fy, fzp = integ(x * zp), integ(y * zp), integ(0.5 * zp**2)
+    sxx, syy, szz = integ(x * x * zp), integ(y * y * zp), integ(zp**3 / 3.0)
+    sxy, sxz, syz = integ(x * y * zp), integ(0.5 * x * zp**2), integ(0.5 * y * zp**2)
     Ls = np.asarray(Lb, dtype=float)
     fz = fzp + Ls * V
     szz_g = szz + 2 * Ls * fzp + Ls**2 * V
@@ -345,23 +347,33 @@ def solid_moments(tris: Array, level: float | Array = np.inf) -> dict[str, Array
     return {"volume": V, "first": first, "second": second}
 
 
-def wet_integrals(tris: Array) -> dict[str, Array]:
+def wet_integrals(tris: Array, segments: Array | None = None) -> dict[str, Array]:
     """Hydrostatic integrals of closed surfaces ``tris`` (..., T, 3, 3) cut by z = 0.
 
     'volume' V, 'first' int (x, y, z) dV of the submerged solid; waterplane 'area' A_w,
     'wp_first' (int x dA, int y dA), 'wp_second' (int x^2, int y^2, int xy dA).
+    With ``segments`` (start index of each body's triangles, ascending from 0) every value gets
+    a trailing body axis (sums per segment) instead of the total.
     """
+    n = tris.shape[-3]
     c = clip_triangles(tris, 0.0)
     pts, sz = _points_and_sz(c, _MID)
     x, y, z = pts[..., 0], pts[..., 1], pts[..., 2]
-
-    def I(f):
-        return np.sum(sz * f.mean(-1), axis=-1)
-
+    f = np.stack([z, x * z, y * z, 0.5 * z * z, np.ones_like(z), x, y, x * x, y * y, x * y], -1)
+    per_tri = sz[..., None] * f.mean(-2)  # (..., 2n, 10)
+    per_tri = per_tri[..., :n, :] + per_tri[..., n:, :]
+    if segments is None:
+        tot = per_tri.sum(-2)  # (..., 10)
+    else:
+        tot = np.moveaxis(np.add.reduceat(per_tri, segments, axis=-2), -2, -1)  # (..., 10, nb)
     return {
-        "volume": I(z),
-        "first": np.stack([I(x * z), I(y * z), I(0.5 * z * z)], -1),
-        "area": -np.sum(sz, axis=-1),
-        "wp_first": -np.stack([I(x), I(y)], -1),
-        "wp_second": -np.stack([I(x * x), I(y * y), I(x * y)], -1),
+        "volume": tot[..., 0, :] if segments is not None else tot[..., 0],
+        "first": np.moveaxis(tot[..., 1:4, :], -2, -1) if segments is not None else tot[..., 1:4],
+        "area": -(tot[..., 4, :] if segments is not None else tot[..., 4]),
+        "wp_first": -(
+            np.moveaxis(tot[..., 5:7, :], -2, -1) if segments is not None else tot[..., 5:7]
+        ),
+        "wp_second": -(
+            np.moveaxis(tot[..., 7:10, :], -2, -1) if segments is not None else tot[..., 7:10]
+        ),
     }

@@ -76,6 +76,7 @@ class HydrostaticModel:
         self.geo = build_geometry(design, per_gap=per_gap)
         self.mass_props = mass_props or allocate(design, self.geo)
         self.tris = [self.geo.body_triangles(b) for b in range(4)]
+        self._segments = np.cumsum([0] + [len(t) for t in self.tris[:-1]])
         self.hinge_points = self.geo.hinge_points
         self.hinge_axes = self.geo.hinge_axes
         self.rho_g = design.rho_water * design.g
@@ -110,24 +111,22 @@ class HydrostaticModel:
         return {k: v[0] for k, v in self.states(np.asarray(q, dtype=float)[None]).items()}
 
     def _states_chunk(self, Q: Array) -> dict[str, Array]:
-        B = len(Q)
         Ms, ts = self._transforms(Q)
-        vol = np.zeros((B, 4))
-        first = np.zeros((B, 4, 3))
-        area = np.zeros(B)
-        wp1 = np.zeros((B, 2))
-        wp2 = np.zeros((B, 3))
-        cog = np.zeros((B, 4, 3))
         mp = self.mass_props
-        for b in range(4):
-            T = np.einsum("bij,tkj->btki", Ms[b], self.tris[b]) + ts[b][:, None, None, :]
-            w = wet_integrals(T)
-            vol[:, b] = w["volume"]
-            first[:, b] = w["first"]
-            area += w["area"]
-            wp1 += w["wp_first"]
-            wp2 += w["wp_second"]
-            cog[:, b] = np.einsum("bij,j->bi", Ms[b], mp.cog[b]) + ts[b]
+        T = np.concatenate(
+            [
+                np.einsum("bij,tkj->btki", Ms[b], self.tris[b]) + ts[b][:, None, None, :]
+                for b in range(4)
+            ],
+            axis=1,
+        )
+        w = wet_integrals(T, self._segments)
+        vol = w["volume"]  # (B, 4)
+        first = w["first"]  # (B, 4, 3)
+        area = w["area"].sum(-1)
+        wp1 = w["wp_first"].sum(-2)
+        wp2 = w["wp_second"].sum(-2)
+        cog = np.stack([np.einsum("bij,j->bi", Ms[b], mp.cog[b]) + ts[b] for b in range(4)], 1)
         V = vol.sum(1)
         with np.errstate(divide="ignore", invalid="ignore"):
             cob = first / vol[..., None]
