@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import copy
 import importlib
+import math
 import tempfile
 import tomllib
 from pathlib import Path
@@ -117,15 +118,25 @@ def run_case(case: dict[str, Any], system: str | None = None) -> dict[str, Any]:
                     result.df, case.get("window"), case.get("means", []), case.get("maxima", [])
                 )
             )
-    return {k: v for k, v in summary.items() if isinstance(v, (int, float, str, list, bool))}
+    return {  # None: the variable was not recorded (summary convention); dropped
+        k: ([math.nan if x is None else x for x in v] if isinstance(v, list) else v)
+        for k, v in summary.items()
+        if isinstance(v, (int, float, str, list, bool))
+    }
 
 
 def design_database(design: dict[str, Any], resolution: str, folder: Path) -> Path:
-    """Hydro database (BEMIO HDF5) of a design, through the BEM issue's cached solver."""
-    cache = _module("hydro_fmu.hydro_cache", "the cached BEM database")
-    des = _module("hydro_fmu.design", "the platform design")
-    d = des.design_from_dict(design)
-    return Path(cache.database_file(d, resolution=resolution, folder=folder))
+    """Hydro database of a design as BEMIO HDF5 in ``folder`` (the BEM issue's cached solve:
+    an unchanged design/resolution is read from the cache; the stability gate refuses unstable
+    designs before solving)."""
+    bem = _module("hydro_fmu.bem", "the BEM solver")
+    bemio = _module("hydro_fmu.bemio", "the BEMIO writer")
+    from orchestrator.studies.statics import make_design
+
+    db = bem.build_hydro_database(
+        make_design(design), resolution, bem.default_settings(resolution), use_cache=True
+    )
+    return Path(bemio.write_bemio_h5(db, Path(folder) / "hydro_db.h5"))
 
 
 def _toml_text(data: dict[str, Any]) -> str:

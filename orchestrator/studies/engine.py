@@ -179,6 +179,11 @@ def write_result(out: str | Path, case: Case, outputs: Mapping[str, Any], meta: 
                     g.attrs[name] = "null"
                 else:
                     arr = np.asarray(value)
+                    if arr.dtype == object:  # e.g. [1.0, None]: None -> NaN
+                        try:
+                            arr = np.asarray(value, dtype=float)
+                        except (TypeError, ValueError):
+                            pass
                     if arr.dtype.kind not in "biuf":
                         raise HexsimInputError(f"output {name}", f"not numeric: {arr.dtype}")
                     g.create_dataset(name, data=arr, compression="gzip" if arr.size > 64 else None)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -87,6 +88,9 @@ def run_and_aggregate(
     )
     table = aggregate(study, cases, out)
     extra = dict(post(table, out) or {}) if post is not None and run.n_ok else {}
+    argv0 = Path(sys.argv[0]).name if sys.argv else ""
+    if argv0 in ("hexsim", "cli.py", "__main__.py") and len(sys.argv) > 1:
+        extra.setdefault("command", shlex.join(["hexsim", *sys.argv[1:]]))
     write_manifest(out, study, settings, run, extra)
     print(
         f"{study}: {run.n_cases} cases ({len(run.skipped)} already done, {len(run.ran)} run, "

@@ -175,6 +175,9 @@ def build_report(results: str | Path, out: str | Path) -> tuple[Path, Path]:
             md += [counts, ""]
             cls = " class='fail'" if rec.get("n_failed") else ""
             h.append(f"<br><span{cls}>{html.escape(counts)}</span></p>")
+            if rec.get("command"):
+                md += [f"Command: `{rec['command']}`", ""]
+                h.append(f"<p><b>Command:</b> <code>{html.escape(rec['command'])}</code></p>")
             data = rec.get("settings", {}).get("sea_states_source")
             if data:
                 md += [f"Data used: {data}", ""]
