@@ -77,6 +77,12 @@ def natural_period(db: HydroDatabase, flap: int) -> float:
     idx = np.nonzero(np.sign(f[:-1]) != np.sign(f[1:]))[0]
     if len(idx) == 0:
         return float("nan")
+    from scipy.optimize import brentq
+
     i = idx[0]
-    w = db.omega[i] - f[i] * (db.omega[i + 1] - db.omega[i]) / (f[i + 1] - f[i])
-    return float(2.0 * np.pi / w)
+
+    def residual(w: float) -> float:
+        a = np.interp(w, db.omega, p["added_mass"])
+        return p["stiffness"] - w**2 * (p["inertia"] + a)
+
+    return float(2.0 * np.pi / brentq(residual, db.omega[i], db.omega[i + 1], xtol=1e-12))

@@ -140,3 +140,24 @@ def test_bad_inputs_are_refused():
         bem.BemSettings(omega_min=2.0, omega_max=1.0).validate()
     with pytest.raises(HexsimInputError, match="water_depth"):
         bem.BemSettings(water_depth=-5.0).validate()
+
+
+def test_hydro_db_command_writes_files_the_readers_read(db, tmp_path, capsys):
+    """``hexsim hydro-db`` (same request as the fixture: answered by the cache) -> BEMIO HDF5,
+    capytaine netCDF and the pitch figure; our readers read them back."""
+    from hydro_fmu import bemio
+    from orchestrator.cli import main
+
+    out, nc, png = tmp_path / "db.h5", tmp_path / "db.nc", tmp_path / "pitch.png"
+    argv = ["hydro-db", "--resolution", "coarse", "--n-omega", "3", "--omega-min", "0.4"]
+    argv += ["--omega-max", "1.2", "--out", str(out), "--nc", str(nc), "--plot", str(png)]
+    assert main(argv) == 0
+    assert db.attrs["cache_key"] in capsys.readouterr().out
+    data = bemio.read_bemio_h5(out)
+    np.testing.assert_allclose(data.added_mass, db.added_mass, rtol=1e-12)
+    np.testing.assert_allclose(data.excitation, db.excitation, rtol=1e-12)
+    assert data.body_names == ["platform", "flap1", "flap2", "flap3"]
+    ds = bemio.read_capytaine_netcdf(nc)
+    a = ds["added_mass"].sel(omega=0.8, influenced_dof="flap1__Pitch", radiating_dof="flap1__Pitch")
+    np.testing.assert_allclose(float(a), db.added_mass[1, 10, 10], rtol=1e-10)
+    assert png.stat().st_size > 10_000
