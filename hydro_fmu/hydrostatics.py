@@ -4,6 +4,7 @@ Public API (used by the hydro dynamics, issue 4, and the stability studies):
 
     generalized_force(design, q, mass_props=None) -> (9,)   # Q(q): buoyancy + gravity
     linear_stiffness(design, q0=None, mass_props=None) -> (9, 9)   # C = -dQ/dq
+    body_stiffness_matrices(design) -> (4, 6, 6)   # each body alone, about its reference point
     HydrostaticModel(design, mass_props=None)   # the same, with everything precomputed:
         .generalized_force(q), .linear_stiffness(q0), .state(q) / .states(Q) -> dict of arrays
 
@@ -36,6 +37,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from hexsim_common.errors import HexsimInputError
 from hydro_fmu.design import Design
 from hydro_fmu.geometry import build_geometry, wet_integrals
 from hydro_fmu.kinematics import body_jacobian, reference_points
@@ -66,6 +68,18 @@ def _axis_rot_batch(e: Array, theta: Array) -> Array:
     K = np.array([[0.0, -e[2], e[1]], [e[2], 0.0, -e[0]], [-e[1], e[0], 0.0]])
     s, c = np.sin(theta)[:, None, None], np.cos(theta)[:, None, None]
     return np.eye(3) + s * K + (1 - c) * (K @ K)
+
+
+def _check_q(q: ArrayLike) -> Array:
+    try:
+        arr = np.asarray(q, dtype=float)
+    except (TypeError, ValueError):
+        raise HexsimInputError("q", "must be 9 numbers") from None
+    if arr.shape != (9,):
+        raise HexsimInputError("q", f"must have 9 generalised coordinates, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise HexsimInputError("q", f"must be finite, got {arr.tolist()}")
+    return arr
 
 
 class HydrostaticModel:
@@ -181,7 +195,7 @@ class HydrostaticModel:
 
     def generalized_force(self, q: ArrayLike) -> Array:
         """Q(q) = J(q)^T F_24(q): hydrostatic + gravity generalised force (9,) [N, N m]."""
-        q = np.asarray(q, dtype=float)
+        q = _check_q(q)
         J = body_jacobian(q, self.hinge_points, self.hinge_axes)
         return J.T @ self.body_loads(q)
 
@@ -300,3 +314,26 @@ class RigidBody:
             d[j] = step
             C[:, j] = -(self.loads(pose0 + d) - self.loads(pose0 - d)) / (2 * step)
         return C
+
+
+def body_stiffness_matrices(
+    design: Design, mass_props: MassProperties | None = None, model: HydrostaticModel | None = None
+) -> Array:
+    """(4, 6, 6) hydrostatic + gravity stiffness of each body displaced alone (the others
+    fixed), about its reference point, at rest: the per-body blocks of a HydroDatabase's
+    ``hydrostatic_stiffness``. Summing them through J misses the hinge-reaction terms; the
+    generalised C of ``linear_stiffness`` is the one to use in the equations of motion."""
+    model = model or HydrostaticModel(design, mass_props)
+    mp = model.mass_props
+    out = np.zeros((4, 6, 6))
+    for b in range(4):
+        body = RigidBody(
+            model.tris[b],
+            mp.mass[b],
+            mp.cog[b],
+            mp.reference_points[b],
+            rho=design.rho_water,
+            g=design.g,
+        )
+        out[b] = body.stiffness()
+    return out

@@ -172,3 +172,26 @@ def test_generalized_force_is_minus_gradient_of_potential(model):
         dq[j] = h
         grad = (U(q + dq) - U(q - dq)) / (2 * h)
         assert -grad == pytest.approx(Q[j], abs=1e-6 * model.rho_g * 8000)
+
+
+def test_body_stiffness_blocks_vs_capytaine():
+    from hydro_fmu.hydrostatics import body_stiffness_matrices
+    from hydro_fmu.mass import allocate
+    from hydro_fmu.meshes import floating_bodies
+
+    d = baseline()
+    mp = allocate(d)
+    K = body_stiffness_matrices(d, mp)
+    for b, body in enumerate(floating_bodies(d, resolution="default", mass_props=mp)):
+        Kc = body.compute_hydrostatic_stiffness(rho=d.rho_water, g=d.g).values
+        assert np.abs(K[b] - Kc).max() < 0.005 * np.abs(Kc).max()
+
+
+def test_bad_q_is_refused(model):
+    from hexsim_common.errors import HexsimInputError
+
+    with pytest.raises(HexsimInputError) as e:
+        model.generalized_force([0.0, 1.0])
+    assert e.value.field == "q"
+    with pytest.raises(HexsimInputError):
+        model.generalized_force([np.nan] * 9)
