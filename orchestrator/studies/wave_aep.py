@@ -115,6 +115,7 @@ def post(table, out: Path, note: str = "") -> dict[str, Any]:
     fig.colorbar(sc, label="wave power density [kW/m]")
     ax.set(xlabel="Te [s]", ylabel="Hm0 [m]", title=f"Sea states (size: weight) {note}")
     figs = [save(fig, out, "wave_aep_sea_states")]
+    figs.append(spectra_figure(d, out, note))
     fig, axs = plt.subplots(3, 1, figsize=(6, 7), sharex=True)
     x = np.arange(len(d["labels"]))
     axs[0].bar(x, d["cwr_flap1"])
@@ -136,6 +137,50 @@ def post(table, out: Path, note: str = "") -> dict[str, Any]:
     return {**d, "figures": figs, "published": dict(pub)}
 
 
+def spectra_figure(d: dict[str, Any], out: Path, note: str = "", gamma: float = 3.3) -> str:
+    """JONSWAP spectra S(f) [m²/Hz] of the sea states (as the paper's panel (a))."""
+    from hydro_fmu.waves import jonswap_spectrum, tp_from_te
+    from orchestrator.studies.figures import pyplot, save
+
+    plt = pyplot()
+    f = np.linspace(0.02, 0.35, 400)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for lab, hm0, te in zip(d["labels"], d["hm0_m"], d["te_s"], strict=True):
+        s_w = jonswap_spectrum(2 * np.pi * f, hm0, tp_from_te(te, gamma), gamma)
+        ax.plot(f, 2 * np.pi * s_w, label=lab)
+    ax.set(
+        xlabel="frequency [Hz]",
+        ylabel="S(f) [m²/Hz]",
+        title=f"JONSWAP spectra (γ = {gamma:g}) of the sea states {note}",
+    )
+    ax.legend(fontsize=7, ncol=2)
+    return save(fig, out, "wave_aep_spectra")
+
+
+def record_figure(records, states, out: Path, note: str = "") -> str:
+    """Records with the k-means sea states, and weight / power density / weighted power (the
+    paper's Fig. 3 (b, c), each bar normalised by its maximum, shown beside it)."""
+    from orchestrator.studies.figures import pyplot, save
+
+    plt = pyplot()
+    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.5))
+    a.hist2d(records["te_s"], records["hm0_m"], bins=80, cmap="Blues", cmin=1)
+    a.plot(states["te_s"], states["hm0_m"], "wo", mec="k", ms=9)
+    for _, r in states.iterrows():
+        a.annotate(r["label"], (r["te_s"], r["hm0_m"]), xytext=(6, 4), textcoords="offset points")
+    a.set(xlabel="Te [s]", ylabel="Hm0 [m]", title=f"{len(records)} half-hourly records {note}")
+    x = np.arange(len(states))
+    wp = states["weight"] * states["power_kW_per_m"]
+    for k, (vals, name) in enumerate(
+        ((states["weight"], "weight φ"), (states["power_kW_per_m"], "P [kW/m]"), (wp, "φP [kW/m]"))
+    ):
+        b.bar(x + (k - 1) * 0.27, vals / vals.max(), 0.27, label=f"{name} (max {vals.max():.3g})")
+    b.set_xticks(x, states["label"])
+    b.set(ylabel="normalised", title=f"weighted mean {wp.sum():.1f} kW/m {note}")
+    b.legend(fontsize=8)
+    return save(fig, out, "wave_aep_records")
+
+
 def load_states(args: argparse.Namespace):
     """The sea-state table and a note saying where it came from."""
     from orchestrator.studies import sea_states as ss
@@ -149,10 +194,14 @@ def load_states(args: argparse.Namespace):
         cl = ss.cluster_sea_states(
             rec["hm0_m"].to_numpy(), rec["te_s"].to_numpy(), k=args.k, seed=args.seed
         )
-        return cl.table, f"k-means (k={args.k}) of {len(rec)} records from {args.record}"
+        return cl.table, f"k-means (k={args.k}) of {len(rec)} records from {args.record}", rec
     if args.table:
-        return ss.read_sea_state_table(args.table), f"sea-state table {args.table}"
-    return ss.example_sea_states(), "EXAMPLE sea states (synthetic, not CDIP data)"
+        return ss.read_sea_state_table(args.table), f"sea-state table {args.table}", None
+    source = (
+        "EXAMPLE sea states (synthetic record of orchestrator.studies.sea_states.example_record, "
+        "k-means k=10; not CDIP data: no real record is available offline)"
+    )
+    return ss.example_sea_states(), source, ss.example_record()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -168,11 +217,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--discard", type=float, default=120.0, help="start-up to discard [s]")
     add_engine_options(p, default_out=f"results/{STUDY}", duration=600.0)
     args = p.parse_args(argv)
-    states, source = load_states(args)
+    states, source, records = load_states(args)
     cases, func, system = with_system(wave_aep_cases(states, args.duration, args.discard))
     note = "(EXAMPLE data)" if "EXAMPLE" in source else ""
     settings = {**vars(args), "sea_states_source": source, "system": system}
-    run, _ = run_and_aggregate(
-        STUDY, cases, func, args, settings, post=lambda t, o: post(t, o, note)
-    )
+
+    def post_all(table, out):
+        d = post(table, out, note)
+        if records is not None:
+            d["figures"].insert(0, record_figure(records, states, out, note))
+        return d
+
+    run, _ = run_and_aggregate(STUDY, cases, func, args, settings, post=post_all)
     return 1 if run.failed else 0
