@@ -21,6 +21,14 @@ upright. ``gm_min`` is the GM about the weakest horizontal axis (smallest eigenv
 waterplane inertia tensor), used for the stability verdicts of studies (a) and (d).
 Study (a) with water ballast: 2.6e6 kg of sea water does not fit inside the baseline platform
 (1,305 m^3), so the flaps take water and the platform keeps its slurry (written in the summary).
+
+Against the paper (baseline, 2.5 deg grid): (a) slurry stable within +-47.5 deg (paper 40), water
++-42.5 (paper 30); (b) unstable below -50 deg (paper -55) and above 36 deg (paper 40); (c) mean
+GM > 0 from -50 to +38 deg (paper "about +-37"). In (a), flaps 2 and 3 are wholly submerged
+beyond 40.9 deg (hinge 16.62 m deep, 22 m tall flaps) and flap 1 at 60 deg already is: the
+waterplane is then the column's alone and GM = z_B - z_G + 0.006 m, a fraction of a metre either
+way and set by details the paper does not give (wall thickness, tower mass, where water ballast
+goes). With a 1 m margin (GM > 1 m) the ranges are +-42.5 (slurry) and +-37.5 (water).
 """
 
 from __future__ import annotations
@@ -173,6 +181,7 @@ def study_a(
             "ballast": note,
             "stable_flap_range_deg": rng,
             "stable_flap_range_centre_axes_deg": rng_c,
+            "stable_flap_range_gm_above_1m_deg": symmetric_stable_range(ang, maps[kind] > 1.0),
             "paper_stable_flap_range_deg": PAPER.get(f"{kind}_stable_flap_range_deg"),
             "gm_min_m": float(cols["gm_min"].min()),
             "gm_at_flaps23_zero_m": float(maps[kind][len(ang) // 2, len(ang) // 2]),
