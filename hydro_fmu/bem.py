@@ -9,8 +9,10 @@ irregular frequencies (the flaps' and the column's first irregular frequencies, 
 
 Solved per frequency: radiation of all 24 DOFs and diffraction for every heading (capytaine
 reuses one LU decomposition per frequency, so a heading costs one back-substitution: the default
-is 0..350 deg by 10 deg, 36 headings; the heading study's 5 deg steps and any other heading are
-interpolated between them by the time-domain side). Also the radiation problems at omega = inf
+is 0..355 deg by 5 deg, 72 headings, the heading study's own grid; HydroDatabase.excitation_at
+interpolates linearly between headings for any other — good to ~1 % below 1 rad/s, but the
+flaps' diffraction is so directional at short waves that interpolating over 20 deg is off by
+10-100 % above 1.2 rad/s, hence the fine heading grid). Also the radiation problems at omega = inf
 (infinite-frequency added mass). Radiation impulse responses
 K(t) = (2/pi) int_0^omega_max B(omega) cos(omega t) d omega (trapezoidal rule, B taken to fall
 linearly to 0 at omega = 0; truncated at omega_max). Above k h = 2 pi the solver uses the
@@ -50,7 +52,7 @@ class BemSettings:
     omega_min: float = 0.05  # rad/s
     omega_max: float = 3.0  # rad/s
     n_omega: int = 40  # linearly spaced (uniform spacing keeps the IRF integral clean)
-    headings_deg: tuple[float, ...] = tuple(float(b) for b in range(0, 360, 10))
+    headings_deg: tuple[float, ...] = tuple(float(b) for b in range(0, 360, 5))
     water_depth: float = WATER_DEPTH  # m; np.inf for deep water
     rho: float = RHO_WATER
     g: float = G

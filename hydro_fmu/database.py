@@ -68,6 +68,26 @@ class HydroDatabase:
                 out[b] = self.reference_points[b] + np.array([s[2, 1], s[0, 2], s[1, 0]])
         return out
 
+    def excitation_at(self, heading: float) -> NDArray[np.complex128]:
+        """(nw, 24) excitation at any heading [rad]: linear in heading between the two nearest
+        solved headings (periodic over 2 pi when the headings cover the circle)."""
+        b = np.asarray(self.headings, dtype=float)
+        if len(b) == 1:
+            return self.excitation[:, 0, :].copy()
+        x = np.mod(heading - b[0], 2 * np.pi)
+        rel = np.mod(b - b[0], 2 * np.pi)
+        order = np.argsort(rel)
+        rel, idx = rel[order], order
+        span = 2 * np.pi  # wrap from the last heading back to the first
+        j = int(np.searchsorted(rel, x, side="right") - 1)
+        i0, x0 = idx[j], rel[j]
+        if j + 1 < len(rel):
+            i1, x1 = idx[j + 1], rel[j + 1]
+        else:
+            i1, x1 = idx[0], span
+        f = 0.0 if x1 == x0 else (x - x0) / (x1 - x0)
+        return (1.0 - f) * self.excitation[:, i0, :] + f * self.excitation[:, i1, :]
+
     def validate(self) -> None:
         """Raise ValueError if the arrays are inconsistent in shape or contain NaN."""
         nw, nb, n = len(self.omega), len(self.headings), self.n_dof

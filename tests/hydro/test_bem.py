@@ -1,4 +1,4 @@
-"""BEM hydro database of the baseline on the coarse mesh (a few frequencies, 36 headings).
+"""BEM hydro database of the baseline on the coarse mesh (a few frequencies, 72 headings).
 
 Checks against independent references: mirror symmetry of the layout about the x axis (flaps 2
 and 3 at heading 0), reciprocity (A and B symmetric), energy (B positive), the Haskind / energy-
@@ -45,7 +45,7 @@ def _hinge(db, flap):
 def test_database_shapes_and_contents(db):
     db.validate()
     assert db.n_dof == 24
-    assert len(db.headings) == 36
+    assert len(db.headings) == 72
     np.testing.assert_allclose(db.omega, [0.4, 0.8, 1.2])
     assert db.water_depth == 200.0
     # flap hinge axes e_i = n_i x z (kinematics convention)
