@@ -183,3 +183,13 @@ def test_read_finite_depth_and_bad_files(tmp_path):
         f["x"] = 1
     with pytest.raises(HexsimInputError, match="missing"):
         bemio.read_bemio_h5(tmp_path / "empty.h5")
+
+
+def test_excitation_at_heading_interpolates_periodically():
+    db = _synthetic_db()  # headings 0, 90, 180, 270 deg
+    x = db.excitation
+    np.testing.assert_allclose(db.excitation_at(np.radians(90.0)), x[:, 1])
+    np.testing.assert_allclose(db.excitation_at(np.radians(45.0)), 0.5 * (x[:, 0] + x[:, 1]))
+    np.testing.assert_allclose(db.excitation_at(np.radians(315.0)), 0.5 * (x[:, 3] + x[:, 0]))
+    np.testing.assert_allclose(db.excitation_at(np.radians(-45.0)), 0.5 * (x[:, 3] + x[:, 0]))
+    np.testing.assert_allclose(db.excitation_at(np.radians(360.0 + 90.0)), x[:, 1])
