@@ -79,3 +79,22 @@ def test_floating_feedback_damps_platform_pitch(tables):
     assert c1 > c0 and s1 < s0
     assert c3 > c1 and s3 < s1
     assert (c3 - c0) / abs(c0) > 0.015
+
+
+def test_torque_rate_and_saturation_limits(tables):
+    r = _run_step(tables)
+    rate = np.abs(np.diff(r[:, 4])) / DT
+    assert rate.max() <= ControllerParams().max_torque_rate * (1 + 1e-9)
+    assert r[:, 4].max() <= ControllerParams().max_torque
+
+
+def test_peak_shaving_caps_thrust(tables):
+    from turbine_fmu.steady import steady_point
+
+    free = steady_point(tables, 11.0)
+    shaved = steady_point(tables, 11.0, params=ControllerParams(ps_percent=0.8))
+    peak = max(steady_point(tables, v).thrust for v in (10.8, 11.0, 11.2))
+    # thrust kept at 80 % of the unconstrained peak (within 3 %), by pitching above fine pitch
+    assert shaved.thrust == pytest.approx(0.8 * peak, rel=0.03)
+    assert shaved.pitch > math.radians(1.0) and free.pitch == pytest.approx(0.0, abs=1e-6)
+    assert shaved.power_elec < free.power_elec
