@@ -21,7 +21,10 @@ Choices not given by the paper (documented here, all parameters):
   homogeneous mix, ``ballast.mix_slurry_fraction`` of slurry by volume);
 - the RNA is a point mass at the tower top plus ``mass.rna_offset_z`` (0: 87.6 m above SWL);
 - hinge clearance above the pontoon top: ``w_f/2 sin 60 deg`` unless ``flap.hinge_clearance``
-  is given (> 0).
+  is given (> 0);
+- a flap "fits on its side" while it does not overlap its neighbours: it may overhang the side's
+  vertices (the paper's sensitivity study pairs l_f = 25 m with l_s = 22.98 m and l_f = 30 m
+  with l_s = 28.73 m), so l_f > l_s alone is not refused.
 """
 
 from __future__ import annotations
@@ -212,9 +215,11 @@ def validate(d: Design) -> None:
         )
     if d.d_c / 2 + d.w_xy >= d.apothem - d.w_xy / 2:
         raise HexsimInputError(field_label("d_c"), "column and spokes do not fit inside the ring")
-    if d.l_f > d.l_s:
+    if _flaps_overlap(d):
         raise HexsimInputError(
-            field_label("l_f"), f"flap ({d.l_f} m) does not fit on a hexagon side ({d.l_s} m)"
+            field_label("l_f"),
+            f"flaps of {d.l_f} m do not fit on the hexagon sides ({d.l_s} m): neighbouring flaps "
+            "overlap across the empty side",
         )
     if d.w_f >= d.apothem:
         raise HexsimInputError(field_label("w_f"), "flap thickness exceeds the apothem")
@@ -236,6 +241,34 @@ def validate(d: Design) -> None:
         x = check_finite(field_label(name), getattr(d, name))
         if not 0.0 <= x <= 1.0:
             raise HexsimInputError(field_label(name), f"must be within [0, 1], got {x}")
+
+
+def _flaps_overlap(d: Design) -> bool:
+    """Do the plan rectangles of two neighbouring upright flaps intersect (separating axes)?
+
+    Flaps may overhang their side's vertices (the paper's sensitivity study has l_f up to
+    1.3 l_s); they do not fit once flap 1 (side 180 deg) and flap 2 (side 300 deg) overlap.
+    """
+
+    def rect(az: float) -> list[tuple[float, float]]:
+        c, s = math.cos(math.radians(az)), math.sin(math.radians(az))
+        pts = []
+        for u, v in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+            r = d.apothem + u * d.w_f / 2
+            t = v * d.l_f / 2
+            pts.append((r * c - t * s, r * s + t * c))
+        return pts
+
+    A, B = rect(180.0), rect(300.0)
+    for poly in (A, B):
+        for i in range(4):
+            (x0, y0), (x1, y1) = poly[i], poly[(i + 1) % 4]
+            nx, ny = y1 - y0, x0 - x1
+            pa = [nx * x + ny * y for x, y in A]
+            pb = [nx * x + ny * y for x, y in B]
+            if max(pa) <= min(pb) or max(pb) <= min(pa):
+                return False
+    return True
 
 
 # ---- TOML -------------------------------------------------------------------------------

@@ -38,7 +38,7 @@ def test_partial_file_takes_baseline_values(tmp_path):
     "text, field",
     [
         ("[platform]\nw_xy = -1.0\n", "platform.w_xy"),
-        ("[flap]\nl_f = 30.0\n", "flap.l_f"),  # longer than a side (28.73 m)
+        ("[flap]\nl_f = 80.0\n", "flap.l_f"),  # neighbouring flaps would overlap
         ("[mass]\nplatform_fraction = 1.2\n", "mass.platform_fraction"),
         ("[ballast]\nflaps = 'sand'\n", "ballast.flaps"),
         ("[ballast]\nmix_slurry_fraction = -0.1\n", "ballast.mix_slurry_fraction"),
@@ -67,3 +67,12 @@ def test_geometry_directions_and_hinges():
     v_flaps = 3 * 25 * 5.5 * 16.618
     assert sum(g.body_volume(b) for b in (1, 2, 3)) == pytest.approx(3 * 25 * 5.5 * 22)
     assert v_flaps == pytest.approx(6855, rel=1e-3)
+
+
+def test_flaps_may_overhang_the_side_as_in_the_papers_sensitivity_study():
+    # the paper's table of levels: l_s down to 22.98 m with l_f = 25 m, l_f up to 30 m
+    Design(l_s=22.984).replace()
+    Design(l_f=30.0).replace()
+    with pytest.raises(HexsimInputError) as e:
+        Design(l_f=77.0).replace()
+    assert e.value.field == "flap.l_f"
