@@ -99,6 +99,6 @@ def test_cli_stability_and_bad_design(tmp_path, capsys):
     assert main(["stability", "d", "--n", "50", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "study_d.csv").exists()
     bad = tmp_path / "bad.toml"
-    bad.write_text("[flap]\nl_f = 40.0\n")
+    bad.write_text("[flap]\nl_f = 100.0\n")
     assert main(["design", str(bad)]) == 2
     assert "flap.l_f" in capsys.readouterr().err
