@@ -195,3 +195,30 @@ def test_bad_q_is_refused(model):
     assert e.value.field == "q"
     with pytest.raises(HexsimInputError):
         model.generalized_force([np.nan] * 9)
+
+
+@pytest.mark.parametrize(
+    "q_deg",
+    [
+        (0, 0, 0, 5, 15, 0, 30, -40, 10),
+        (0, 0, 0, 0, -25, 0, -20, 35, 45),
+        (0, 0, 0, 0, 0, 0, 60, 60, -30),
+    ],
+)
+def test_posed_system_vs_capytaine(model, q_deg):
+    """The whole system posed (kinematics), meshed (meshes.py) and handed to capytaine's
+    hydrostatics, against the exact clipped-prism integrals."""
+    import capytaine as cpt
+
+    from hydro_fmu.meshes import submerged_meshes
+
+    q = np.radians(np.asarray(q_deg, dtype=float))
+    s = model.state(q)
+    meshes = [m for m in submerged_meshes(baseline(), q, resolution=1.0) if m.nb_faces]
+    whole = meshes[0].join_meshes(*meshes[1:])
+    fb = cpt.FloatingBody(mesh=whole, center_of_mass=s["cog_total"], mass=1.0)
+    assert fb.disp_volume == pytest.approx(s["V"], rel=1e-3)
+    assert fb.waterplane_area == pytest.approx(s["area"], rel=3e-3)
+    assert fb.center_of_buoyancy == pytest.approx(s["cob_total"], abs=0.02)
+    gm_o = fb.longitudinal_metacentric_height
+    assert gm_o == pytest.approx(s["gm_origin_long"], abs=0.01 * abs(s["gm_origin_long"]) + 0.05)
