@@ -225,7 +225,7 @@ class HexsimTurbine(HexsimSlave):
         )  # fmt: skip
         m.step(dt)
         if not math.isfinite(m.rotor_speed) or m.rotor_speed > 10.0:
-            raise HexsimInputError("rotor_speed", f"runaway or non-finite: {m.rotor_speed} rad/s")
+            raise RuntimeError(f"rotor_speed runaway or non-finite: {m.rotor_speed} rad/s")
         self._publish()
 
     def get_state(self):

@@ -129,3 +129,9 @@ def test_apparent_wind_includes_hub_motion(tables):
     hub = tb.spec.hub_body
     expected = 0.01 * (hub[2] * math.cos(math.radians(5)) + hub[0] * math.sin(math.radians(5)))
     assert v0 - tb.wind_eff == pytest.approx(expected, rel=1e-9)
+
+
+def test_wind_direction_projects_on_the_rotor_axis(tables):
+    tb = Turbine(tables, wind=WindSetup(speed=10.0, direction=math.radians(60.0)))
+    expected = 10.0 * math.cos(math.radians(60.0)) * math.cos(math.radians(5.0))
+    assert tb.wind_eff == pytest.approx(expected, rel=1e-12)
