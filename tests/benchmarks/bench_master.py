@@ -72,9 +72,9 @@ def bench_overhead(ssp: Path, n: int = 20000) -> None:
 def bench_recording(ssp: Path, n: int = 20000) -> None:
     from orchestrator.results import ResultWriter
 
-    print(f"== recording cost, {n} steps, all 8 outputs to HDF5")
-    times = {}
-    for every in (1, 10**9):
+    print(f"== recording cost, {n} steps, all 8 outputs to HDF5 (best of 3)")
+    times = {1: float("inf"), 10**9: float("inf")}
+    for every in (1, 10**9, 1, 10**9, 1, 10**9):
         with tempfile.TemporaryDirectory() as w:
             desc = read_ssp(ssp, w)
             s = MasterSettings(stop_time=n * 0.01, step=0.01, record_every=every)
@@ -82,25 +82,40 @@ def bench_recording(ssp: Path, n: int = 20000) -> None:
                 wr = ResultWriter(Path(w) / "r.h5", m.records, m.units(), m.descriptions(), {})
                 res = m.run(sink=wr.append)
                 wr.close(True)
-                times[every] = res.wall_time_s
+                times[every] = min(times[every], res.wall_time_s)
     print(
         f"  every step {times[1]:.3f} s, never {times[10**9]:.3f} s "
         f"-> recording adds {100 * (times[1] / times[10**9] - 1):.1f} %"
     )
 
 
-def bench_baseline(duration: float) -> None:
-    print(f"== baseline-0deg, {duration:g} s at h = 0.02 s (subprocess, peak RSS of the run)")
+def standin_system(tmp: Path) -> Path:
+    """Real turbine and mooring FMUs with the rigid-platform stand-in as hydro."""
+    from orchestrator import hexplatform as hx
+
+    build_fmu("rigid_platform_fmu", "rigid_slave", tmp / "hydro.fmu", ("numpy",), root=FIXTURES)
+    for name in ("turbine", "mooring"):
+        hx.build_one(name, tmp / f"{name}.fmu")
+    return hx.write_system(tmp)
+
+
+def bench_baseline(duration: float, system: Path | None = None) -> None:
+    label = "stand-in hydro (no waves) + real turbine, mooring" if system else "real FMUs"
+    print(f"== baseline-0deg, {duration:g} s at h = 0.02 s, {label} (subprocess)")
     code = f"""
 import resource, json, sys
 sys.path.insert(0, {str(ROOT)!r})
 from orchestrator.runner import run_scenario
 from orchestrator.scenarios import load_scenario
+system = {str(system) if system else None!r}
 for every in (1, 50):
     s = load_scenario("baseline-0deg", duration={duration})
+    if system:
+        s.waves = None
     s.output_interval = None if every == 1 else every * s.step
-    o = run_scenario(s, "/tmp/hexsim_bench_baseline.h5")
+    o = run_scenario(s, "/tmp/hexsim_bench_baseline.h5", system=system)
     print(json.dumps({{"every": every, "wall": o.wall_time_s, "fmu": o.fmu_time_s,
+                      "init": o.fmu_init_s,
                       "complete": o.complete, "rss_MB":
                       resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}}))
 """
@@ -112,26 +127,40 @@ for every in (1, 50):
 
     runs = [json.loads(line) for line in out.stdout.splitlines() if line.startswith("{")]
     for r in runs:
-        split = ", ".join(f"{k} {v:.2f} s" for k, v in r["fmu"].items())
-        master = r["wall"] - sum(r["fmu"].values())
+        split = ", ".join(f"{k} {v:.2f} s + init {r['init'][k]:.2f} s" for k, v in r["fmu"].items())
+        master = r["wall"] - sum(r["fmu"].values()) - sum(r["init"].values())
         print(
             f"  record every {r['every']:3d} step(s): wall {r['wall']:.2f} s "
             f"({duration / r['wall']:.0f}x real time; {split}; master {master:.2f} s), "
             f"complete={r['complete']}, peak RSS {r['rss_MB']:.0f} MB"
         )
     if len(runs) == 2:
-        print(f"  recording every step adds {100 * (runs[0]['wall'] / runs[1]['wall'] - 1):.1f} %")
+        stepping = [r["wall"] - sum(r["init"].values()) for r in runs]
+        print(
+            f"  stepping (wall - initialisation) {stepping[0]:.2f} s recording every step, "
+            f"{stepping[1]:.2f} s every 50th: recording adds "
+            f"{100 * (stepping[0] / stepping[1] - 1):.1f} %"
+        )
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--baseline", action="store_true", help="also time the baseline scenario")
+    p.add_argument(
+        "--standin",
+        action="store_true",
+        help="also time it with the rigid stand-in hydro FMU (no waves)",
+    )
     p.add_argument("--duration", type=float, default=600.0)
     args = p.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         ssp = osc_system(Path(tmp))
         bench_overhead(ssp)
         bench_recording(ssp)
+        if args.standin:
+            sub = Path(tmp) / "standin"
+            sub.mkdir()
+            bench_baseline(args.duration, standin_system(sub))
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"  peak RSS of this process {rss:.0f} MB")
     if args.baseline:
