@@ -269,3 +269,56 @@ def floating_bodies(
         )
         out.append(body)
     return out
+
+
+# the paper's figure of six configurations (flap angle for all three flaps, platform pitch), deg
+PAPER_CONFIGURATIONS = (
+    (-65.0, 0.0),
+    (0.0, 15.0),
+    (-40.0, -15.0),
+    (40.0, 0.0),
+    (-50.0, 10.0),
+    (30.0, -10.0),
+)
+
+
+def plot_submerged(
+    design: Design, path, configurations=PAPER_CONFIGURATIONS, resolution: str | float = "coarse"
+) -> None:
+    """Figure of the submerged meshes at (flap angle, platform pitch) configurations [deg]."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    n = len(configurations)
+    cols = min(3, n)
+    rows = math.ceil(n / cols)
+    fig = plt.figure(figsize=(4.2 * cols, 3.6 * rows))
+    colours = ("0.6", "C0", "C1", "C2")
+    for k, (flap_deg, pitch_deg) in enumerate(configurations):
+        q = np.zeros(9)
+        q[4] = math.radians(pitch_deg)
+        q[6:9] = math.radians(flap_deg)
+        ax = fig.add_subplot(rows, cols, k + 1, projection="3d")
+        for b, m in enumerate(submerged_meshes(design, q, resolution)):
+            if m.nb_faces:
+                polys = [m.vertices[f] for f in m.faces]
+                ax.add_collection3d(
+                    Poly3DCollection(polys, facecolor=colours[b], edgecolor="k", lw=0.2, alpha=0.8)
+                )
+        r = design.l_s + design.h_f
+        ax.set_xlim(-r, r)
+        ax.set_ylim(-r, r)
+        zr = 1.3 * abs(design.z_dr) + 0.5 * design.h_f
+        ax.set_zlim(-zr, 0.0)
+        ax.set_box_aspect((2 * r, 2 * r, zr))
+        ax.set_title(f"flaps {flap_deg:g}°, pitch {pitch_deg:g}°", fontsize=9)
+        ax.view_init(elev=20, azim=-100)
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_zticks([])
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -76,3 +76,10 @@ def test_lids_and_floating_bodies(design):
     assert V == pytest.approx(mp.displaced_volume, rel=1e-3)
     assert Aw == pytest.approx(3 * 25 * 5.5 + np.pi / 4 * 5.5**2, rel=2e-3)
     assert bodies[1].rotation_center == pytest.approx(mp.hinge_points[0])
+
+
+def test_plot_submerged(design, tmp_path):
+    from hydro_fmu.meshes import plot_submerged
+
+    plot_submerged(design, tmp_path / "configs.png")
+    assert (tmp_path / "configs.png").stat().st_size > 10_000
