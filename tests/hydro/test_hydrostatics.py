@@ -222,3 +222,29 @@ def test_posed_system_vs_capytaine(model, q_deg):
     assert fb.center_of_buoyancy == pytest.approx(s["cob_total"], abs=0.02)
     gm_o = fb.longitudinal_metacentric_height
     assert gm_o == pytest.approx(s["gm_origin_long"], abs=0.01 * abs(s["gm_origin_long"]) + 0.05)
+
+
+def test_generalized_force_with_platform_rotation_matches_potential(model):
+    """At a pose with roll, pitch and yaw, Q is conjugate to u = (v, omega, theta_dot): the
+    gradient of the potential in q maps to it through the Euler-rate matrix T (omega = T dq)."""
+    from hexsim_common.frames import euler_rates_to_omega
+
+    mp = model.mass_props
+
+    def U(q):
+        s = model.state(q)
+        return float(
+            np.sum(mp.mass * model.design.g * s["cog"][:, 2])
+            - model.rho_g * np.sum(s["volume"] * s["cob"][:, 2])
+        )
+
+    q = np.array([0.3, 0.2, -0.5, 0.08, -0.12, 0.4, -0.2, 0.5, 0.1])
+    Qu = model.generalized_force(q)
+    T = euler_rates_to_omega(*q[3:6])
+    expected = np.concatenate([Qu[:3], T.T @ Qu[3:6], Qu[6:]])
+    h = 1e-5
+    for j in range(9):
+        dq = np.zeros(9)
+        dq[j] = h
+        grad = (U(q + dq) - U(q - dq)) / (2 * h)
+        assert -grad == pytest.approx(expected[j], abs=1e-6 * model.rho_g * 8000)
