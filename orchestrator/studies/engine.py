@@ -22,6 +22,7 @@ the order in which cases finished or how many runs it took. Nothing here uses pi
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -46,14 +47,30 @@ CaseFunction = Callable[[dict[str, Any]], Mapping[str, Any]]
 MAX_EXPANDED = 12  # list/array outputs up to this length get one table column per element
 
 
+SOURCE_PACKAGES = ("hexsim_common", "hydro_fmu", "turbine_fmu", "mooring_fmu", "orchestrator")
+
+
+@functools.cache
 def software_version() -> str:
-    """Version string of the installed hexsim distribution (part of every case key)."""
+    """Version string part of every case key: the distribution version and, in a source
+    checkout, a fingerprint of the packages' sources and data (so results of other code are
+    never mixed into a study: edit the model and its cases run again)."""
     try:
         from importlib.metadata import version
 
-        return f"hexsim {version('hexsim')}"
+        text = f"hexsim {version('hexsim')}"
     except Exception:  # pragma: no cover - not installed
-        return "hexsim unknown"
+        text = "hexsim unknown"
+    root = Path(__file__).resolve().parents[2]
+    if (root / "pyproject.toml").is_file():
+        h = hashlib.sha256()
+        for pkg in SOURCE_PACKAGES:
+            for p in sorted((root / pkg).rglob("*")):
+                if p.suffix in (".py", ".toml", ".csv") and "__pycache__" not in p.parts:
+                    h.update(p.relative_to(root).as_posix().encode())
+                    h.update(p.read_bytes())
+        text += f"+src.{h.hexdigest()[:12]}"
+    return text
 
 
 def _plain(obj: Any, where: str = "inputs") -> Any:

@@ -5,7 +5,10 @@
 Runs the CPU-bound ``demo`` study (pure-Python RK4 oscillators, GIL-bound, independent cases)
 on a LocalCluster with 1 and then 2 worker processes, each into a fresh folder, and prints the
 wall times, the speed-up (target >= 1.8x on 2 free cores) and the peak worker RSS (target < 3 GB).
-Cluster start-up is outside the timing (a study pays it once, whatever its length).
+Cluster start-up is outside the timing (a study pays it once, whatever its length). "workers
+busy" is the time spent inside cases over n_workers x wall time (engine overhead: 1 - busy); on
+a machine shared with other jobs the speed-up falls below 1.8x through CPU contention, not the
+engine (each case then runs slower: compare the per-case time of the two runs).
 """
 
 from __future__ import annotations
@@ -27,8 +30,10 @@ def timed_run(n_workers: int, cases, out: Path) -> tuple[float, float]:
         run = run_study("demo", cases, oscillator_case, out, pool=pool, progress=False)
         wall = time.perf_counter() - t0
     assert not run.failed
-    rss = max(read_meta(out, c.key)["worker_rss_bytes"] for c in cases)
-    return wall, rss / 2**20
+    meta = [read_meta(out, c.key) for c in cases]
+    rss = max(m["worker_rss_bytes"] for m in meta)
+    busy = sum(m["wall_time_s"] for m in meta)  # time the workers spent inside cases
+    return wall, rss / 2**20, busy / (n_workers * wall)
 
 
 def main() -> None:
@@ -39,12 +44,12 @@ def main() -> None:
     cases = demo_cases(a.cases, periods=a.periods)
     print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     with tempfile.TemporaryDirectory() as tmp:
-        t1, m1 = timed_run(1, cases, Path(tmp) / "w1")
-        t2, m2 = timed_run(2, cases, Path(tmp) / "w2")
+        t1, m1, e1 = timed_run(1, cases, Path(tmp) / "w1")
+        t2, m2, e2 = timed_run(2, cases, Path(tmp) / "w2")
     per_case = t1 / len(cases)
     print(f"{len(cases)} independent CPU-bound cases, {per_case:.2f} s each on one worker")
-    print(f"1 worker : {t1:7.2f} s   peak worker RSS {m1:6.0f} MB")
-    print(f"2 workers: {t2:7.2f} s   peak worker RSS {m2:6.0f} MB")
+    print(f"1 worker : {t1:7.2f} s   peak worker RSS {m1:6.0f} MB   workers busy {e1:.0%}")
+    print(f"2 workers: {t2:7.2f} s   peak worker RSS {m2:6.0f} MB   workers busy {e2:.0%}")
     print(f"speed-up : {t1 / t2:7.2f} x   (target >= 1.8 x on otherwise idle cores)")
     print(f"load average after: {os.getloadavg()[0]:.2f}")
 

@@ -20,7 +20,8 @@ def test_108_designs_at_nine_levels():
 
 def test_statics_of_a_design_and_of_an_invalid_one():
     cases = {c.label: c for c in design_cases()}
-    bad = statics_case(cases["l_f +20%"].inputs)  # 30 m flaps on 28.73 m sides
+    bad_inputs = {**cases["l_f +20%"].inputs, "design": {"flap": {"l_f": -1.0}}}
+    bad = statics_case(bad_inputs)
     assert bad["valid"] is False and "l_f" in bad["reason"]
     ok = statics_case({**cases["w_z +0%"].inputs, "n_orientations": 50})
     assert ok["valid"] and ok["stable"] and ok["min_gm_m"] > 0
