@@ -159,3 +159,22 @@ def test_local_cluster_listens_on_loopback_only():
         assert all(w.startswith("tcp://127.0.0.1:") for w in info["workers"])
         assert pool.client.dashboard_link.startswith("http://127.0.0.1:")
         assert all(w["nthreads"] == 1 for w in info["workers"].values())
+
+
+def test_existing_scheduler_by_address(tmp_path):
+    from distributed import LocalCluster
+
+    cases = demo_cases(3, periods=10)
+    with LocalCluster(
+        n_workers=1, threads_per_worker=1, host="127.0.0.1", dashboard_address="127.0.0.1:0"
+    ) as cluster:
+        run = run_study(
+            "demo",
+            cases,
+            oscillator_case,
+            tmp_path,
+            scheduler=cluster.scheduler_address,
+            progress=False,
+        )
+    assert len(run.ran) == 3 and not run.failed
+    assert all(is_done(tmp_path, c.key) for c in cases)
