@@ -193,8 +193,8 @@ def _ballast(
     if V_b > V_in * (1 - 1e-12):
         raise HexsimInputError(
             field_label(field),
-            f"{kind} ballast of {mass:.4g} kg needs {V_b:.1f} m^3 but the {('platform', 'flap')[min(body, 1)]}"
-            f" holds {V_in:.1f} m^3 inside its walls",
+            f"{kind} ballast of {mass:.4g} kg needs {V_b:.1f} m^3 but the "
+            f"{('platform', 'flap')[min(body, 1)]} holds {V_in:.1f} m^3 inside its walls",
         )
     zmin, zmax = float(T[..., 2].min()), float(T[..., 2].max())
     level = brentq(lambda z: float(solid_moments(T, z)["volume"]) - V_b, zmin, zmax, xtol=1e-10)
