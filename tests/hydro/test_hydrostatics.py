@@ -248,3 +248,21 @@ def test_generalized_force_with_platform_rotation_matches_potential(model):
         dq[j] = h
         grad = (U(q + dq) - U(q - dq)) / (2 * h)
         assert -grad == pytest.approx(expected[j], abs=1e-6 * model.rho_g * 8000)
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [
+        {"z_dr": -16.0},
+        {"l_s": 22.984},
+        {"l_f": 30.0, "h_f": 26.4},
+        {"platform_mass_fraction": 0.48, "ballast_flaps": "water"},
+        {"w_xy": 2.4, "w_z": 0.8, "d_c": 6.6, "l_t": 93.12},
+    ],
+)
+def test_still_water_equilibrium_other_designs(changes):
+    """The allocation balances every coordinate for any valid design (sensitivity levels)."""
+    m = HydrostaticModel(baseline().replace(**changes))
+    Q = m.generalized_force(np.zeros(9)) + m.mooring_pull_vector()
+    rgV = m.rho_g * m.state(np.zeros(9))["V"]
+    assert np.all(np.abs(Q) < 1e-6 * rgV)

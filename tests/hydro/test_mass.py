@@ -79,3 +79,14 @@ def test_ballast_that_does_not_fit_names_the_field():
     assert e.value.field == "ballast.platform"
     mp = allocate(baseline().replace(ballast_flaps="water"))
     assert mp.cog[1, 2] > allocate(baseline()).cog[1, 2]  # water ballast sits higher
+
+
+def test_mix_ballast_between_slurry_and_water():
+    base = baseline()
+    mix = allocate(base.replace(ballast_flaps="mix", mix_slurry_fraction=0.5))
+    assert mix.ballast_density[1] == pytest.approx(0.5 * 5000 + 0.5 * 1025)
+    slurry = allocate(base)
+    water = allocate(base.replace(ballast_flaps="water"))
+    assert slurry.fill_level[1] < mix.fill_level[1] < water.fill_level[1]
+    assert slurry.cog[1, 2] < mix.cog[1, 2] < water.cog[1, 2]
+    assert mix.mass[1] == pytest.approx(slurry.mass[1], rel=1e-12)  # same allotted mass
