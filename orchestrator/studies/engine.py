@@ -365,12 +365,15 @@ def run_study(
     scheduler: str | None = None,
     progress: bool = True,
     pool: DaskPool | None = None,
+    memory_limit: str | float = "3GiB",
 ) -> StudyRun:
     """Run every case of ``cases`` that is not done yet; store each result as it arrives.
 
     ``n_workers=0`` runs the cases one after the other in this process (no Dask; for debugging).
-    ``scheduler`` is the address of an existing Dask scheduler (its workers must see ``out``
-    only through this process: results travel back to the client, which writes the files).
+    ``scheduler`` is the address of an existing Dask scheduler (results travel back to this
+    process, which writes the files; the workers need the project importable and, for coupled
+    cases, the system file at the same path). ``memory_limit`` per local worker ("3GiB"; a
+    worker above 95 % of it is restarted by Dask and its case recorded as failed; 0: no limit).
     """
     from tqdm import tqdm
 
@@ -403,7 +406,9 @@ def run_study(
             from distributed import as_completed
 
             own = pool is None
-            pool = pool or DaskPool(n_workers=n_workers, scheduler=scheduler)
+            pool = pool or DaskPool(
+                n_workers=n_workers, scheduler=scheduler, memory_limit=memory_limit
+            )
             try:
                 futures = {
                     pool.client.submit(

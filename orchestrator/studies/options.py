@@ -20,7 +20,10 @@ from orchestrator.studies.engine import (
 
 
 def add_engine_options(
-    p: argparse.ArgumentParser, default_out: str, duration: float | None = None
+    p: argparse.ArgumentParser,
+    default_out: str,
+    duration: float | None = None,
+    resolution: str = "default",
 ) -> None:
     """--out, --workers, --scheduler, --duration, --resolution, --no-progress."""
     p.add_argument("--out", default=default_out, help=f"result folder (default {default_out})")
@@ -38,8 +41,11 @@ def add_engine_options(
     p.add_argument(
         "--resolution",
         choices=("coarse", "default"),
-        default="default",
-        help="BEM mesh resolution of the hydro database",
+        default=resolution,
+        help=f"BEM mesh resolution of a design's hydro database (default {resolution})",
+    )
+    p.add_argument(
+        "--memory-limit", default="3GiB", help="per local worker (default 3GiB; 0: no limit)"
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -85,6 +91,7 @@ def run_and_aggregate(
         n_workers=args.workers,
         scheduler=args.scheduler,
         progress=not getattr(args, "no_progress", False),
+        memory_limit=getattr(args, "memory_limit", "3GiB"),
     )
     table = aggregate(study, cases, out)
     extra = dict(post(table, out) or {}) if post is not None and run.n_ok else {}

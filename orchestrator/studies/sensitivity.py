@@ -218,7 +218,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     p = argparse.ArgumentParser(prog=f"hexsim study {STUDY}", description=__doc__.split("\n")[0])
     p.add_argument("--statics-only", action="store_true", help="mass allocation and GM only")
-    add_engine_options(p, default_out=f"results/{STUDY}", duration=600.0)
+    add_engine_options(p, default_out=f"results/{STUDY}", duration=600.0, resolution="coarse")
     args = p.parse_args(argv)
     cases = design_cases()
     func = sensitivity_case
@@ -232,6 +232,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             n_workers=args.workers,
             scheduler=args.scheduler,
             progress=not args.no_progress,
+            memory_limit=args.memory_limit,
         )
         statics = aggregate(STUDY, cases, args.out)
         coupled = coupled_cases(statics, args.duration, args.resolution)
