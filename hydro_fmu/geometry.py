@@ -99,6 +99,28 @@ class Prism:
         return out
 
 
+def box_prism(length: float, breadth: float, z0: float, z1: float, centre=(0.0, 0.0)) -> Prism:
+    """Box primitive: length along x, breadth along y, from z0 to z1, centred on ``centre``."""
+    cx, cy = centre
+    poly = np.array(
+        [
+            [cx - length / 2, cy - breadth / 2],
+            [cx + length / 2, cy - breadth / 2],
+            [cx + length / 2, cy + breadth / 2],
+            [cx - length / 2, cy + breadth / 2],
+        ]
+    )
+    return Prism(poly, z0, z1, (True,) * 4, name="box", cap="quad4")
+
+
+def cylinder_prism(radius: float, z0: float, z1: float, n: int = 96, centre=(0.0, 0.0)) -> Prism:
+    """Vertical cylinder primitive: regular n-gon of the circle's area, from z0 to z1."""
+    a = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    Rp = radius * math.sqrt(2 * math.pi / (n * math.sin(2 * math.pi / n)))
+    poly = np.column_stack([np.cos(a), np.sin(a)]) * Rp + np.asarray(centre, dtype=float)
+    return Prism(poly, z0, z1, (True,) * n, name="cylinder")
+
+
 def _local_polygon(uv: list[tuple[float, float]], azimuth_deg: float) -> Array:
     """Plan polygon from local (u along the azimuth, v CCW-normal to it) coordinates."""
     n = unit(azimuth_deg)[:2]

@@ -4,22 +4,18 @@ import numpy as np
 import pytest
 
 from hydro_fmu.design import baseline
-from hydro_fmu.geometry import Prism
+from hydro_fmu.geometry import box_prism, cylinder_prism
 from hydro_fmu.hydrostatics import HydrostaticModel, RigidBody
 
 RHO, G = 1025.0, 9.81
 
 
 def box(L=10.0, B=6.0, T=3.0, F=2.0):
-    poly = np.array([[-L / 2, -B / 2], [L / 2, -B / 2], [L / 2, B / 2], [-L / 2, B / 2]])
-    return Prism(poly, -T, F, (True,) * 4, cap="quad4")
+    return box_prism(L, B, -T, F)
 
 
 def cylinder(R=4.0, T=5.0, F=2.0, n=96):
-    a = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    # equal-area regular polygon
-    Rp = R * np.sqrt(2 * np.pi / (n * np.sin(2 * np.pi / n)))
-    return Prism(np.column_stack([np.cos(a), np.sin(a)]) * Rp, -T, F, (True,) * n)
+    return cylinder_prism(R, -T, F, n)
 
 
 def test_box_analytic():
