@@ -1,0 +1,452 @@
+"""Time-domain dynamics of the platform with three hinged flaps: the Cummins equation in 9 DOFs.
+
+Coordinates q = (x, y, z, roll, pitch, yaw, theta1, theta2, theta3), velocities u = (v, omega,
+theta_dot) (see ``kinematics``). Every frequency-domain quantity of the 24-DOF hydro database is
+reduced through the virtual-work Jacobian J = J(q = 0) (24 x 9):
+
+    M = sum_b J_b^T M_b J_b,  A_inf = J^T A_inf,24 J,  K(t) = J^T K_24(t) J,  F = J^T F_24,
+
+and the model is
+
+    (M + A_inf) du/dt + int_0^t K(t - s) u(s) ds = Q0 - C q + F_exc(t) + F_pto + F_ext [+ F_drag]
+    dq/dt = u
+
+with Q0 the generalised hydrostatic + gravity force at rest (balancing the mooring pull at rest)
+and C = -dQ/dq at rest the linear restoring matrix (default); the nonlinear option replaces
+Q0 - C q by the exact Q(q) of the statics code (pressure over the wetted surface at the pose)
+and dq/dt = u by the exact Euler-angle rates. F_ext: the external loads (mooring, aero) — 6-vectors
+in the global frame about the platform reference point — act on u_1..u_6; the PTO torque of flap
+i acts on theta_i alone; optional quadratic drag F_drag,k = -c_k u_k |u_k| per DOF.
+
+Radiation memory: a fitted state-space system x_r' = A_r x_r + B_r u, memory force C_r x_r (see
+``radiation``), plus direct convolution for pairs whose fit is poor (or for all pairs on request).
+
+Integration at a fixed internal step h (sub-steps per communication step). The state X = (q, u,
+e, x_r), with e the integral of the flap angle errors of the angle-hold PTO. When the model is
+linear over a step (linear hydrostatics, no drag, flaps inside their end stops) the step is exact:
+X(t + h) = Phi X(t) + G0 f(t) + G1 f(t + h), with the forcing f taken linear over the step
+(first-order hold, from the matrix exponential of an augmented matrix). Otherwise classical RK4
+on the same continuous equations, with enough sub-steps for the end-stop stiffness.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import NDArray
+
+from hexsim_common.errors import HexsimInputError, check_finite_array
+from hexsim_common.logs import get_logger
+from hydro_fmu import kinematics as kin
+from hydro_fmu.database import HydroDatabase
+from hydro_fmu.pto import PTOSettings, stop_torque
+from hydro_fmu.radiation import Convolution, RadiationModel, fit_radiation, reduce
+from hydro_fmu.waves import ExcitationSeries, WaveField, excitation_coefficients, none_waves
+
+Array = NDArray[np.float64]
+N = kin.N_Q
+log = get_logger("hydro.dynamics")
+FLAPS = slice(6, 9)
+
+
+@dataclass
+class ReducedModel:
+    """The 9-DOF linear hydrodynamic model reduced from a 24-DOF database."""
+
+    mass: Array  # (9, 9)
+    added_mass_inf: Array  # (9, 9)
+    stiffness: Array  # (9, 9) C
+    static_force: Array  # (9,) Q0
+    omega: Array  # (nw,)
+    added_mass: Array  # (nw, 9, 9)
+    damping: Array  # (nw, 9, 9)
+    headings: Array  # (nb,)
+    excitation: NDArray[np.complex128]  # (nw, nb, 9)
+    irf_time: Array  # (nt,)
+    irf: Array  # (nt, 9, 9)
+    hinge_points: Array  # (3, 3)
+    hinge_axes: Array  # (3, 3)
+    attrs: dict = field(default_factory=dict)
+
+    @classmethod
+    def from_database(
+        cls, db: HydroDatabase, stiffness: Array | None = None, static_force: Array | None = None
+    ) -> ReducedModel:
+        """Reduce ``db`` through J(0).
+
+        C: ``stiffness``, else the database's exact ``generalized_stiffness`` (from the
+        nonlinear hydrostatics), else J^T C_24 J (which misses the hinge-reaction terms).
+        Q0: ``static_force``, else buoyancy (database volumes at their centres of buoyancy) plus
+        weight (mass matrices' masses at their centres of gravity) projected with J^T.
+        """
+        hp, ax = np.asarray(db.reference_points[1:4]), np.asarray(db.hinge_axes)
+        J = kin.body_jacobian(np.zeros(N), hp, ax)
+        mb = scipy.linalg.block_diag(*db.mass_matrices)
+        gen = np.asarray(getattr(db, "generalized_stiffness", np.zeros((N, N))), dtype=float)
+        if stiffness is not None:
+            C = np.asarray(stiffness, dtype=float)
+        elif np.any(gen != 0):
+            C = gen
+        else:
+            C = reduce(J, db.hydrostatic_stiffness)
+        q0 = static_force_at_rest(db, J) if static_force is None else np.asarray(static_force)
+        return cls(
+            mass=J.T @ mb @ J,
+            added_mass_inf=reduce(J, db.added_mass_inf),
+            stiffness=np.array(C, dtype=float),
+            static_force=q0,
+            omega=np.asarray(db.omega, dtype=float),
+            added_mass=reduce(J, db.added_mass),
+            damping=reduce(J, db.radiation_damping),
+            headings=np.asarray(db.headings, dtype=float),
+            excitation=np.einsum("wbk,kj->wbj", db.excitation, J),
+            irf_time=np.asarray(db.irf_time, dtype=float),
+            irf=reduce(J, db.irf),
+            hinge_points=hp,
+            hinge_axes=ax,
+            attrs=dict(db.attrs),
+        )
+
+    def interp(self, omega: float) -> tuple[Array, Array]:
+        """(A(w), B(w)) linearly interpolated in frequency."""
+        w = self.omega
+        j = int(np.clip(np.searchsorted(w, omega) - 1, 0, len(w) - 2))
+        f = (omega - w[j]) / (w[j + 1] - w[j])
+        a = (1 - f) * self.added_mass[j] + f * self.added_mass[j + 1]
+        b = (1 - f) * self.damping[j] + f * self.damping[j + 1]
+        return a, b
+
+
+def static_force_at_rest(db: HydroDatabase, J: Array) -> Array:
+    """Q(0) = J^T (buoyancy + weight of every body about its reference point) (9,)."""
+    vols = np.asarray(getattr(db, "displaced_volumes", np.zeros(4)), dtype=float)
+    if not np.any(vols):
+        return np.zeros(N)
+    cob = np.asarray(db.centers_of_buoyancy, dtype=float)
+    cog = db.centers_of_gravity()
+    f24 = np.zeros(24)
+    for b in range(4):
+        ref = db.reference_points[b]
+        fb = np.array([0.0, 0.0, db.rho * db.g * vols[b]])
+        fw = np.array([0.0, 0.0, -db.mass_matrices[b][0, 0] * db.g])
+        f24[6 * b : 6 * b + 3] = fb + fw
+        f24[6 * b + 3 : 6 * b + 6] = np.cross(cob[b] - ref, fb) + np.cross(cog[b] - ref, fw)
+    return J.T @ f24
+
+
+def pto_matrices(pto: PTOSettings) -> tuple[Array, Array]:
+    """9x9 (K_pto, B_pto) of the linear PTO terms (damper, stiffness, or the PI's kp, kd)."""
+    k, b, _ = pto.linear_matrices()
+    kk, bb = np.zeros((N, N)), np.zeros((N, N))
+    kk[FLAPS, FLAPS] = np.diag(k)
+    bb[FLAPS, FLAPS] = np.diag(b)
+    return kk, bb
+
+
+def frequency_response(
+    model: ReducedModel, omega: float, heading: float, pto: PTOSettings | None = None
+) -> NDArray[np.complex128]:
+    """Motion per unit wave amplitude X (9,): [-w^2 (M + A) - i w (B + B_pto) + C + K_pto] X = F.
+
+    Capytaine's convention: x(t) = Re(X a exp(-i w t)).
+    """
+    from hydro_fmu.waves import interpolate_excitation
+
+    a, b = model.interp(omega)
+    kp, bp = pto_matrices(pto or PTOSettings())
+    f = interpolate_excitation(model.omega, model.headings, model.excitation, [omega], heading)[0]
+    z = -(omega**2) * (model.mass + a) - 1j * omega * (b + bp) + model.stiffness + kp
+    return np.linalg.solve(z, f)
+
+
+@dataclass
+class Options:
+    """Options of the time-domain model."""
+
+    dt: float = 0.02  # internal step [s] (sub-steps of a communication step)
+    radiation: str = "ss"  # "ss" (state space, convolution for poor fits) or "conv"
+    hydrostatics: str = "linear"  # "linear" or "nonlinear"
+    drag: Array = field(default_factory=lambda: np.zeros(N))  # quadratic drag per DOF
+    integrator: str = "auto"  # "auto" (exact when linear, else RK4) or "rk4"
+    fit_kwargs: dict = field(default_factory=dict)
+
+
+class HydroDynamics:
+    """The platform + flaps time-domain model: step it, read its outputs, save/restore it."""
+
+    def __init__(
+        self,
+        model: ReducedModel,
+        waves: WaveField | None = None,
+        pto: PTOSettings | None = None,
+        options: Options | None = None,
+        nonlinear_force: Callable[[Array], Array] | None = None,
+        radiation_model: RadiationModel | None = None,
+    ):
+        self.model = model
+        self.opt = options or Options()
+        self.pto = pto or PTOSettings()
+        self.nonlinear_force = nonlinear_force
+        if self.opt.hydrostatics not in ("linear", "nonlinear"):
+            raise HexsimInputError(
+                "hydrostatics", f"linear or nonlinear, got {self.opt.hydrostatics!r}"
+            )
+        if self.opt.hydrostatics == "nonlinear" and nonlinear_force is None:
+            raise HexsimInputError("hydrostatics", "nonlinear needs the statics code's Q(q)")
+        if self.opt.radiation not in ("ss", "conv"):
+            raise HexsimInputError("radiation", f"ss or conv, got {self.opt.radiation!r}")
+        self.drag = np.broadcast_to(np.asarray(self.opt.drag, dtype=float), (N,)).copy()
+        minf = model.mass + model.added_mass_inf
+        self.minv = np.linalg.inv(minf)
+        self.rad = radiation_model or fit_radiation(
+            model.irf_time,
+            model.irf,
+            model.omega,
+            model.damping,
+            model.added_mass,
+            model.added_mass_inf,
+            np.diag(minf),
+            force_convolution=self.opt.radiation == "conv",
+            **self.opt.fit_kwargs,
+        )
+        self._assemble()
+        if self.rad.n_states and np.max(np.linalg.eigvals(self.A).real) > 1e-6:
+            # the fit is not passive enough to keep the coupled system stable: convolve instead
+            log.warning("state-space radiation destabilises the model: using convolution")
+            self.rad = fit_radiation(
+                model.irf_time,
+                model.irf,
+                model.omega,
+                model.damping,
+                model.added_mass,
+                model.added_mass_inf,
+                np.diag(minf),
+                force_convolution=True,
+            )
+            self._assemble()
+        self.conv = (
+            Convolution(self.rad.conv_time, self.rad.conv_kernel, self.opt.dt)
+            if self.rad.has_convolution
+            else None
+        )
+        self.set_waves(waves or none_waves())
+        self.reset()
+
+    # -- assembly ---------------------------------------------------------------------------------
+    def _assemble(self) -> None:
+        m, p = self.model, self.pto
+        nr = self.rad.n_states
+        self.nx = nx = 2 * N + 3 + nr
+        self.iq, self.iu = slice(0, N), slice(N, 2 * N)
+        self.ie, self.ir = slice(2 * N, 2 * N + 3), slice(2 * N + 3, nx)
+        kp, bp = pto_matrices(p)
+        _, _, ki = p.linear_matrices()
+        A = np.zeros((nx, nx))
+        A[self.iq, self.iu] = np.eye(N)
+        A[self.iu, self.iq] = -self.minv @ (m.stiffness + kp)
+        A[self.iu, self.iu] = -self.minv @ bp
+        A[self.iu, self.ie] = -self.minv[:, FLAPS] * ki[None, :]
+        A[self.iu, self.ir] = -self.minv @ self.rad.c
+        A[self.ie, 6:9] = np.eye(3)
+        A[self.ir, self.ir] = self.rad.a
+        A[self.ir, self.iu] = self.rad.b
+        # forcing f = (generalised force (9), theta_set (3))
+        B = np.zeros((nx, N + 3))
+        B[self.iu, :N] = self.minv
+        B[self.ie, N:] = -np.eye(3)
+        self.A, self.B = A, B
+        self.kp_lin, self.bp_lin, self.ki_lin = (
+            kp[FLAPS, FLAPS].diagonal(),
+            bp[FLAPS, FLAPS].diagonal(),
+            ki,
+        )
+        self._set_point = np.r_[np.zeros(6), p.set_point_torque()]
+        self._theta_set = p.angle_set.copy() if p.mode == "angle" else np.zeros(3)
+        self._has_stops = bool(np.any(p.stop_stiffness > 0))
+        self._nonlinear = self.opt.hydrostatics == "nonlinear" or bool(np.any(self.drag > 0))
+        self._disc: dict[float, Array] = {}
+        # stiffest flap mode inside the stops, for the RK4 sub-step count
+        inert = np.diag(self.model.mass + self.model.added_mass_inf)[6:9]
+        self._w_stop = float(np.sqrt(np.max((p.stop_stiffness + self.kp_lin) / inert)))
+
+    def _discrete(self, h: float) -> Array:
+        """[Phi | G0 | G1] of the exact first-order-hold step of length h (cached)."""
+        key = round(h, 12)
+        if key not in self._disc:
+            nx, nf = self.nx, self.B.shape[1]
+            aug = np.zeros((nx + 2 * nf, nx + 2 * nf))
+            aug[:nx, :nx] = self.A * h
+            aug[:nx, nx : nx + nf] = self.B * h
+            aug[nx : nx + nf, nx + nf :] = np.eye(nf)
+            e = scipy.linalg.expm(aug)
+            phi, ga, gb = e[:nx, :nx], e[:nx, nx : nx + nf], e[:nx, nx + nf :]
+            self._disc[key] = np.ascontiguousarray(np.hstack([phi, ga - gb, gb]))
+        return self._disc[key]
+
+    def set_waves(self, waves: WaveField) -> None:
+        m = self.model
+        coeff = excitation_coefficients(waves, m.omega, m.headings, m.excitation)
+        self.waves = waves
+        self.exc = ExcitationSeries(waves, coeff)
+
+    # -- state --------------------------------------------------------------------------------------
+    def reset(self, q0: Array | None = None, u0: Array | None = None, t0: float = 0.0) -> None:
+        self.X = np.zeros(self.nx)
+        if q0 is not None:
+            self.X[self.iq] = q0
+        if u0 is not None:
+            self.X[self.iu] = u0
+        self.t = float(t0)
+        if self.conv is not None:
+            self.conv.set_state(np.zeros_like(self.conv.hist))
+            self.conv.hist[0] = self.X[self.iu]
+        self.f_ext = np.zeros(6)
+        self._update_outputs(self.f_ext)
+
+    def get_state(self) -> dict:
+        st = {"X": self.X.copy(), "t": self.t, "f_ext": self.f_ext.copy(), "out": dict(self.out)}
+        if self.conv is not None:
+            st["conv"] = self.conv.get_state()
+        return st
+
+    def set_state(self, st: dict) -> None:
+        self.X = np.array(st["X"], dtype=float)
+        self.t = float(st["t"])
+        self.f_ext = np.array(st["f_ext"], dtype=float)
+        self.out = dict(st["out"])
+        if self.conv is not None:
+            self.conv.set_state(st["conv"])
+
+    # -- forces -------------------------------------------------------------------------------------
+    def _const_force(self, f_ext: Array) -> Array:
+        """Generalised forces constant over a step: Q0, external loads, PI set point, memory."""
+        f = self.model.static_force + self._set_point
+        f = f.copy()
+        f[:6] += f_ext
+        if self.conv is not None:
+            f -= self.conv.force()
+        return f
+
+    def _nonlinear_force(self, X: Array) -> Array:
+        """Generalised force beyond the linear model at state X (drag, stops, exact statics)."""
+        q, u = X[self.iq], X[self.iu]
+        f = np.zeros(N)
+        if self._has_stops:
+            f[6:9] += stop_torque(q[6:9], u[6:9], self.pto)
+        if np.any(self.drag):
+            f -= self.drag * u * np.abs(u)
+        if self.opt.hydrostatics == "nonlinear":
+            f += self.nonlinear_force(q) - (self.model.static_force - self.model.stiffness @ q)
+        return f
+
+    def _rhs(self, X: Array, fvec: Array) -> Array:
+        d = self.A @ X + self.B[:, :N] @ (fvec[:N] + self._nonlinear_force(X))
+        d[self.ie] -= fvec[N:]
+        if self.opt.hydrostatics == "nonlinear":
+            q, u = X[self.iq], X[self.iu]
+            d[3:6] = kin.qdot_from_u(q, u)[3:6]
+        return d
+
+    # -- stepping ------------------------------------------------------------------------------------
+    def step(self, t: float, dt: float, f_ext: Array) -> None:
+        """Advance from t to t + dt with the external load f_ext (6,) held over the step."""
+        f_ext = np.asarray(f_ext, dtype=float)
+        check_finite_array("external load", f_ext)
+        n = max(1, int(round(dt / self.opt.dt)))
+        h = dt / n
+        fconst = self._const_force(f_ext)
+        fexc, eta = self.exc.on_grid(t, h, n)
+        theta_set = self._theta_set
+        exact = self.opt.integrator == "auto" and not self._nonlinear
+        P = self._discrete(h) if exact else None
+        lim = self.pto.theta_stop
+        for k in range(n):
+            f0 = np.r_[fconst + fexc[k], theta_set]
+            f1 = np.r_[fconst + fexc[k + 1], theta_set]
+            X0 = self.X
+            done = False
+            if exact:
+                X1 = P @ np.concatenate((X0, f0, f1))
+                th0, th1 = X0[6:9], X1[6:9]
+                if not self._has_stops or (np.all(np.abs(th1) < lim) and np.all(np.abs(th0) < lim)):
+                    self.X = X1
+                    done = True
+            if not done:
+                self._rk4(X0, f0, f1, h)
+            if self.conv is not None:
+                self.conv.push(self.X[self.iu])
+                if k + 1 < n:
+                    fconst = self._const_force(f_ext)
+            if not np.all(np.isfinite(self.X)):
+                raise FloatingPointError(f"the state diverged at t = {t + (k + 1) * h:.4g} s")
+        self.t = t + dt
+        self.f_ext = f_ext.copy()
+        self._update_outputs(f_ext, fexc[-1], float(eta[-1]))
+
+    def _rk4(self, X0: Array, f0: Array, f1: Array, h: float) -> None:
+        m = 1
+        if self._has_stops:
+            m = max(1, int(np.ceil(h * self._w_stop / 0.5)))
+        hs = h / m
+        X = X0
+        for j in range(m):
+            a, b = j / m, (j + 1) / m
+            fa = (1 - a) * f0 + a * f1
+            fb = (1 - b) * f0 + b * f1
+            fm = 0.5 * (fa + fb)
+            k1 = self._rhs(X, fa)
+            k2 = self._rhs(X + 0.5 * hs * k1, fm)
+            k3 = self._rhs(X + 0.5 * hs * k2, fm)
+            k4 = self._rhs(X + hs * k3, fb)
+            X = X + hs / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        self.X = X
+
+    def _update_outputs(self, f_ext: Array, fexc: Array | None = None, eta: float = 0.0) -> None:
+        X = self.X
+        if fexc is None:
+            fexc, eta = self.exc.at(self.t)
+        f = np.r_[self._const_force(f_ext) + fexc, self._theta_set]
+        acc = self._rhs(X, f)[self.iu]
+        q, u = X[self.iq], X[self.iu]
+        th, w = q[6:9], u[6:9]
+        tau = -self.kp_lin * th - self.bp_lin * w - self.ki_lin * X[self.ie] + self._set_point[6:9]
+        self.out = {
+            "q": q.copy(),
+            "u": u.copy(),
+            "acc": acc,
+            "pto_torque": tau,
+            "pto_power": -tau * w,
+            "wave_elevation": eta,
+            "excitation": fexc,
+        }
+
+    # -- convenience --------------------------------------------------------------------------------
+    def run(
+        self, t_end: float, dt: float = 0.02, f_ext: Array | None = None, record_every: int = 1
+    ) -> dict[str, Array]:
+        """Step from the current time to t_end with a constant external load; record outputs."""
+        f_ext = np.zeros(6) if f_ext is None else np.asarray(f_ext, dtype=float)
+        n = int(round((t_end - self.t) / dt))
+        rec: dict[str, list] = {
+            "t": [],
+            "q": [],
+            "u": [],
+            "acc": [],
+            "pto_torque": [],
+            "pto_power": [],
+            "wave_elevation": [],
+        }
+        for k in range(n):
+            self.step(self.t, dt, f_ext)
+            if (k + 1) % record_every == 0:
+                rec["t"].append(self.t)
+                for key in list(rec)[1:]:
+                    rec[key].append(self.out[key])
+        return {k: np.array(v) for k, v in rec.items()}
+
+    def eigenvalues(self) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+        """Eigenvalues and eigenvectors of the linear continuous system (q, u, e, x_r)."""
+        return np.linalg.eig(self.A)

@@ -1,0 +1,454 @@
+"""Radiation memory: impulse responses, their state-space fit, and the convolution fallback.
+
+Capytaine's convention exp(-i w t): the radiation force is F_r = -A_inf du/dt - int_0^t K(t - s)
+u(s) ds, with K(t) = (2/pi) int_0^inf B(w) cos(w t) dw, and its transfer function
+
+    K^(w) = int_0^inf K(t) exp(i w t) dt = B(w) - i w (A(w) - A_inf).
+
+The pairs (i, j) of the reduced (9-DOF) K(t) that matter (by the size of B_ij against the
+diagonal, normalised by the inertia) are realised as state-space systems K_ij(t) = c_i e^{A_j t} b_j,
+one common-pole system per velocity u_j, by vector fitting their transfer functions on the BEM
+frequencies (which matches B(w) and A(w) - A_inf directly, whatever the truncation ringing of a
+tabulated K(t)); the order is raised until the target R^2 is reached. (``era_fit``, Kung's
+Hankel-SVD realisation of a sampled K(t), is kept as a time-domain alternative.) The fit is reported as R^2 of K(t) and of B(w) and A(w) - A_inf rebuilt from it
+against the BEM values; pairs whose fit stays poor are convolved directly with K(t) instead. All pairs' systems are stacked into one block-diagonal
+(A_r, B_r, C_r): x_r' = A_r x_r + B_r u, F_r,mem = C_r x_r.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+
+def irf_from_damping(omega: Array, damping: Array, t: Array) -> Array:
+    """K(t) = (2/pi) int B(w) cos(w t) dw (trapezoid; B taken as 0 at w = 0). (nt, n, n)."""
+    w = np.r_[0.0, np.asarray(omega, dtype=float)]
+    b = np.concatenate([np.zeros((1,) + damping.shape[1:]), damping], axis=0)
+    wt = np.zeros_like(w)
+    dw = np.diff(w)
+    wt[:-1] += dw / 2
+    wt[1:] += dw / 2
+    kern = np.cos(np.outer(t, w)) * wt  # (nt, nw)
+    return (2 / np.pi) * np.tensordot(kern, b, axes=(1, 0))
+
+
+def reduce(J: Array, mat: Array) -> Array:
+    """J^T mat J for (..., 24, 24) arrays -> (..., 9, 9)."""
+    return np.einsum("ai,...ab,bj->...ij", J, mat, J)
+
+
+def r2(y: Array, yfit: Array) -> float:
+    """Coefficient of determination of a fit."""
+    ss = float(np.sum((y - np.mean(y)) ** 2))
+    if ss == 0.0:
+        return 1.0 if np.allclose(y, yfit) else 0.0
+    return 1.0 - float(np.sum((y - yfit) ** 2)) / ss
+
+
+def era_fit(k: Array, dt: float, order: int) -> tuple[Array, Array, Array] | None:
+    """Continuous (A, b, c) with c e^{A t} b ~ k(t_m), t_m = m dt, by Kung's Hankel SVD.
+
+    Returns None if the realisation is unstable or has no continuous logarithm.
+    """
+    n = (len(k) - 1) // 2
+    idx = np.arange(n)[:, None] + np.arange(n)[None, :]
+    h0, h1 = k[idx], k[idx + 1]
+    u, s, vt = np.linalg.svd(h0)
+    if order > len(s) or s[order - 1] <= 1e-14 * s[0]:
+        return None
+    sq = np.sqrt(s[:order])
+    un, vn = u[:, :order] / sq, vt[:order].T / sq
+    ad = un.T @ h1 @ vn
+    b = sq * vt[:order, 0]
+    c = sq * u[0, :order]
+    lam, vec = np.linalg.eig(ad)
+    if np.any(np.abs(lam) >= 1.0) or np.any((np.abs(lam.imag) < 1e-12) & (lam.real <= 0)):
+        return None
+    a = (vec @ np.diag(np.log(lam) / dt) @ np.linalg.inv(vec)).real
+    return a, b, c
+
+
+def ss_irf(a: Array, b: Array, c: Array, t: Array) -> Array:
+    """c e^{A t} b on a time grid."""
+    lam, vec = np.linalg.eig(a)
+    cv = c @ vec
+    vb = np.linalg.solve(vec, b)
+    return (np.exp(np.outer(t, lam)) @ (cv * vb)).real
+
+
+def ss_transfer(a: Array, b: Array, c: Array, omega: Array) -> Array:
+    """K^(w) = -c (A + i w I)^-1 b (complex, per w)."""
+    lam, vec = np.linalg.eig(a)
+    cv = c @ vec
+    vb = np.linalg.solve(vec, b)
+    return -((cv * vb)[None, :] / (lam[None, :] + 1j * omega[:, None])).sum(axis=1)
+
+
+def _is_real(p: complex) -> bool:
+    return abs(p.imag) <= 1e-9 * max(abs(p), 1e-300)
+
+
+def _basis(s: NDArray[np.complex128], poles: NDArray[np.complex128]) -> NDArray[np.complex128]:
+    """Real-coefficient partial-fraction basis at s: one column per real pole, two per pair."""
+    cols = []
+    for p in poles:
+        if _is_real(p):
+            cols.append(1.0 / (s - p.real))
+        else:
+            a, b = 1.0 / (s - p), 1.0 / (s - np.conj(p))
+            cols += [a + b, 1j * a - 1j * b]
+    return np.array(cols).T
+
+
+def _relocate(ap: Array, bp: Array, ct: Array) -> NDArray[np.complex128]:
+    """New poles: zeros of sigma, unstable ones flipped; one entry per real pole or pair."""
+    z = np.linalg.eigvals(ap - np.outer(bp, ct))
+    z = np.where(z.real > 0, -np.conj(z), z)
+    out = [complex(x.real, 0.0) for x in z if _is_real(x)]
+    out += [x for x in z if not _is_real(x) and x.imag > 0]
+    return np.array(out)
+
+
+def vector_fit(
+    omega: Array, h: NDArray[np.complex128], n_pairs: int, n_iter: int = 12
+) -> tuple[Array, Array, Array]:
+    """Strictly proper rational fit H(s) = sum r/(s - p) (conjugate pairs) of H(i w) data.
+
+    Vector fitting (Gustavsen & Semlyen 1999) with pole relocation and stable-pole flipping.
+    Returns the real state-space (A, b, c) with H(s) = c (s I - A)^-1 b.
+    """
+    s = 1j * np.asarray(omega, dtype=float)
+    beta = np.linspace(omega[0], omega[-1], n_pairs + 2)[1:-1] if n_pairs > 1 else [omega.mean()]
+    poles = np.array([-b / 100 + 1j * b for b in beta])
+    for _ in range(n_iter):
+        phi = _basis(s, poles)
+        lhs = np.hstack([phi, -h[:, None] * phi])
+        m = np.vstack([lhs.real, lhs.imag])
+        rhs = np.r_[h.real, h.imag]
+        sol = np.linalg.lstsq(m, rhs, rcond=None)[0]
+        ct = sol[phi.shape[1] :]
+        # zeros of sigma(s) = 1 + sum ct phi: eig(Ap - bp ct^T) in the real realisation
+        poles = _relocate(*_real_poles(poles), ct)
+    phi = _basis(s, poles)
+    sol = np.linalg.lstsq(np.vstack([phi.real, phi.imag]), np.r_[h.real, h.imag], rcond=None)[0]
+    a, b = _real_poles(poles)
+    return a, b, sol
+
+
+def _real_poles(poles: NDArray[np.complex128]) -> tuple[Array, Array]:
+    """Real block-diagonal realisation (A, b) matching the basis of :func:`_basis`."""
+    n = sum(1 if _is_real(p) else 2 for p in poles)
+    a, b = np.zeros((n, n)), np.zeros(n)
+    i = 0
+    for p in poles:
+        if _is_real(p):
+            a[i, i] = p.real
+            b[i] = 1.0
+            i += 1
+        else:
+            a[i : i + 2, i : i + 2] = [[p.real, p.imag], [-p.imag, p.real]]
+            b[i] = 2.0
+            i += 2
+    return a, b
+
+
+@dataclass
+class PairFit:
+    i: int
+    j: int
+    method: str  # "ss" or "conv"
+    order: int
+    r2_k: float
+    r2_b: float
+    r2_a: float
+
+
+@dataclass
+class RadiationModel:
+    """The radiation memory of the reduced system: state space plus optional convolution."""
+
+    a: Array  # (nr, nr)
+    b: Array  # (nr, n)
+    c: Array  # (n, nr)
+    conv_kernel: Array  # (nt, n, n) K(t) of the pairs convolved (zeros elsewhere)
+    conv_time: Array  # (nt,)
+    fits: list[PairFit] = field(default_factory=list)
+    passive: bool = True  # Re H(i w) positive semi-definite on the check grid
+
+    @property
+    def n_states(self) -> int:
+        return self.a.shape[0]
+
+    @property
+    def has_convolution(self) -> bool:
+        return any(f.method == "conv" for f in self.fits)
+
+    def report(self) -> str:
+        lines = [
+            f"radiation: {self.n_states} states, {len(self.fits)} pairs, passive: {self.passive}"
+        ]
+        for f in self.fits:
+            lines.append(
+                f"  K[{f.i},{f.j}] {f.method:4s} order {f.order:2d}  R2 K(t) {f.r2_k:.4f}"
+                f"  B(w) {f.r2_b:.4f}  A(w)-Ainf {f.r2_a:.4f}"
+            )
+        return "\n".join(lines)
+
+
+def significant_pairs(damping: Array, inertia_diag: Array, rel_tol: float = 1e-3) -> list[tuple]:
+    """(i, j) pairs whose normalised damping B_ij / sqrt(m_i m_j) matters (> rel_tol of max)."""
+    d = 1.0 / np.sqrt(np.maximum(inertia_diag, 1e-30))
+    bn = np.abs(damping) * d[None, :, None] * d[None, None, :]
+    peak = bn.max(axis=0)
+    ref = np.max(np.diag(peak))
+    n = peak.shape[0]
+    return [(i, j) for i in range(n) for j in range(n) if peak[i, j] > rel_tol * ref]
+
+
+def _column_fit(omega: Array, h: NDArray[np.complex128], n_pairs: int, n_iter: int = 10):
+    """Common-pole vector fit of the responses h (nw, nresp) of one input, with H(0) = 0.
+
+    Returns (poles, N, z): coefficients coef = N @ z (npb, nresp) in the real basis of
+    :func:`_basis`, N spanning the null space of the basis at s = 0 (so that B(0) = 0).
+    """
+    from scipy.linalg import null_space
+
+    s = 1j * np.asarray(omega, dtype=float)
+    nw, nr = h.shape
+    scale = np.maximum(np.abs(h).max(axis=0), 1e-300)
+    hs = h / scale
+    beta = np.geomspace(omega[0], omega[-1], n_pairs + 2)[1:-1] if n_pairs > 1 else [omega.mean()]
+    poles = np.array([-b / 10 + 1j * b for b in beta])
+    for _ in range(n_iter):
+        phi = _basis(s, poles)
+        npb = phi.shape[1]
+        pr = np.vstack([phi.real, phi.imag])
+        eqs, rhs = [], []
+        for k in range(nr):  # fast VF: eliminate each response's residues by QR
+            blk = -hs[:, k, None] * phi
+            q, r = np.linalg.qr(np.hstack([pr, np.vstack([blk.real, blk.imag])]))
+            b = q.T @ np.r_[hs[:, k].real, hs[:, k].imag]
+            eqs.append(r[npb:, npb:])
+            rhs.append(b[npb:])
+        ct = np.linalg.lstsq(np.vstack(eqs), np.concatenate(rhs), rcond=None)[0]
+        poles = _relocate(*_real_poles(poles), ct)
+    phi = _basis(s, poles)
+    nsp = null_space(_basis(np.array([0j]), poles).real)  # (npb, npb - 1)
+    mm = np.vstack([phi.real, phi.imag]) @ nsp
+    z = np.linalg.lstsq(mm, np.vstack([h.real, h.imag]), rcond=None)[0]
+    return poles, nsp, z
+
+
+_DEBUG = False
+
+
+def _passivity(omega_data, cols, n, grid, max_iter=30, margin=1e-4):
+    """Perturb the column fits least-squares so that Re H(i w) is PSD on ``grid``.
+
+    cols: list of dicts (j, rows, poles, N, z); H_ij = sum_l basis_l N z. Linearised
+    constraints v^T dRe H(w_k) v = -lambda_k + margin at the violating frequencies, minimum change
+    of the fit at the data frequencies (KKT, solved in the multipliers).
+    """
+    s_data = 1j * np.asarray(omega_data)
+    for c in cols:
+        phi = _basis(s_data, c["poles"]) @ c["N"]
+        q = np.vstack([phi.real, phi.imag])
+        g = q.T @ q
+        c["Qinv"] = np.linalg.inv(g + 1e-10 * np.trace(g) * np.eye(len(g)))
+        c["R"] = (_basis(1j * grid, c["poles"]) @ c["N"]).real  # (ng, nz)
+    ref = None
+    for _ in range(max_iter):
+        re = np.zeros((len(grid), n, n))
+        for c in cols:
+            re[:, c["rows"], c["j"]] += c["R"] @ c["z"]
+        sym = 0.5 * (re + np.swapaxes(re, 1, 2))
+        lam, vec = np.linalg.eigh(sym)
+        if ref is None:
+            ref = max(lam[:, -1].max(), 1e-300)
+        l0 = lam[:, 0]
+        viol = l0 < -margin * ref
+        if not viol.any():
+            return True
+        # one constraint per violated band, at its most negative point
+        bad = []
+        k = 0
+        while k < len(grid):
+            if viol[k]:
+                e = k
+                while e + 1 < len(grid) and viol[e + 1]:
+                    e += 1
+                bad.append(k + int(np.argmin(l0[k : e + 1])))
+                k = e + 1
+            else:
+                k += 1
+        bad = np.array(bad)
+        if _DEBUG:
+            print("passivity iter", _, bad.size, l0.min() / ref, grid[np.argmin(l0)])
+        vs = vec[bad, :, 0]  # (K, n)
+        d = -lam[bad, 0] + 2 * margin * ref
+        K = len(bad)
+        S = np.zeros((K, K))
+        for c in cols:
+            r = c["R"][bad]  # (K, nz)
+            rq = r @ c["Qinv"] @ r.T  # (K, K)
+            w = vs[:, c["rows"]] * vs[:, [c["j"]]]  # (K, nrows): v_i v_j
+            S += rq * (w @ w.T)
+        mu = np.linalg.lstsq(S, d, rcond=None)[0]
+        for c in cols:
+            r = c["R"][bad]
+            w = vs[:, c["rows"]] * vs[:, [c["j"]]]
+            c["z"] = c["z"] + c["Qinv"] @ r.T @ (mu[:, None] * w)
+    return False
+
+
+def fit_radiation(
+    t: Array,
+    irf: Array,
+    omega: Array,
+    damping: Array,
+    added_mass: Array,
+    added_mass_inf: Array,
+    inertia_diag: Array,
+    r2_target: float = 0.9999,
+    r2_min: float = 0.98,
+    max_order: int = 24,
+    rel_tol: float = 1e-2,
+    force_convolution: bool = False,
+    passive_band: float = 1.2,
+) -> RadiationModel:
+    """State-space radiation memory: per velocity u_j, one common-pole fit of column j of K.
+
+    In inertia-normalised form (D^-1/2 H D^-1/2, D = diag(M + A_inf)) the significant pairs (i, j)
+    of column j are vector-fitted together on the database frequencies, H_ij(i w) = B_ij(w) +
+    i w (A_ij(w) - A_inf,ij), with H(0) = 0 imposed (B(0) = 0); the order (2, 4, ...) is raised
+    until every pair reaches R^2 >= ``r2_target`` on both B and A - A_inf, or ``max_order``.
+    Passivity is then enforced: the residues are perturbed (least change of the fit) until the
+    symmetric part of Re H(i w) is positive semi-definite on a grid up to ``passive_band`` times
+    the highest database frequency (beyond it the fit is not data-driven), so the memory
+    cannot feed energy into the platform (``passive`` says whether that was reached; the
+    dynamics also checks the coupled system's eigenvalues). If then any pair is below ``r2_min``
+    the whole memory is convolved with K(t) instead (dropping single pairs from a passive fit
+    would break its passivity). R^2 of K(t) against the database's IRF is reported.
+    """
+    t = np.asarray(t, dtype=float)
+    omega = np.asarray(omega, dtype=float)
+    n = irf.shape[1]
+    nan = float("nan")
+    pairs = significant_pairs(damping, inertia_diag, rel_tol)
+    conv = np.zeros_like(irf)
+    if force_convolution:
+        fits = [PairFit(i, j, "conv", 0, nan, nan, nan) for i, j in pairs]
+        return RadiationModel(
+            np.zeros((0, 0)), np.zeros((0, n)), np.zeros((n, 0)), irf.copy(), t, fits
+        )
+    dh = np.sqrt(np.maximum(inertia_diag, 1e-30))
+    norm = 1.0 / (dh[:, None] * dh[None, :])
+    hn = (damping + 1j * omega[:, None, None] * (added_mass - added_mass_inf)) * norm
+    cols = []
+    for j in range(n):
+        rows = [i for i, jj in pairs if jj == j]
+        if not rows:
+            continue
+        hd = hn[:, rows, j]
+        best = None
+        for order in range(2, max_order + 1, 2):
+            poles, nsp, z = _column_fit(omega, hd, order // 2)
+            fit = _basis(1j * omega, poles) @ nsp @ z
+            worst = min(
+                min(r2(hd[:, k].real, fit[:, k].real), r2(hd[:, k].imag, fit[:, k].imag))
+                for k in range(len(rows))
+            )
+            if best is None or worst > best[0]:
+                best = (worst, order, poles, nsp, z)
+            if worst >= r2_target:
+                break
+        _, order, poles, nsp, z = best
+        if _DEBUG:
+            print("column", j, "order", order, "worst R2", best[0])
+        cols.append({"j": j, "rows": rows, "poles": poles, "N": nsp, "z": z, "order": order})
+    grid = np.unique(np.r_[np.geomspace(omega[0] / 20, passive_band * omega[-1], 600), omega])
+    passive = _passivity(omega, cols, n, grid)
+    # assemble (physical units) and report
+    blocks, fits = [], []
+    for c in cols:
+        j, rows = c["j"], c["rows"]
+        a, b = _real_poles(c["poles"])
+        coef = (c["N"] @ c["z"]).T  # (nrows, npb) normalised
+        cc = np.zeros((n, a.shape[0]))
+        for k, i in enumerate(rows):
+            ci = coef[k] * dh[i] * dh[j]
+            kw = ss_transfer(a, b, ci, omega)
+            a_ij = added_mass[:, i, j] - added_mass_inf[i, j]
+            rb, ra = r2(damping[:, i, j], kw.real), r2(a_ij, -kw.imag / omega)
+            rk = r2(irf[:, i, j], ss_irf(a, b, ci, t))
+            cc[i] = ci
+            fits.append(PairFit(i, j, "ss", c["order"], rk, rb, ra))
+        blocks.append((j, a, b, cc))
+    # all or nothing: dropping pairs from a passive fit would break its passivity
+    if min(min(f.r2_b, f.r2_a) for f in fits) < r2_min:
+        fits = [PairFit(f.i, f.j, "conv", f.order, f.r2_k, f.r2_b, f.r2_a) for f in fits]
+        return RadiationModel(
+            np.zeros((0, 0)), np.zeros((0, n)), np.zeros((n, 0)), irf.copy(), t, fits, passive
+        )
+    nr = sum(blk[1].shape[0] for blk in blocks)
+    A = np.zeros((nr, nr))
+    B = np.zeros((nr, n))
+    C = np.zeros((n, nr))
+    k0 = 0
+    for j, a, b, cc in blocks:
+        m = a.shape[0]
+        A[k0 : k0 + m, k0 : k0 + m] = a
+        B[k0 : k0 + m, j] = b
+        C[:, k0 : k0 + m] = cc
+        k0 += m
+    return RadiationModel(A, B, C, conv, t, fits, passive)
+
+
+def ss_transfer_mimo(a: Array, b: Array, c: Array, omega: Array) -> NDArray[np.complex128]:
+    """K^(w) = -C (A + i w I)^-1 B, (nw, n_out, n_in)."""
+    lam, vec = np.linalg.eig(a)
+    cv = c @ vec
+    vb = np.linalg.solve(vec, b)
+    d = 1.0 / (lam[None, :] + 1j * np.asarray(omega)[:, None])  # (nw, nr)
+    return -np.einsum("ik,wk,kj->wij", cv, d, vb)
+
+
+class Convolution:
+    """Radiation memory by direct convolution at a fixed step: F(t_n) = sum_m w_m K(t_m) u_{n-m}.
+
+    Trapezoidal weights; the history holds the last len(kernel) velocities (a ring buffer).
+    """
+
+    def __init__(self, kernel_t: Array, kernel: Array, dt: float):
+        nt = int(np.floor(kernel_t[-1] / dt)) + 1
+        tk = dt * np.arange(nt)
+        n = kernel.shape[1]
+        kk = np.empty((nt, n, n))
+        for i in range(n):
+            for j in range(n):
+                kk[:, i, j] = np.interp(tk, kernel_t, kernel[:, i, j])
+        w = np.full(nt, dt)
+        w[0] = w[-1] = dt / 2
+        self.kernel = kk * w[:, None, None]  # (nt, n, n), weights included
+        self.hist = np.zeros((nt, n))  # hist[m] = u at t_n - m dt
+        self.dt = dt
+
+    def push(self, u: Array) -> None:
+        """Record the velocity of a new step (shifts the history)."""
+        self.hist[1:] = self.hist[:-1]
+        self.hist[0] = u
+
+    def force(self) -> Array:
+        """Memory force int K(s) u(t - s) ds at the newest recorded time."""
+        return np.einsum("mij,mj->i", self.kernel, self.hist)
+
+    def get_state(self) -> Array:
+        return self.hist.copy()
+
+    def set_state(self, hist: Array) -> None:
+        self.hist[:] = hist

@@ -1,0 +1,225 @@
+"""The issue's checks of the time-domain model, on the small capytaine-solved hinged-flap system.
+
+References are independent of the time stepping: the frequency-domain solution of the same
+database [-w^2 (M + A(w)) - i w (B(w) + B_pto) + C] X = F(w) (capytaine's exp(-i w t)), and the
+complex natural frequencies of that same frequency-domain system (A, B at the root's frequency).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hydro_fmu.dynamics import HydroDynamics, Options, ReducedModel, frequency_response
+from hydro_fmu.pto import PTOSettings, optimal_damping
+from hydro_fmu.radiation import ss_transfer_mimo
+from hydro_fmu.waves import regular_waves
+from tests.hydro.test_dyn_database import F_MOOR, small_system
+
+
+@pytest.fixture(scope="module")
+def model():
+    db, q0, c = small_system()
+    return ReducedModel.from_database(db, c, q0)
+
+
+@pytest.fixture(scope="module")
+def dyn(model):
+    return HydroDynamics(model)
+
+
+def test_radiation_fit_is_passive_and_close(model, dyn):
+    rad = dyn.rad
+    assert rad.passive and rad.n_states > 0
+    diag = [f for f in rad.fits if f.i == f.j and f.method == "ss"]
+    assert len(diag) >= 6
+    for f in rad.fits:
+        if f.method == "ss":
+            assert f.r2_b > 0.95 and f.r2_a > 0.95, f
+    # Re K^(w) (symmetric part) positive semi-definite far beyond the database's range
+    w = np.geomspace(0.01, 50.0, 400)
+    kw = ss_transfer_mimo(rad.a, rad.b, rad.c, w)
+    d = 1 / np.sqrt(np.diag(model.mass + model.added_mass_inf))
+    sym = 0.5 * (kw.real + np.swapaxes(kw.real, 1, 2)) * d[:, None] * d[None, :]
+    lam = np.linalg.eigvalsh(sym)
+    assert lam[:, 0].min() > -1e-3 * lam[:, -1].max()
+    # the coupled linear system is stable
+    ev, _ = dyn.eigenvalues()
+    assert ev.real.max() < 1e-6
+
+
+def test_still_water_with_mooring_pull_stays_put(model):
+    dyn = HydroDynamics(model)
+    rec = dyn.run(600.0, 0.02, f_ext=[0, 0, -F_MOOR, 0, 0, 0], record_every=50)
+    q = rec["q"]
+    assert np.abs(q[:, :3]).max() < 1e-3
+    assert np.degrees(np.abs(q[:, 3:]).max()) < 0.01
+
+
+def _root(model, guess, dof):
+    """Complex natural frequency of the frequency-domain system near ``guess``, mode on ``dof``."""
+    m, c = model.mass, model.stiffness
+    w = guess
+    for _ in range(30):
+        a, b = model.interp(float(np.clip(w, model.omega[0], model.omega[-1])))
+        # -w^2 (M + A) - i w B + C = 0 as a linear eigenproblem in s = -i w:
+        mm = m + a
+        n = len(mm)
+        big = np.block(
+            [[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(mm, c), -np.linalg.solve(mm, b)]]
+        )
+        s, vec = np.linalg.eig(big)
+        wr = 1j * s  # w = i s
+        ok = wr.real > 1e-3
+        score = np.abs(vec[dof, :]) / np.abs(vec[:n, :]).max(axis=0)
+        score[~ok] = -1
+        # the root of the mode that lives on ``dof``, closest to the current estimate
+        cand = np.where(score > 0.5 * score.max())[0]
+        k = cand[np.argmin(np.abs(wr[cand].real - w))]
+        if abs(wr[k].real - w) < 1e-6:
+            break
+        w = wr[k].real
+    return wr[k]
+
+
+def _dominant_period(t, x, order=12):
+    """Damped period of the strongest mode in a decay record (Kung / ERA on the signal)."""
+    from hydro_fmu.radiation import era_fit
+
+    dt = t[1] - t[0]
+    a, b, c = era_fit(x, dt, order)
+    lam, vec = np.linalg.eig(a)
+    amp = np.abs((c @ vec) * np.linalg.solve(vec, b))
+    osc = np.abs(lam.imag) > 1e-3
+    k = np.argmax(np.where(osc, amp, -1))
+    return 2 * np.pi / abs(lam[k].imag)
+
+
+@pytest.mark.parametrize(
+    "dof,x0,guess", [(2, 0.2, 1.0), (4, np.radians(1.0), 2.0), (6, np.radians(5.0), 1.5)]
+)
+def test_free_decay_period_matches_linear_eigenvalue(model, dof, x0, guess):
+    dyn = HydroDynamics(model)
+    q0 = np.zeros(9)
+    q0[dof] = x0
+    dyn.reset(q0)
+    rec = dyn.run(80.0, 0.02, f_ext=[0, 0, -F_MOOR, 0, 0, 0])
+    t = np.r_[0.0, rec["t"]][::10]
+    x = np.r_[x0, rec["q"][:, dof]][::10]
+    period = _dominant_period(t, x)
+    root = _root(model, guess, dof)
+    ref = 2 * np.pi / root.real
+    assert abs(period / ref - 1) < 0.03, (period, ref)
+
+
+PERIODS = [4.0, 6.0, 8.0, 11.0, 16.0]
+
+
+def _steady(t, y, w):
+    """Complex amplitude Y with y ~ Re(Y exp(-i w t)) + a + b t (least squares)."""
+    g = np.c_[np.cos(w * t), np.sin(w * t), np.ones_like(t), t]
+    c = np.linalg.lstsq(g, y, rcond=None)[0]
+    return c[0] + 1j * c[1]  # Re((c0 + i c1) e^{-iwt}) = c0 cos + c1 sin
+
+
+@pytest.mark.parametrize("heading_deg", [0.0, 60.0])
+def test_regular_waves_match_frequency_domain(model, heading_deg):
+    beta = np.radians(heading_deg)
+    bopt = []
+    for period in PERIODS:
+        w = 2 * np.pi / period
+        a, b = model.interp(w)
+        k = 6
+        bopt.append(optimal_damping(w, model.mass[k, k], a[k, k], b[k, k], model.stiffness[k, k]))
+    for period, bp in zip(PERIODS, bopt, strict=True):
+        w = 2 * np.pi / period
+        pto = PTOSettings(damping=np.full(3, bp))
+        dyn = HydroDynamics(model, regular_waves(1.0, period, beta, ramp_time=3 * period), pto)
+        t_end = 3 * period + max(150.0, 12 * period)
+        rec = dyn.run(t_end, 0.02, f_ext=[0, 0, -F_MOOR, 0, 0, 0])
+        sel = rec["t"] > t_end - 6 * period
+        t = rec["t"][sel]
+        x_fd = 0.5 * frequency_response(model, w, beta, pto)  # amplitude H/2 = 0.5 m
+        x_td = np.array([_steady(t, rec["q"][sel, k], w) for k in range(9)])
+        trans = np.abs(x_fd[:3]).max()
+        rot = np.abs(x_fd[3:]).max()
+        for k in range(9):
+            scale = trans if k < 3 else rot
+            err = abs(x_td[k] - x_fd[k])
+            assert err < 0.03 * abs(x_fd[k]) + 2e-3 * scale, (
+                period,
+                heading_deg,
+                k,
+                x_td[k],
+                x_fd[k],
+            )
+        p_fd = 0.5 * bp * w**2 * np.abs(x_fd[6:9]) ** 2
+        p_td = rec["pto_power"][sel].mean(axis=0)
+        np.testing.assert_allclose(p_td, p_fd, rtol=0.05, atol=1e-3 * p_fd.max())
+
+
+def test_absorbed_power_below_incident_and_symmetric(model):
+    from hexsim_common.constants import RHO_WATER, G
+    from tests.hydro.test_dyn_database import CYL_R, FLAP, HINGES
+
+    for period in [5.0, 8.0]:
+        w = 2 * np.pi / period
+        a, b = model.interp(w)
+        bp = optimal_damping(w, model.mass[6, 6], a[6, 6], b[6, 6], model.stiffness[6, 6])
+        pto = PTOSettings(damping=np.full(3, bp))
+        dyn = HydroDynamics(model, regular_waves(1.0, period, 0.0, ramp_time=20.0), pto)
+        rec = dyn.run(200.0, 0.02, f_ext=[0, 0, -F_MOOR, 0, 0, 0])
+        p = rec["pto_power"][rec["t"] > 200.0 - 5 * period].mean(axis=0)
+        k = w**2 / G
+        cg = 0.5 * w / k
+        p_inc = 0.125 * RHO_WATER * G * 1.0**2 * cg  # W/m, H = 1 m
+        # width across the heading 0: extent in y of all the bodies
+        half_len = FLAP[0] / 2
+        width = max(CYL_R, np.max(np.abs(HINGES[:, 1]) + half_len)) * 2
+        assert p.sum() <= p_inc * width
+        assert p.min() > 0
+        assert abs(p[1] / p[2] - 1) < 0.02
+
+
+def test_state_save_restore_and_integrators_agree(model):
+    waves = regular_waves(1.0, 7.0, np.radians(30.0), ramp_time=10.0)
+    pto = PTOSettings(damping=np.full(3, 1e5))
+    dyn = HydroDynamics(model, waves, pto)
+    dyn.run(20.0, 0.02)
+    st = dyn.get_state()
+    a = dyn.run(30.0, 0.02)["q"]
+    dyn.set_state(st)
+    b = dyn.run(30.0, 0.02)["q"]
+    np.testing.assert_array_equal(a, b)
+    rk = HydroDynamics(model, waves, pto, Options(integrator="rk4"), radiation_model=dyn.rad)
+    c = rk.run(30.0, 0.02)["q"]
+    dyn.reset()
+    d = dyn.run(30.0, 0.02)["q"]
+    np.testing.assert_allclose(c, d, atol=2e-3 * np.abs(d).max())
+
+
+def test_end_stop_and_angle_mode(model):
+    k = model.stiffness[6, 6]
+    # prescribed angle: a stiff PI holds 20 deg on flap 1 (against its hydrostatic restoring)
+    pto = PTOSettings(
+        mode="angle",
+        angle_set=np.radians([20.0, 0, 0]),
+        kp=np.full(3, 20 * k),
+        ki=np.full(3, 10 * k),
+        kd=np.full(3, 2 * np.sqrt(20 * k * model.mass[6, 6])),
+    )
+    dyn = HydroDynamics(model, pto=pto)
+    rec = dyn.run(120.0, 0.02, f_ext=[0, 0, -F_MOOR, 0, 0, 0])
+    assert np.degrees(rec["q"][-1, 6]) == pytest.approx(20.0, abs=0.05)
+    # end stops: a large torque pushes flap 1 against its 60 deg stop, which holds it near 60
+    pto = PTOSettings(stop_stiffness=np.full(3, 50 * k), stop_damping=np.full(3, 0.0))
+    dyn = HydroDynamics(model, pto=pto)
+    f = np.zeros(6)
+    q0, u0 = np.r_[np.zeros(6), np.radians(55.0), 0, 0], np.r_[np.zeros(6), 0.5, 0, 0]
+    dyn.reset(q0=q0, u0=u0)
+    rec = dyn.run(10.0, 0.02, f_ext=f + [0, 0, -F_MOOR, 0, 0, 0])
+    free = HydroDynamics(model, radiation_model=dyn.rad)
+    free.reset(q0=q0, u0=u0)
+    rec_free = free.run(10.0, 0.02, f_ext=f + [0, 0, -F_MOOR, 0, 0, 0])
+    assert np.degrees(rec_free["q"][:, 6].max()) > 65.0  # without the stop it swings beyond
+    assert np.degrees(rec["q"][:, 6].max()) < 60.0 + 3.0
