@@ -97,7 +97,12 @@ def _pids_of_cases(out: Path) -> set[int]:
     return pids
 
 
-def test_resume_after_kill_runs_only_missing_cases(tmp_path):
+def test_resume_after_kill_runs_only_missing_cases(tmp_path, monkeypatch):
+    from orchestrator.studies.engine import software_version
+
+    # pin the code version: others editing the tree mid-test must not change the case keys
+    monkeypatch.setenv("HEXSIM_CODE_VERSION", "resume-test")
+    software_version.cache_clear()
     n, periods = 12, 1500  # about 0.3 s per case
     cases = demo_cases(n, periods=periods)
     out = tmp_path / "killed"
@@ -148,6 +153,8 @@ def test_resume_after_kill_runs_only_missing_cases(tmp_path):
     run_study("demo", cases, oscillator_case, ref, n_workers=0, progress=False)
     aggregate("demo", cases, ref)
     assert (out / "demo.csv").read_bytes() == (ref / "demo.csv").read_bytes()
+    assert cases[0].version == "resume-test"
+    software_version.cache_clear()
 
 
 def test_local_cluster_listens_on_loopback_only():
