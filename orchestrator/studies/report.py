@@ -26,6 +26,11 @@ COMPARISONS: dict[str, tuple[str, list[tuple[str, str, str, str]]]] = {
         ("flap 1 power at 120°", "flap1_kW_at.h120", "flap1_kW_at.h120", "kW"),
         ("flap 1 power at 240°", "flap1_kW_at.h240", "flap1_kW_at.h240", "kW"),
     ]),
+    "power-curve": ("aep", [
+        ("wind AEP", "wind_GWh", "aep_weibull_GWh", "GWh"),
+        ("annual mean turbine power", "wind_mean_MW", "mean_power_weibull_MW", "MW"),
+        ("rated power reached at", "rated_wind_speed_ms", "rated_wind_ms", "m/s"),
+    ]),
     "flap-pitch": ("flap_pitch_modulation", [
         ("pitch at θ1 = −55°, time domain", "platform_pitch_deg_at_flap1_minus55",
          "time_domain_pitch_deg_at_flap1_minus55", "deg"),

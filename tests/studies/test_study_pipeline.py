@@ -86,3 +86,31 @@ def test_wave_aep_arithmetic_and_report(tmp_path):
     assert "EXAMPLE" in text and "0.417" in text  # data used, and the paper's figure beside ours
     md = md_path.read_text()
     assert "| weighted mean WEC power | 0.417 |" in md
+
+
+def test_report_includes_other_studies_and_plain_folders(tmp_path):
+    import json
+
+    pc = tmp_path / "results" / "power-curve"  # written by the turbine's own study
+    pc.mkdir(parents=True)
+    (pc / "power_curve.png").write_bytes(b"\x89PNG\r\n")
+    (pc / "power_curve.csv").write_text("wind_ms,power_kW\n12,5000\n")
+    (pc / "study.json").write_text(
+        json.dumps(
+            {
+                "study": "power-curve",
+                "settings": {"duration_s": 150},
+                "figures": ["power_curve.png"],
+                "aep_weibull_GWh": 17.0,
+                "rated_wind_ms": 11.5,
+            }
+        )
+    )
+    loose = tmp_path / "results" / "extra"  # figures without a study.json
+    loose.mkdir()
+    (loose / "plot.png").write_bytes(b"\x89PNG\r\n")
+    _, md_path = build_report(tmp_path / "results", tmp_path / "report")
+    md = md_path.read_text()
+    assert "| wind AEP | 16.86 | 17 | 0.14 | GWh |" in md
+    assert "power_curve.png" in md and "power_curve.csv" in md
+    assert "## extra" in md and "plot.png" in md
