@@ -69,3 +69,33 @@ def test_staleness(fmus_dir, tmp_path):
     assert hx.is_stale(d) == ["mooring", "ssp"]
     (d / "turbine.fmu").unlink()
     assert hx.is_stale(d) == ["turbine", "mooring", "ssp"]
+
+
+def _standin_run(fmus_dir, tmp_path, tag, **kw):
+    from orchestrator.runner import run_scenario
+    from orchestrator.scenarios import load_scenario
+    from orchestrator.summary import summarize
+
+    ssp = fmus_dir / hx.SSP_NAME
+    if not ssp.is_file():
+        hx.write_system(fmus_dir)
+    scen = load_scenario(
+        "baseline-0deg", duration=kw.pop("duration", 100.0), step=kw.pop("step", None)
+    )
+    scen.waves = None  # the stand-in has no waves
+    for k, v in kw.items():
+        setattr(scen, k, v)
+    res = run_scenario(scen, tmp_path / f"{tag}.h5", system=ssp)
+    assert res.complete, res.stop_reason
+    return summarize(tmp_path / f"{tag}.h5")
+
+
+def test_real_turbine_and_mooring_jacobi_vs_gauss_seidel(fmus_dir, tmp_path):
+    # turbulent wind 11.35 m/s on the real turbine, real mooring, linear stand-in platform
+    gs = _standin_run(fmus_dir, tmp_path, "gs")
+    ja = _standin_run(fmus_dir, tmp_path, "ja", algorithm="jacobi")
+    half = _standin_run(fmus_dir, tmp_path, "half", step=0.01)
+    for key in ("turbine_power_W", "pitch_max_deg", "tower_stress_mean_Pa"):
+        assert ja[key] == pytest.approx(gs[key], rel=0.01), (key, ja[key], gs[key])
+        assert half[key] == pytest.approx(gs[key], rel=0.01), (key, half[key], gs[key])
+    assert 1.0 < gs["pitch_max_deg"] < 8.0 and 1e6 < gs["turbine_power_W"] < 5e6
