@@ -99,3 +99,31 @@ def test_real_turbine_and_mooring_jacobi_vs_gauss_seidel(fmus_dir, tmp_path):
         assert ja[key] == pytest.approx(gs[key], rel=0.01), (key, ja[key], gs[key])
         assert half[key] == pytest.approx(gs[key], rel=0.01), (key, half[key], gs[key])
     assert 1.0 < gs["pitch_max_deg"] < 8.0 and 1e6 < gs["turbine_power_W"] < 5e6
+
+
+@pytest.mark.slow
+def test_fmpy_ssp_master_with_real_turbine_and_mooring(fmus_dir, tmp_path):
+    import numpy as np
+
+    from orchestrator.crosscheck import fmpy_ssp_run
+    from orchestrator.results import load_results
+    from orchestrator.runner import run_scenario
+    from orchestrator.scenarios import load_scenario
+
+    ssp = hx.write_system(fmus_dir)
+    frames = {}
+    for tag, step in (("ours", 0.02), ("fine", 0.01)):
+        scen = load_scenario("baseline-0deg", duration=30.0, step=step)
+        scen.waves, scen.algorithm = None, "jacobi"
+        run_scenario(scen, tmp_path / f"{tag}.h5", system=ssp)
+        frames[tag] = load_results(tmp_path / f"{tag}.h5")
+    scen = load_scenario("baseline-0deg", duration=30.0)
+    scen.waves = None
+    theirs = fmpy_ssp_run(ssp, scen, tmp_path / "w")
+    ours, fine = frames["ours"], frames["fine"]
+    t = ours.index.to_numpy()[1:]
+    for col in ("hydro.pitch", "hydro.x", "turbine.power_elec", "mooring.Fx"):
+        mine = ours[col].to_numpy()[1:]
+        coupling = np.abs(np.interp(t, fine.index, fine[col]) - mine).max()
+        diff = np.abs(np.interp(t, theirs.index, theirs[col]) - mine).max()
+        assert diff <= 2 * coupling + 1e-3 * np.abs(mine).max(), (col, diff, coupling)
