@@ -53,3 +53,15 @@ def test_haskind_flap1_where_the_mesh_resolves_the_waves(db):
 def test_added_mass_tends_to_the_infinite_frequency_value(db):
     """Platform heave: A(3 rad/s) is A_inf within 1 % (a deep, slender body)."""
     np.testing.assert_allclose(db.added_mass[-1, 2, 2], db.added_mass_inf[2, 2], rtol=0.01)
+
+
+def test_capytaine_hydrostatics_agree_with_the_platform_model(db):
+    """Two codes: capytaine's per-body stiffness on the BEM mesh (with part A's masses) and the
+    exact nonlinear hydrostatics of the platform model (C = -dQ/dq): flap hinge stiffness and
+    total heave stiffness rho g A_w agree within 0.5 %."""
+    for f in (1, 2, 3):
+        v = bem.hinge_dof_vector(f, db.hinge_axes)
+        k_cpt = v @ db.hydrostatic_stiffness @ v
+        np.testing.assert_allclose(k_cpt, db.generalized_stiffness[5 + f, 5 + f], rtol=0.005)
+    heave = sum(db.hydrostatic_stiffness[k, k] for k in (2, 8, 14, 20))
+    np.testing.assert_allclose(heave, db.generalized_stiffness[2, 2], rtol=0.005)
