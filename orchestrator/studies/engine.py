@@ -47,14 +47,16 @@ CaseFunction = Callable[[dict[str, Any]], Mapping[str, Any]]
 MAX_EXPANDED = 12  # list/array outputs up to this length get one table column per element
 
 
-SOURCE_PACKAGES = ("hexsim_common", "hydro_fmu", "turbine_fmu", "mooring_fmu", "orchestrator")
+# the models; the master's code is covered by the system id of coupled cases (the SSP's hash),
+# the studies' own code (case generators, post-processing) is not: pin or clear results by hand
+SOURCE_PACKAGES = ("hexsim_common", "hydro_fmu", "turbine_fmu", "mooring_fmu")
 
 
 @functools.cache
 def software_version() -> str:
     """Version string part of every case key: the distribution version and, in a source
-    checkout, a fingerprint of the packages' sources and data (so results of other code are
-    never mixed into a study: edit the model and its cases run again). ``HEXSIM_CODE_VERSION``
+    checkout, a fingerprint of the model packages' sources and data (so results of another
+    model are never mixed into a study: edit the model and its cases run again). ``HEXSIM_CODE_VERSION``
     in the environment replaces it (to pin a study to a version by hand)."""
     pinned = os.environ.get("HEXSIM_CODE_VERSION")
     if pinned:

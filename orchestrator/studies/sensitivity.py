@@ -143,12 +143,25 @@ def _grid(t, column: str) -> np.ndarray:
 
 
 def _heatmap(ax, g, title, fmt="{:.1f}", cmap="viridis"):
-    im = ax.imshow(g, cmap=cmap, aspect="auto", origin="lower")
+    kw = {}
+    if cmap == "RdBu" and np.isfinite(g).any():  # diverging about zero (GM sign = stability)
+        lim = float(np.nanmax(np.abs(g)))
+        kw = {"vmin": -lim, "vmax": lim}
+    im = ax.imshow(g, cmap=cmap, aspect="auto", origin="lower", **kw)
     ax.set_xticks(range(len(VARIABLES)), [v[3] for v in VARIABLES], rotation=60, fontsize=8)
     ax.set_yticks(range(len(LEVELS)), [f"{x:+.0%}" for x in LEVELS], fontsize=8)
     for (i, j), v in np.ndenumerate(g):
         if np.isfinite(v):
-            ax.text(j, i, fmt.format(v), ha="center", va="center", fontsize=6, color="w")
+            ax.text(
+                j,
+                i,
+                fmt.format(v),
+                ha="center",
+                va="center",
+                fontsize=6,
+                color="k",
+                bbox={"boxstyle": "round,pad=0.1", "fc": "w", "alpha": 0.5, "lw": 0},
+            )
     ax.set_title(title, fontsize=10)
     return im
 
