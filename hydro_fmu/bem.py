@@ -62,6 +62,7 @@ class BemSettings:
     irf_dt: float = 0.05  # s
     method: str = "indirect"
     deep_kh: float = 2.0 * np.pi  # above this k h the solver uses its deep-water Green function
+    batched: bool = True  # all problems of a frequency in one multi-RHS solve (same equations)
     extra: dict[str, str] = field(default_factory=dict)
 
     def omegas(self) -> Array:
@@ -249,6 +250,7 @@ def solve_bem(multibody, settings: BemSettings, *, progress: bool = False) -> Be
     dofs = dof_names()
     solver = cpt.BEMSolver(method=settings.method)
     t0 = time.perf_counter()
+    weights = pressure_weights(multibody)
     groups: dict[float, list] = {}
     omegas = settings.omegas()
     for n, w in enumerate(omegas):
@@ -261,7 +263,10 @@ def solve_bem(multibody, settings: BemSettings, *, progress: bool = False) -> Be
             cpt.DiffractionProblem(body=multibody, omega=w, wave_direction=b, **common)
             for b in settings.headings()
         ]
-        results = solver.solve_all(problems, keep_details=False, progress_bar=False)
+        if settings.batched:
+            results = solve_batched(solver.engine, problems, weights)
+        else:
+            results = solver.solve_all(problems, keep_details=False, progress_bar=False)
         failed = [r for r in results if hasattr(r, "exception")]
         if failed:
             raise RuntimeError(f"{len(failed)} BEM problems failed at omega={w}: {failed[0]}")
@@ -298,6 +303,49 @@ def solve_bem(multibody, settings: BemSettings, *, progress: bool = False) -> Be
         n_lid_panels=int(lid_mesh.nb_faces) if lid_mesh is not None else 0,
         solve_time_s=elapsed,
     )
+
+
+def pressure_weights(body) -> tuple[list[str], Array]:
+    """(DOF names, W) with W[k, f] = -(dof_k . n_f) area_f on the hull panels: force_k = W @ p
+    (capytaine's FloatingBody.integrate_pressure as a matrix)."""
+    from capytaine.bodies.dofs import AbstractDof
+
+    fb = getattr(body, "as_FloatingBody", body)
+    mesh = fb.mesh
+    names = list(fb.dofs)
+    w = np.zeros((len(names), mesh.nb_faces))
+    for k, name in enumerate(names):
+        dof = fb.dofs[name]
+        motion = dof.evaluate_motion(mesh) if isinstance(dof, AbstractDof) else np.asarray(dof)
+        w[k] = -np.sum(motion * mesh.faces_normals, axis=1) * mesh.faces_areas
+    return names, w
+
+
+def solve_batched(engine, problems, weights: tuple[list[str], Array]) -> list:
+    """Solve problems sharing body, frequency and depth at once: capytaine's indirect method
+    (K sigma = bc, phi = S sigma, p = i omega rho phi, F = -int p n.dof), with every right-hand
+    side in one LU back-substitution and one matrix product (BLAS 3) instead of one per problem.
+    Returns capytaine result objects, as BEMSolver.solve would."""
+    from scipy.linalg import lu_factor, lu_solve
+
+    p0 = problems[0]
+    body = p0.body
+    mesh = body.mesh_including_lid
+    gf = dict(free_surface=p0.free_surface, water_depth=p0.water_depth, wavenumber=p0.wavenumber)
+    s_mat, k_mat = engine.build_matrices(
+        mesh, mesh, **gf, adjoint_double_layer=True, diagonal_term_in_double_layer=True
+    )
+    if not (isinstance(s_mat, np.ndarray) and isinstance(k_mat, np.ndarray)):
+        raise RuntimeError("solve_batched needs dense influence matrices (no mesh symmetry)")
+    rhs = np.column_stack([np.asarray(p.boundary_condition) for p in problems]).astype(complex)
+    sigma = lu_solve(lu_factor(k_mat, check_finite=False), rhs, check_finite=False)
+    pressure = 1j * p0.omega * p0.rho * (s_mat @ sigma)
+    names, w = weights
+    forces = w @ pressure[body.hull_mask]
+    return [
+        p.make_results_container({n: forces[k, j] for k, n in enumerate(names)})
+        for j, p in enumerate(problems)
+    ]
 
 
 def _added_mass_inf_from_results(results, dofs: list[str]) -> Array:
