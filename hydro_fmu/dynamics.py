@@ -147,9 +147,14 @@ def pto_matrices(pto: PTOSettings) -> tuple[Array, Array]:
 
 
 def frequency_response(
-    model: ReducedModel, omega: float, heading: float, pto: PTOSettings | None = None
+    model: ReducedModel,
+    omega: float,
+    heading: float,
+    pto: PTOSettings | None = None,
+    external_stiffness: Array | None = None,
 ) -> NDArray[np.complex128]:
-    """Motion per unit wave amplitude X (9,): [-w^2 (M + A) - i w (B + B_pto) + C + K_pto] X = F.
+    """Motion per unit wave amplitude X (9,): [-w^2 (M + A) - i w (B + B_pto) + C + K_pto
+    (+ K_ext)] X = F.
 
     Capytaine's convention: x(t) = Re(X a exp(-i w t)).
     """
@@ -159,6 +164,8 @@ def frequency_response(
     kp, bp = pto_matrices(pto or PTOSettings())
     f = interpolate_excitation(model.omega, model.headings, model.excitation, [omega], heading)[0]
     z = -(omega**2) * (model.mass + a) - 1j * omega * (b + bp) + model.stiffness + kp
+    if external_stiffness is not None:
+        z[:6, :6] += external_stiffness
     return np.linalg.solve(z, f)
 
 
@@ -171,6 +178,9 @@ class Options:
     hydrostatics: str = "linear"  # "linear" or "nonlinear"
     drag: Array = field(default_factory=lambda: np.zeros(N))  # quadratic drag per DOF
     integrator: str = "auto"  # "auto" (exact when linear, else RK4) or "rk4"
+    # optional linear restoring of external origin (e.g. a linearised mooring) on u_1..u_6, in
+    # the implicit linear part; the FMU leaves it zero (its mooring loads come as inputs)
+    external_stiffness: Array = field(default_factory=lambda: np.zeros((6, 6)))
     fit_kwargs: dict = field(default_factory=dict)
 
 
@@ -213,7 +223,7 @@ class HydroDynamics:
             **self.opt.fit_kwargs,
         )
         self._assemble()
-        if self.rad.n_states and np.max(np.linalg.eigvals(self.A).real) > 1e-6:
+        if self.rad.n_states and not self._stable():
             # the fit is not passive enough to keep the coupled system stable: convolve instead
             log.warning("state-space radiation destabilises the model: using convolution")
             self.rad = fit_radiation(
@@ -246,7 +256,9 @@ class HydroDynamics:
         _, _, ki = p.linear_matrices()
         A = np.zeros((nx, nx))
         A[self.iq, self.iu] = np.eye(N)
-        A[self.iu, self.iq] = -self.minv @ (m.stiffness + kp)
+        cext = np.zeros((N, N))
+        cext[:6, :6] = self.opt.external_stiffness
+        A[self.iu, self.iq] = -self.minv @ (m.stiffness + kp + cext)
         A[self.iu, self.iu] = -self.minv @ bp
         A[self.iu, self.ie] = -self.minv[:, FLAPS] * ki[None, :]
         A[self.iu, self.ir] = -self.minv @ self.rad.c
@@ -271,6 +283,16 @@ class HydroDynamics:
         # stiffest flap mode inside the stops, for the RK4 sub-step count
         inert = np.diag(self.model.mass + self.model.added_mass_inf)[6:9]
         self._w_stop = float(np.sqrt(np.max((p.stop_stiffness + self.kp_lin) / inert)))
+
+    def _stable(self) -> bool:
+        """Are all modes of the linear model damped? (DOFs without restoring, e.g. surge, get
+        a tiny spring for the test, so that their double zero eigenvalue does not count.)"""
+        a = self.A.copy()
+        stiff = np.diag(self.model.stiffness)
+        inert = np.diag(self.model.mass + self.model.added_mass_inf)
+        soft = np.diag(np.where(stiff <= 1e-9 * np.max(np.abs(stiff)), 1e-4 * inert, 0.0))
+        a[self.iu, self.iq] -= self.minv @ soft
+        return bool(np.max(np.linalg.eigvals(a).real) < 1e-7)
 
     def _discrete(self, h: float) -> Array:
         """[Phi | G0 | G1] of the exact first-order-hold step of length h (cached)."""

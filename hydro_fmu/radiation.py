@@ -200,17 +200,34 @@ class RadiationModel:
         return "\n".join(lines)
 
 
-def significant_pairs(damping: Array, inertia_diag: Array, rel_tol: float = 1e-3) -> list[tuple]:
-    """(i, j) pairs whose normalised damping B_ij / sqrt(m_i m_j) matters (> rel_tol of max)."""
+def significant_pairs(
+    damping: Array,
+    inertia_diag: Array,
+    rel_tol: float = 1e-3,
+    omega: Array | None = None,
+    added_mass: Array | None = None,
+    added_mass_inf: Array | None = None,
+) -> list[tuple]:
+    """(i, j) pairs whose memory matters: max_w |B_ij + i w (A_ij - A_inf,ij)| / sqrt(m_i m_j)
+    above ``rel_tol`` of the largest diagonal one (B alone when A is not given)."""
     d = 1.0 / np.sqrt(np.maximum(inertia_diag, 1e-30))
-    bn = np.abs(damping) * d[None, :, None] * d[None, None, :]
+    h = np.asarray(damping, dtype=complex)
+    if added_mass is not None:
+        h = h + 1j * np.asarray(omega)[:, None, None] * (added_mass - added_mass_inf)
+    bn = np.abs(h) * d[None, :, None] * d[None, None, :]
     peak = bn.max(axis=0)
     ref = np.max(np.diag(peak))
     n = peak.shape[0]
     return [(i, j) for i in range(n) for j in range(n) if peak[i, j] > rel_tol * ref]
 
 
-def _column_fit(omega: Array, h: NDArray[np.complex128], n_pairs: int, n_iter: int = 10):
+def _column_fit(
+    omega: Array,
+    h: NDArray[np.complex128],
+    n_pairs: int,
+    n_iter: int = 10,
+    weight: Array | None = None,
+):
     """Common-pole vector fit of the responses h (nw, nresp) of one input, with H(0) = 0.
 
     Returns (poles, N, z): coefficients coef = N @ z (npb, nresp) in the real basis of
@@ -220,12 +237,13 @@ def _column_fit(omega: Array, h: NDArray[np.complex128], n_pairs: int, n_iter: i
 
     s = 1j * np.asarray(omega, dtype=float)
     nw, nr = h.shape
+    wt = np.ones(nw) if weight is None else np.asarray(weight, dtype=float)
     scale = np.maximum(np.abs(h).max(axis=0), 1e-300)
-    hs = h / scale
+    hs = h / scale * wt[:, None]
     beta = np.geomspace(omega[0], omega[-1], n_pairs + 2)[1:-1] if n_pairs > 1 else [omega.mean()]
     poles = np.array([-b / 10 + 1j * b for b in beta])
     for _ in range(n_iter):
-        phi = _basis(s, poles)
+        phi = _basis(s, poles) * wt[:, None]
         npb = phi.shape[1]
         pr = np.vstack([phi.real, phi.imag])
         eqs, rhs = [], []
@@ -237,17 +255,18 @@ def _column_fit(omega: Array, h: NDArray[np.complex128], n_pairs: int, n_iter: i
             rhs.append(b[npb:])
         ct = np.linalg.lstsq(np.vstack(eqs), np.concatenate(rhs), rcond=None)[0]
         poles = _relocate(*_real_poles(poles), ct)
-    phi = _basis(s, poles)
+    phi = _basis(s, poles) * wt[:, None]
     nsp = null_space(_basis(np.array([0j]), poles).real)  # (npb, npb - 1)
     mm = np.vstack([phi.real, phi.imag]) @ nsp
-    z = np.linalg.lstsq(mm, np.vstack([h.real, h.imag]), rcond=None)[0]
+    hw = h * wt[:, None]
+    z = np.linalg.lstsq(mm, np.vstack([hw.real, hw.imag]), rcond=None)[0]
     return poles, nsp, z
 
 
 _DEBUG = False
 
 
-def _passivity(omega_data, cols, n, grid, max_iter=30, margin=1e-4):
+def _passivity(omega_data, cols, n, grid, max_iter=40, margin=1e-5, loose=1e-4, ridge=1e-6):
     """Perturb the column fits least-squares so that Re H(i w) is PSD on ``grid``.
 
     cols: list of dicts (j, rows, poles, N, z); H_ij = sum_l basis_l N z. Linearised
@@ -259,7 +278,7 @@ def _passivity(omega_data, cols, n, grid, max_iter=30, margin=1e-4):
         phi = _basis(s_data, c["poles"]) @ c["N"]
         q = np.vstack([phi.real, phi.imag])
         g = q.T @ q
-        c["Qinv"] = np.linalg.inv(g + 1e-10 * np.trace(g) * np.eye(len(g)))
+        c["Qinv"] = np.linalg.inv(g + ridge * np.trace(g) * np.eye(len(g)))
         c["R"] = (_basis(1j * grid, c["poles"]) @ c["N"]).real  # (ng, nz)
     ref = None
     for _ in range(max_iter):
@@ -271,7 +290,9 @@ def _passivity(omega_data, cols, n, grid, max_iter=30, margin=1e-4):
         if ref is None:
             ref = max(lam[:, -1].max(), 1e-300)
         l0 = lam[:, 0]
-        viol = l0 < -margin * ref
+        # strictly passive over the data (where the fit is data-driven), nearly so beyond
+        tol = np.where(grid <= omega_data[-1] * 1.001, 0.0, loose * ref)
+        viol = l0 < -tol
         if not viol.any():
             return True
         # one constraint per violated band, at its most negative point
@@ -290,7 +311,7 @@ def _passivity(omega_data, cols, n, grid, max_iter=30, margin=1e-4):
         if _DEBUG:
             print("passivity iter", _, bad.size, l0.min() / ref, grid[np.argmin(l0)])
         vs = vec[bad, :, 0]  # (K, n)
-        d = -lam[bad, 0] + 2 * margin * ref
+        d = -lam[bad, 0] + margin * ref - tol[bad]
         K = len(bad)
         S = np.zeros((K, K))
         for c in cols:
@@ -314,19 +335,23 @@ def fit_radiation(
     added_mass: Array,
     added_mass_inf: Array,
     inertia_diag: Array,
-    r2_target: float = 0.9999,
+    r2_target: float = 0.99999,
     r2_min: float = 0.98,
     max_order: int = 24,
     rel_tol: float = 1e-2,
     force_convolution: bool = False,
     passive_band: float = 1.2,
+    tail: float = 4.0,
+    tail_weight: float = 0.0,
 ) -> RadiationModel:
     """State-space radiation memory: per velocity u_j, one common-pole fit of column j of K.
 
     In inertia-normalised form (D^-1/2 H D^-1/2, D = diag(M + A_inf)) the significant pairs (i, j)
     of column j are vector-fitted together on the database frequencies, H_ij(i w) = B_ij(w) +
     i w (A_ij(w) - A_inf,ij), with H(0) = 0 imposed (B(0) = 0); the order (2, 4, ...) is raised
-    until every pair reaches R^2 >= ``r2_target`` on both B and A - A_inf, or ``max_order``.
+    until every pair reaches R^2 >= ``r2_target`` on both B and A - A_inf, or ``max_order``. Beyond
+    the database's last frequency (up to ``tail`` times it) weak pseudo-data (weight
+    ``tail_weight``) continue H with a 1/w^2 decay, so that the fit has no wild tail.
     Passivity is then enforced: the residues are perturbed (least change of the fit) until the
     symmetric part of Re H(i w) is positive semi-definite on a grid up to ``passive_band`` times
     the highest database frequency (beyond it the fit is not data-driven), so the memory
@@ -339,7 +364,7 @@ def fit_radiation(
     omega = np.asarray(omega, dtype=float)
     n = irf.shape[1]
     nan = float("nan")
-    pairs = significant_pairs(damping, inertia_diag, rel_tol)
+    pairs = significant_pairs(damping, inertia_diag, rel_tol, omega, added_mass, added_mass_inf)
     conv = np.zeros_like(irf)
     if force_convolution:
         fits = [PairFit(i, j, "conv", 0, nan, nan, nan) for i, j in pairs]
@@ -349,15 +374,20 @@ def fit_radiation(
     dh = np.sqrt(np.maximum(inertia_diag, 1e-30))
     norm = 1.0 / (dh[:, None] * dh[None, :])
     hn = (damping + 1j * omega[:, None, None] * (added_mass - added_mass_inf)) * norm
+    w_tail = omega[-1] * np.geomspace(1.15, tail, 10)
+    w_fit = np.r_[omega, w_tail]
+    wt_fit = np.r_[np.ones(len(omega)), np.full(len(w_tail), tail_weight)]
     cols = []
     for j in range(n):
         rows = [i for i, jj in pairs if jj == j]
         if not rows:
             continue
         hd = hn[:, rows, j]
+        # beyond the database, a weak 1/w^2 decay from its last frequency keeps the fit tame
+        hx = np.vstack([hd, hd[-1] * (omega[-1] / w_tail[:, None]) ** 2])
         best = None
         for order in range(2, max_order + 1, 2):
-            poles, nsp, z = _column_fit(omega, hd, order // 2)
+            poles, nsp, z = _column_fit(w_fit, hx, order // 2, weight=wt_fit)
             fit = _basis(1j * omega, poles) @ nsp @ z
             worst = min(
                 min(r2(hd[:, k].real, fit[:, k].real), r2(hd[:, k].imag, fit[:, k].imag))

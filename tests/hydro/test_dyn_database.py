@@ -29,7 +29,7 @@ HINGES = R_FLAP * NORMALS + [0.0, 0.0, Z_HINGE]
 AXES = kin.hinge_axes_from_normals(NORMALS)
 CYL_R, CYL_DRAFT = 3.0, 5.0
 F_MOOR = 2.0e4  # N, the mooring pull at rest of the small system
-OMEGA = np.linspace(0.05, 2.6, 52)  # above ~2.7 rad/s: gap resonances, irregular freqs
+OMEGA = np.linspace(0.05, 2.6, 52)  # above: gap resonances between the flaps and the column
 HEADINGS = np.radians(np.arange(0.0, 360.0, 30.0))
 
 
@@ -152,6 +152,8 @@ def _solve_bem():
     import capytaine as cpt
     import xarray as xr
 
+    from hydro_fmu.bem import make_body  # lids against irregular frequencies
+
     bodies = []
     for b, mesh in enumerate(_meshes()):
         ref = (0.0, 0.0, 0.0) if b == 0 else tuple(HINGES[b - 1])
@@ -237,6 +239,10 @@ def build_database() -> tuple[HydroDatabase, np.ndarray, np.ndarray]:
         attrs={"source": "tests/hydro/test_dyn_database.py small hinged-flap system"},
     )
     Q0, C = statics()
+    wet = [m.immersed_part() for m in _meshes()]
+    db.generalized_stiffness = C
+    db.displaced_volumes = np.array([w.volume for w in wet])
+    db.centers_of_buoyancy = np.array([np.asarray(w.center_of_buoyancy) for w in wet])
     return db, Q0, C
 
 
