@@ -249,6 +249,15 @@ def solve_bem(multibody, settings: BemSettings, *, progress: bool = False) -> Be
     settings.validate()
     dofs = dof_names()
     solver = cpt.BEMSolver(method=settings.method)
+    lam_min = 2.0 * np.pi / wavenumber(settings.omega_max, np.inf, settings.g)[0]
+    if lam_min < multibody.minimal_computable_wavelength:
+        LOG.warning(
+            "mesh too coarse for the shortest waves: wavelength %.1f m at %.2f rad/s is below "
+            "8 panel radii (%.1f m); coefficients there are approximate",
+            lam_min,
+            settings.omega_max,
+            multibody.minimal_computable_wavelength,
+        )
     t0 = time.perf_counter()
     weights = pressure_weights(multibody)
     groups: dict[float, list] = {}
