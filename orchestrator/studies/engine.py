@@ -56,8 +56,8 @@ SOURCE_PACKAGES = ("hexsim_common", "hydro_fmu", "turbine_fmu", "mooring_fmu")
 def software_version() -> str:
     """Version string part of every case key: the distribution version and, in a source
     checkout, a fingerprint of the model packages' sources and data (so results of another
-    model are never mixed into a study: edit the model and its cases run again). ``HEXSIM_CODE_VERSION``
-    in the environment replaces it (to pin a study to a version by hand)."""
+    model are never mixed into a study: edit the model and its cases run again).
+    ``HEXSIM_CODE_VERSION`` in the environment replaces it (to pin a study by hand)."""
     pinned = os.environ.get("HEXSIM_CODE_VERSION")
     if pinned:
         return pinned
