@@ -29,6 +29,7 @@ import numpy as np
 
 from hexsim_common.errors import HexsimInputError
 
+RECORD_INTERVAL = 0.1  # s: the studies record every 5th step of 0.02 s (statistics only)
 DATABASE_PARAMETER = "hydro.database_file"  # hydro FMU parameter: BEMIO HDF5 of the design
 
 

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from orchestrator.studies.cases import RECORD_INTERVAL
 from orchestrator.studies.engine import Case
 
 STUDY = "flap-pitch"
@@ -50,6 +51,7 @@ def time_domain_cases(
                 "wind.kind": "steady",
                 "wind.speed": 3.0,
                 "wind.direction": 0.0,
+                "output.interval": RECORD_INTERVAL,
                 f"parameters.{HOLD_MODE}": 1,
                 f"parameters.{HOLD_ANGLE}": math.radians(th),
             },

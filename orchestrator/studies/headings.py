@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from orchestrator.studies.cases import RECORD_INTERVAL
 from orchestrator.studies.engine import Case
 
 STUDY = "headings"
@@ -31,7 +32,10 @@ def headings_cases(
     cases = []
     for h in np.arange(0.0, 360.0 - 1e-9, step_deg):
         h = round(float(h), 6)
-        scen = with_changes(base, {"waves.heading": h, "duration": float(duration)})
+        scen = with_changes(
+            base,
+            {"waves.heading": h, "duration": float(duration), "output.interval": RECORD_INTERVAL},
+        )
         scen["name"] = f"headings-{h:g}deg"
         cases.append(Case(STUDY, {"heading_deg": h, "scenario": scen}, label=f"{h:g} deg"))
     return cases

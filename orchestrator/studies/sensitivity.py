@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from orchestrator.studies.cases import RECORD_INTERVAL
 from orchestrator.studies.engine import Case
 
 STUDY = "sensitivity"
@@ -94,7 +95,10 @@ def coupled_cases(statics_table, duration: float, resolution: str) -> list[Case]
     """One coupled case per stable design of the statics table."""
     from orchestrator.studies.cases import builtin_scenario, with_changes
 
-    base = with_changes(builtin_scenario("baseline-0deg"), {"duration": float(duration)})
+    base = with_changes(
+        builtin_scenario("baseline-0deg"),
+        {"duration": float(duration), "output.interval": RECORD_INTERVAL},
+    )
     cases = []
     ok = statics_table[(statics_table["status"] == "ok")]
     for _, row in ok.iterrows():

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from orchestrator.studies.cases import RECORD_INTERVAL
 from orchestrator.studies.engine import Case
 
 STUDY = "wave-aep"
@@ -45,6 +46,7 @@ def wave_aep_cases(
             "waves.period": te,
             "waves.period_type": "Te",
             "waves.heading": 0.0,
+            "output.interval": RECORD_INTERVAL,
         }
         scen = with_changes(base, changes)
         scen["name"] = f"wave-aep-{s['label']}"
