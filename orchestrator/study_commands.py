@@ -44,7 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("report", help="gather every study's figures and tables into HTML/Markdown")
     p.add_argument("--results", default="results", help="folder holding the studies' results")
-    p.add_argument("--out", default="report", help="output folder")
+    p.add_argument("--out", default="results/report", help="output folder")
     p.set_defaults(func=_report)
 
 

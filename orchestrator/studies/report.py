@@ -102,7 +102,7 @@ def find_studies(results: Path) -> list[dict[str, Any]]:
         {p.parent for p in results.rglob("*.png")}
         | {p.parent for p in results.rglob("*.csv") if p.parent.name != "cases"}
     ):
-        if folder in seen or folder.parent in seen or folder.name == "cases":
+        if folder in seen or folder.parent in seen or folder.name in ("cases", "report"):
             continue
         found.append({"study": folder.name, "folder": folder, "settings": {}, "generic": True})
         seen.add(folder)
@@ -237,7 +237,7 @@ def build_report(results: str | Path, out: str | Path) -> tuple[Path, Path]:
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="hexsim report", description=__doc__.split("\n")[0])
     p.add_argument("--results", default="results", help="folder holding the studies' results")
-    p.add_argument("--out", default="report", help="output folder")
+    p.add_argument("--out", default="results/report", help="output folder")
     args = p.parse_args(argv)
     return report_command(args)
 
