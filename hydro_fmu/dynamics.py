@@ -270,6 +270,11 @@ class HydroDynamics:
         B[self.iu, :N] = self.minv
         B[self.ie, N:] = -np.eye(3)
         self.A, self.B = A, B
+        self._a_u = np.ascontiguousarray(A[self.iu])
+        self._v = np.zeros(nx + 2 * (N + 3))
+        self._v[nx + N : nx + N + 3] = self._theta_set_init(p)
+        self._v[nx + 2 * N + 3 :] = self._theta_set_init(p)
+        self._exc_cache = None
         self.kp_lin, self.bp_lin, self.ki_lin = (
             kp[FLAPS, FLAPS].diagonal(),
             bp[FLAPS, FLAPS].diagonal(),
@@ -283,6 +288,10 @@ class HydroDynamics:
         # stiffest flap mode inside the stops, for the RK4 sub-step count
         inert = np.diag(self.model.mass + self.model.added_mass_inf)[6:9]
         self._w_stop = float(np.sqrt(np.max((p.stop_stiffness + self.kp_lin) / inert)))
+
+    @staticmethod
+    def _theta_set_init(p: PTOSettings) -> Array:
+        return p.angle_set.copy() if p.mode == "angle" else np.zeros(3)
 
     def _stable(self) -> bool:
         """Are all modes of the linear model damped? (DOFs without restoring, e.g. surge, get
@@ -313,6 +322,7 @@ class HydroDynamics:
         coeff = excitation_coefficients(waves, m.omega, m.headings, m.excitation)
         self.waves = waves
         self.exc = ExcitationSeries(waves, coeff)
+        self._exc_cache = None
 
     # -- state --------------------------------------------------------------------------------------
     def reset(self, q0: Array | None = None, u0: Array | None = None, t0: float = 0.0) -> None:
@@ -373,39 +383,59 @@ class HydroDynamics:
         return d
 
     # -- stepping ------------------------------------------------------------------------------------
+    def _excitation(self, t: float, h: float, n: int) -> tuple[Array, Array]:
+        """F_exc and eta at t + k h, k = 0..n; the start is reused from the previous step."""
+        if n == 1:
+            if self._exc_cache is not None and self._exc_cache[0] == t:
+                f0, e0 = self._exc_cache[1], self._exc_cache[2]
+            else:
+                f0, e0 = self.exc.at(t)
+            f1, e1 = self.exc.at(t + h)
+            self._exc_cache = (t + h, f1, e1)
+            return (f0, f1), (e0, e1)
+        fg, eg = self.exc.on_grid(t, h, n)
+        self._exc_cache = (t + n * h, fg[-1], float(eg[-1]))
+        return fg, eg
+
     def step(self, t: float, dt: float, f_ext: Array) -> None:
         """Advance from t to t + dt with the external load f_ext (6,) held over the step."""
         f_ext = np.asarray(f_ext, dtype=float)
-        check_finite_array("external load", f_ext)
+        if not np.isfinite(f_ext).all():
+            check_finite_array("external load", f_ext)
         n = max(1, int(round(dt / self.opt.dt)))
         h = dt / n
         fconst = self._const_force(f_ext)
-        fexc, eta = self.exc.on_grid(t, h, n)
-        theta_set = self._theta_set
+        fexc, eta = self._excitation(t, h, n)
         exact = self.opt.integrator == "auto" and not self._nonlinear
         P = self._discrete(h) if exact else None
         lim = self.pto.theta_stop
+        nx, nf = self.nx, N + 3
+        v = self._v
         for k in range(n):
-            f0 = np.r_[fconst + fexc[k], theta_set]
-            f1 = np.r_[fconst + fexc[k + 1], theta_set]
             X0 = self.X
+            np.add(fconst, fexc[k], out=v[nx : nx + N])
+            np.add(fconst, fexc[k + 1], out=v[nx + nf : nx + nf + N])
             done = False
             if exact:
-                X1 = P @ np.concatenate((X0, f0, f1))
-                th0, th1 = X0[6:9], X1[6:9]
-                if not self._has_stops or (np.all(np.abs(th1) < lim) and np.all(np.abs(th0) < lim)):
+                v[:nx] = X0
+                X1 = P @ v
+                if (
+                    not self._has_stops
+                    or max(abs(X1[6]), abs(X1[7]), abs(X1[8]), abs(X0[6]), abs(X0[7]), abs(X0[8]))
+                    < lim
+                ):
                     self.X = X1
                     done = True
             if not done:
-                self._rk4(X0, f0, f1, h)
+                self._rk4(X0, v[nx : nx + nf].copy(), v[nx + nf :].copy(), h)
             if self.conv is not None:
                 self.conv.push(self.X[self.iu])
                 if k + 1 < n:
                     fconst = self._const_force(f_ext)
-            if not np.all(np.isfinite(self.X)):
-                raise FloatingPointError(f"the state diverged at t = {t + (k + 1) * h:.4g} s")
+        if not np.isfinite(self.X).all():
+            raise FloatingPointError(f"the state diverged at t = {t + dt:.4g} s")
         self.t = t + dt
-        self.f_ext = f_ext.copy()
+        self.f_ext = f_ext
         self._update_outputs(f_ext, fexc[-1], float(eta[-1]))
 
     def _rk4(self, X0: Array, f0: Array, f1: Array, h: float) -> None:
@@ -430,11 +460,13 @@ class HydroDynamics:
         X = self.X
         if fexc is None:
             fexc, eta = self.exc.at(self.t)
-        f = np.r_[self._const_force(f_ext) + fexc, self._theta_set]
-        acc = self._rhs(X, f)[self.iu]
-        q, u = X[self.iq], X[self.iu]
+        f = self._const_force(f_ext) + fexc
+        if self._nonlinear or self._has_stops:
+            f = f + self._nonlinear_force(X)
+        acc = self._a_u @ X + self.minv @ f
+        q, u = X[:N], X[N : 2 * N]
         th, w = q[6:9], u[6:9]
-        tau = -self.kp_lin * th - self.bp_lin * w - self.ki_lin * X[self.ie] + self._set_point[6:9]
+        tau = self._set_point[6:9] - self.kp_lin * th - self.bp_lin * w - self.ki_lin * X[self.ie]
         self.out = {
             "q": q.copy(),
             "u": u.copy(),

@@ -203,22 +203,32 @@ class RadiationModel:
 def significant_pairs(
     damping: Array,
     inertia_diag: Array,
-    rel_tol: float = 1e-3,
+    rel_tol: float = 0.05,
     omega: Array | None = None,
     added_mass: Array | None = None,
     added_mass_inf: Array | None = None,
 ) -> list[tuple]:
-    """(i, j) pairs whose memory matters: max_w |B_ij + i w (A_ij - A_inf,ij)| / sqrt(m_i m_j)
-    above ``rel_tol`` of the largest diagonal one (B alone when A is not given)."""
+    """(i, j) pairs whose memory matters, by the peak over w of the normalised transfer function
+    p_ij = max |B_ij + i w (A_ij - A_inf,ij)| / sqrt(m_i m_j) (B alone when A is not given):
+    a diagonal pair if p_ii > 1e-4 max p_kk, an off-diagonal one if p_ij > rel_tol sqrt(p_ii p_jj).
+    """
     d = 1.0 / np.sqrt(np.maximum(inertia_diag, 1e-30))
     h = np.asarray(damping, dtype=complex)
     if added_mass is not None:
         h = h + 1j * np.asarray(omega)[:, None, None] * (added_mass - added_mass_inf)
-    bn = np.abs(h) * d[None, :, None] * d[None, None, :]
-    peak = bn.max(axis=0)
-    ref = np.max(np.diag(peak))
+    peak = (np.abs(h) * d[None, :, None] * d[None, None, :]).max(axis=0)
+    diag = np.diag(peak)
     n = peak.shape[0]
-    return [(i, j) for i in range(n) for j in range(n) if peak[i, j] > rel_tol * ref]
+    out = []
+    for i in range(n):
+        for j in range(n):
+            if i == j:
+                keep = diag[i] > 1e-4 * diag.max()
+            else:
+                keep = peak[i, j] > rel_tol * np.sqrt(diag[i] * diag[j])
+            if keep:
+                out.append((i, j))
+    return out
 
 
 def _column_fit(
@@ -337,12 +347,13 @@ def fit_radiation(
     inertia_diag: Array,
     r2_target: float = 0.99999,
     r2_min: float = 0.98,
-    max_order: int = 24,
-    rel_tol: float = 1e-2,
+    max_order: int = 40,
+    rel_tol: float = 0.05,
     force_convolution: bool = False,
     passive_band: float = 1.2,
     tail: float = 4.0,
     tail_weight: float = 0.0,
+    truncate: float = 0.0,
 ) -> RadiationModel:
     """State-space radiation memory: per velocity u_j, one common-pole fit of column j of K.
 
@@ -358,7 +369,9 @@ def fit_radiation(
     cannot feed energy into the platform (``passive`` says whether that was reached; the
     dynamics also checks the coupled system's eigenvalues). If then any pair is below ``r2_min``
     the whole memory is convolved with K(t) instead (dropping single pairs from a passive fit
-    would break its passivity). R^2 of K(t) against the database's IRF is reported.
+    would break its passivity). Each column's system is finally reduced by balanced truncation
+    (Hankel singular values below ``truncate`` of the largest dropped); the reported R^2 are
+    those of the reduced model. R^2 of K(t) against the database's IRF is reported.
     """
     t = np.asarray(t, dtype=float)
     omega = np.asarray(omega, dtype=float)
@@ -409,6 +422,8 @@ def fit_radiation(
         j, rows = c["j"], c["rows"]
         a, b = _real_poles(c["poles"])
         coef = (c["N"] @ c["z"]).T  # (nrows, npb) normalised
+        if truncate > 0:  # fewer states for the same input-output behaviour
+            a, b, coef = balanced_truncation(a, b, coef, truncate)
         cc = np.zeros((n, a.shape[0]))
         for k, i in enumerate(rows):
             ci = coef[k] * dh[i] * dh[j]
@@ -437,6 +452,29 @@ def fit_radiation(
         C[:, k0 : k0 + m] = cc
         k0 += m
     return RadiationModel(A, B, C, conv, t, fits, passive)
+
+
+def balanced_truncation(a: Array, b: Array, c: Array, tol: float) -> tuple[Array, Array, Array]:
+    """Square-root balanced truncation of a stable (A, B, C): drop Hankel singular values below
+    ``tol`` times the largest (the error bound is 2 sum of the dropped ones)."""
+    from scipy.linalg import cholesky, solve_continuous_lyapunov, svd
+
+    b2 = b.reshape(len(a), -1)
+    wc = solve_continuous_lyapunov(a, -b2 @ b2.T)
+    wo = solve_continuous_lyapunov(a.T, -c.T @ c)
+    n = len(a)
+    eps = 1e-14 * max(np.trace(wc), np.trace(wo), 1e-300)
+    try:
+        lc = cholesky(0.5 * (wc + wc.T) + eps * np.eye(n), lower=True)
+        lo = cholesky(0.5 * (wo + wo.T) + eps * np.eye(n), lower=True)
+    except np.linalg.LinAlgError:
+        return a, b, c
+    u, hsv, vt = svd(lo.T @ lc)
+    r = max(1, int(np.sum(hsv > tol * hsv[0])))
+    s = np.diag(hsv[:r] ** -0.5)
+    t = lc @ vt[:r].T @ s  # (n, r)
+    ti = s @ u[:, :r].T @ lo.T  # (r, n)
+    return ti @ a @ t, (ti @ b2).reshape((r,) + b.shape[1:]), c @ t
 
 
 def ss_transfer_mimo(a: Array, b: Array, c: Array, omega: Array) -> NDArray[np.complex128]:

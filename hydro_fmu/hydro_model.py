@@ -1,0 +1,150 @@
+"""Assemble the time-domain hydro model from a database file and FMU-style parameters."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from hexsim_common.errors import HexsimInputError, check_finite, check_positive
+from hexsim_common.logs import get_logger
+from hydro_fmu.database import HydroDatabase
+from hydro_fmu.dynamics import HydroDynamics, Options, ReducedModel
+from hydro_fmu.pto import THETA_STOP, PTOSettings
+from hydro_fmu.waves import make_waves
+
+log = get_logger("hydro.model")
+STOP_STIFFNESS_FACTOR = 20.0  # end-stop stiffness / flap hinge restoring stiffness
+
+
+def load_database(path: str | Path) -> HydroDatabase:
+    """Read a hydro database file (BEMIO HDF5 written by hydro_fmu.bemio); bad file -> input error."""
+    from hydro_fmu.bemio import read_database
+
+    p = Path(path)
+    if not p.is_file():
+        raise HexsimInputError("database_file", f"hydro database not found: {p}")
+    try:
+        db = read_database(p)
+    except HexsimInputError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - any reader failure means a malformed file
+        raise HexsimInputError("database_file", f"cannot read {p}: {type(exc).__name__}: {exc}")
+    if db.n_dof != 24:
+        raise HexsimInputError("database_file", f"{p}: {db.n_dof} DOFs, expected 24")
+    return db
+
+
+def nonlinear_statics(db: HydroDatabase):
+    """Q(q) of the database's design (exact hydrostatics + gravity of hydro_fmu.hydrostatics)."""
+    import tomllib
+
+    from hydro_fmu.design import design_from_dict
+    from hydro_fmu.hydrostatics import HydrostaticModel
+
+    if not db.design_toml:
+        raise HexsimInputError("hydrostatics", "nonlinear needs the database's design (none)")
+    model = HydrostaticModel(design_from_dict(tomllib.loads(db.design_toml), "database design"))
+    return model.generalized_force
+
+
+def build_dynamics(
+    database: str | Path | HydroDatabase,
+    wave_kind: int = 0,
+    wave_height: float = 0.0,
+    wave_period: float = 0.0,
+    wave_period_is_te: bool = False,
+    wave_heading: float = 0.0,
+    wave_gamma: float = 3.3,
+    wave_seed: int = 1,
+    wave_components: int = 200,
+    wave_file: str = "",
+    ramp_time: float = 20.0,
+    pto_damping: Sequence[float] = (-1.0, -1.0, -1.0),
+    pto_stiffness: Sequence[float] = (0.0, 0.0, 0.0),
+    pto_mode: int = 0,
+    pto_angle: Sequence[float] = (0.0, 0.0, 0.0),
+    end_stops: bool = True,
+    hydrostatics: int = 0,
+    radiation: int = 0,
+    drag: Sequence[float] = (0.0, 0.0, 0.0),
+    internal_step: float = 0.02,
+) -> HydroDynamics:
+    """The HydroDynamics of the FMU's parameters (see hydro_slave for their meaning)."""
+    db = database if isinstance(database, HydroDatabase) else load_database(database)
+    model = ReducedModel.from_database(db)
+    if np.allclose(model.static_force, 0) and np.allclose(model.stiffness[6:, 6:], 0):
+        raise HexsimInputError("database_file", "no hydrostatics (volumes / stiffness) in it")
+    w_range = (float(db.omega[0]), float(db.omega[-1]))
+    waves = make_waves(
+        wave_kind,
+        wave_height,
+        wave_period,
+        wave_heading,
+        wave_gamma,
+        wave_seed,
+        ramp_time,
+        wave_components,
+        wave_period_is_te,
+        wave_file,
+        w_range=None if wave_kind in (2,) else w_range,
+    )
+    damping = np.array([check_finite(f"pto_damping_{i + 1}", v) for i, v in enumerate(pto_damping)])
+    if np.any(damping < 0):
+        damping = _auto_damping(db, model, damping, wave_period, wave_kind)
+    stiffness = np.array(
+        [check_finite(f"pto_stiffness_{i + 1}", v) for i, v in enumerate(pto_stiffness)]
+    )
+    k_hinge = np.maximum(np.diag(model.stiffness)[6:9], 1.0)
+    inert = np.diag(model.mass + model.added_mass_inf)[6:9]
+    if pto_mode not in (0, 1):
+        raise HexsimInputError("pto_mode", f"must be 0 or 1, got {pto_mode}")
+    kw = {}
+    if pto_mode == 1:
+        kp = 20.0 * k_hinge  # stiff: the closed loop is ~4.5x faster than the free flap
+        kw = dict(
+            mode="angle",
+            angle_set=np.asarray(pto_angle, dtype=float),
+            kp=kp,
+            ki=0.5 * kp,
+            kd=2 * 0.7 * np.sqrt((kp + k_hinge) * inert),
+        )
+    if end_stops:
+        ks = STOP_STIFFNESS_FACTOR * k_hinge
+        kw.update(
+            stop_stiffness=ks, stop_damping=2 * 0.3 * np.sqrt(ks * inert), theta_stop=THETA_STOP
+        )
+    pto = PTOSettings(damping=damping, stiffness=stiffness, **kw)
+    if hydrostatics not in (0, 1):
+        raise HexsimInputError("hydrostatics", f"must be 0 or 1, got {hydrostatics}")
+    if radiation not in (0, 1):
+        raise HexsimInputError("radiation", f"must be 0 or 1, got {radiation}")
+    d_t, d_r, d_f = (
+        check_positive(n, v, allow_zero=True)
+        for n, v in zip(("drag_translation", "drag_rotation", "drag_flap"), drag, strict=True)
+    )
+    opt = Options(
+        dt=check_positive("internal_step", internal_step),
+        radiation="conv" if radiation == 1 else "ss",
+        hydrostatics="nonlinear" if hydrostatics == 1 else "linear",
+        drag=np.r_[np.full(3, d_t), np.full(3, d_r), np.full(3, d_f)],
+    )
+    q_fun = nonlinear_statics(db) if hydrostatics == 1 else None
+    return HydroDynamics(model, waves, pto, opt, nonlinear_force=q_fun)
+
+
+def _auto_damping(db, model, damping, period, kind):
+    """K_p,opt of every flap whose damping is < 0, for ``period`` (0 without a period)."""
+    from hydro_fmu.pto_tuning import optimal_pto_damping
+
+    out = damping.copy()
+    if not period or period <= 0:
+        if kind != 0:
+            raise HexsimInputError("wave_period", "needed for the automatic PTO damping")
+        out[out < 0] = 0.0
+        log.info("no wave period: automatic PTO damping set to 0")
+        return out
+    auto = optimal_pto_damping(db, float(period))
+    out[out < 0] = auto[out < 0]
+    return out

@@ -1,0 +1,224 @@
+"""The hydro FMU: platform + three hinged flaps in waves (a thin wrapper of hydro_fmu.dynamics).
+
+Inputs: the turbine's aerodynamic loads aero_F*/M* and the mooring loads moor_F*/M*, 6-vectors in
+the global frame about the platform reference point. Outputs: pose, velocity (angular velocity
+global), accelerations, flap angles/rates, PTO torques/absorbed powers, wave elevation at the
+origin. The baseline hydro database ships in the FMU's resources (``baseline_hydro.h5``);
+``database_file`` points to another one. ``pto_damping_i`` < 0 means "auto": the paper's
+K_p,opt of flap i for ``wave_period`` (0 = no damping).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from hexsim_common.errors import HexsimInputError, check_positive
+from hexsim_common.fmi_slave import HexsimSlave
+
+LOADS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+POSE = ("x", "y", "z", "roll", "pitch", "yaw")
+VEL = ("vx", "vy", "vz", "wx", "wy", "wz")
+ACC = ("ax", "ay", "az", "alphax", "alphay", "alphaz")
+UNITS_POSE = ("m", "m", "m", "rad", "rad", "rad")
+UNITS_VEL = ("m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s")
+UNITS_ACC = ("m/s2", "m/s2", "m/s2", "rad/s2", "rad/s2", "rad/s2")
+UNITS_LOAD = ("N", "N", "N", "N.m", "N.m", "N.m")
+
+
+class HexsimHydro(HexsimSlave):
+    description = (
+        "Hybrid hexagonal platform with three hinged flap WECs: Cummins equation, waves, PTO"
+    )
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        d = self.declare
+        d(
+            "wave_kind",
+            "parameter",
+            0,
+            "",
+            "0 none, 1 regular, 2 JONSWAP, 3 spectrum CSV, 4 elevation CSV",
+            kind="integer",
+        )
+        d("wave_height", "parameter", 0.0, "m", "regular: height H; JONSWAP: Hm0")
+        d(
+            "wave_period",
+            "parameter",
+            0.0,
+            "s",
+            "regular: period T; JONSWAP: Tp (or Te, see wave_period_is_te)",
+        )
+        d(
+            "wave_period_is_te",
+            "parameter",
+            False,
+            "",
+            "JONSWAP: wave_period is Te (Tp from the JONSWAP relation)",
+            kind="boolean",
+        )
+        d("wave_heading", "parameter", 0.0, "rad", "direction the waves travel to, from +x ccw")
+        d("wave_gamma", "parameter", 3.3, "1", "JONSWAP peak enhancement factor")
+        d("wave_seed", "parameter", 1, "", "random seed of the irregular phases", kind="integer")
+        d(
+            "wave_components",
+            "parameter",
+            200,
+            "",
+            "number of irregular wave components",
+            kind="integer",
+        )
+        d(
+            "wave_file",
+            "parameter",
+            "",
+            "",
+            "CSV: f [Hz], S [m2/Hz] (kind 3) or t [s], eta [m] (kind 4)",
+            kind="string",
+        )
+        d("ramp_time", "parameter", 20.0, "s", "cosine ramp of the waves")
+        for i in (1, 2, 3):
+            d(
+                f"pto_damping_{i}",
+                "parameter",
+                -1.0,
+                "N.m.s/rad",
+                f"PTO damping of flap {i}; < 0: K_p,opt for wave_period; 0: none",
+            )
+        for i in (1, 2, 3):
+            d(f"pto_stiffness_{i}", "parameter", 0.0, "N.m/rad", f"PTO stiffness of flap {i}")
+        d(
+            "pto_mode",
+            "parameter",
+            0,
+            "",
+            "0 linear damper, 1 hold pto_angle_i (stiff PI)",
+            kind="integer",
+        )
+        for i in (1, 2, 3):
+            d(f"pto_angle_{i}", "parameter", 0.0, "rad", f"set angle of flap {i} (pto_mode 1)")
+        d("end_stops", "parameter", True, "", "mechanical end stops at +-60 deg", kind="boolean")
+        d(
+            "database_file",
+            "parameter",
+            "",
+            "",
+            "hydro database (BEMIO HDF5); empty: the baseline in the FMU's resources",
+            kind="string",
+        )
+        d(
+            "hydrostatics",
+            "parameter",
+            0,
+            "",
+            "0 linear (C q), 1 nonlinear (exact Q(q))",
+            kind="integer",
+        )
+        d(
+            "radiation",
+            "parameter",
+            0,
+            "",
+            "0 fitted state space, 1 convolution of K(t)",
+            kind="integer",
+        )
+        d("drag_translation", "parameter", 0.0, "N.s2/m2", "quadratic drag on surge, sway, heave")
+        d("drag_rotation", "parameter", 0.0, "N.m.s2", "quadratic drag on roll, pitch, yaw")
+        d("drag_flap", "parameter", 0.0, "N.m.s2", "quadratic drag on each flap rotation")
+        d("internal_step", "parameter", 0.02, "s", "fixed internal integration step")
+        for src, what in (("aero", "aerodynamic"), ("moor", "mooring")):
+            for n, u in zip(LOADS, UNITS_LOAD, strict=True):
+                d(
+                    f"{src}_{n}",
+                    "input",
+                    0.0,
+                    u,
+                    f"{what} load {n}, global, about the platform reference point",
+                )
+        for names, units, what in (
+            (POSE, UNITS_POSE, "platform pose"),
+            (VEL, UNITS_VEL, "velocity (angular: global frame)"),
+            (ACC, UNITS_ACC, "acceleration"),
+        ):
+            for n, u in zip(names, units, strict=True):
+                d(n, "output", 0.0, u, f"{what}: {n}")
+        for i in (1, 2, 3):
+            d(f"flap{i}_angle", "output", 0.0, "rad", f"flap {i} angle (+ top toward centre)")
+            d(f"flap{i}_rate", "output", 0.0, "rad/s", f"flap {i} angular rate")
+            d(f"flap{i}_pto_torque", "output", 0.0, "N.m", f"PTO torque on flap {i}")
+            d(f"flap{i}_pto_power", "output", 0.0, "W", f"absorbed PTO power of flap {i}")
+        d("wave_elevation", "output", 0.0, "m", "incident wave elevation at the origin")
+        self._dyn = None
+        self._inputs = [f"aero_{n}" for n in LOADS] + [f"moor_{n}" for n in LOADS]
+
+    # -- set-up ---------------------------------------------------------------------------------
+    def _database_path(self) -> Path:
+        if self.database_file:
+            return Path(self.database_file)
+        return Path(self.resources or ".") / "baseline_hydro.h5"
+
+    def initialize(self) -> None:
+        from hydro_fmu.hydro_model import build_dynamics
+
+        check_positive("internal_step", self.internal_step)
+        path = self._database_path()
+        if not path.is_file():
+            raise HexsimInputError("database_file", f"hydro database not found: {path}")
+        pto_damping = [self.pto_damping_1, self.pto_damping_2, self.pto_damping_3]
+        self._dyn = build_dynamics(
+            database=path,
+            wave_kind=int(self.wave_kind),
+            wave_height=self.wave_height,
+            wave_period=self.wave_period,
+            wave_period_is_te=bool(self.wave_period_is_te),
+            wave_heading=self.wave_heading,
+            wave_gamma=self.wave_gamma,
+            wave_seed=int(self.wave_seed),
+            wave_components=int(self.wave_components),
+            wave_file=self.wave_file,
+            ramp_time=self.ramp_time,
+            pto_damping=pto_damping,
+            pto_stiffness=[self.pto_stiffness_1, self.pto_stiffness_2, self.pto_stiffness_3],
+            pto_mode=int(self.pto_mode),
+            pto_angle=[self.pto_angle_1, self.pto_angle_2, self.pto_angle_3],
+            end_stops=bool(self.end_stops),
+            hydrostatics=int(self.hydrostatics),
+            radiation=int(self.radiation),
+            drag=(self.drag_translation, self.drag_rotation, self.drag_flap),
+            internal_step=self.internal_step,
+        )
+        self.log(self._dyn.rad.report().splitlines()[0])
+        self._publish()
+
+    # -- stepping -------------------------------------------------------------------------------
+    def step(self, t: float, dt: float) -> None:
+        f = [getattr(self, n) for n in self._inputs]
+        for name, v in zip(self._inputs, f, strict=True):
+            if not math.isfinite(v):
+                raise HexsimInputError(name, f"must be finite, got {v}")
+        self._dyn.step(t, dt, np.add(f[:6], f[6:]))
+        self._publish()
+
+    def _publish(self) -> None:
+        out = self._dyn.out
+        q, u, a = out["q"].tolist(), out["u"].tolist(), out["acc"].tolist()
+        (self.x, self.y, self.z, self.roll, self.pitch, self.yaw) = q[:6]
+        (self.vx, self.vy, self.vz, self.wx, self.wy, self.wz) = u[:6]
+        (self.ax, self.ay, self.az, self.alphax, self.alphay, self.alphaz) = a[:6]
+        self.flap1_angle, self.flap2_angle, self.flap3_angle = q[6:9]
+        self.flap1_rate, self.flap2_rate, self.flap3_rate = u[6:9]
+        tq, pw = out["pto_torque"].tolist(), out["pto_power"].tolist()
+        self.flap1_pto_torque, self.flap2_pto_torque, self.flap3_pto_torque = tq
+        self.flap1_pto_power, self.flap2_pto_power, self.flap3_pto_power = pw
+        self.wave_elevation = float(out["wave_elevation"])
+
+    def get_state(self):
+        return {} if self._dyn is None else self._dyn.get_state()
+
+    def set_state(self, state):
+        if state and self._dyn is not None:
+            self._dyn.set_state(state)
+            self._publish()

@@ -1,0 +1,135 @@
+"""Benchmark of the hydro FMU: FMI step cost, standalone 600-s irregular run, nonlinear statics.
+
+    python tests/benchmarks/bench_hydro.py [database.h5]
+
+Without an argument it uses the shipped baseline database if present, else the small capytaine
+test system of tests/hydro/test_dyn_database.py. Prints the figures; asserts nothing.
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+
+def database_file(tmp: Path) -> tuple[Path, str]:
+    if len(sys.argv) > 1:
+        return Path(sys.argv[1]), sys.argv[1]
+    from hydro_fmu.bemio import BASELINE_FILE, write_bemio_h5
+
+    if BASELINE_FILE.is_file():
+        return BASELINE_FILE, "baseline"
+    from tests.hydro.test_dyn_database import small_system
+
+    db, _, _ = small_system()
+    return write_bemio_h5(db, tmp / "small.h5"), "small test system"
+
+
+def bench_fmi(fmu: Path, n_steps: int = 3000) -> np.ndarray:
+    from fmpy import extract, instantiate_fmu, read_model_description
+
+    md = read_model_description(str(fmu))
+    refs = {v.name: v.valueReference for v in md.modelVariables}
+    inst = instantiate_fmu(extract(str(fmu)), md)
+    inst.setupExperiment(startTime=0.0)
+    inst.enterInitializationMode()
+    inst.setInteger([refs["wave_kind"]], [2])
+    inst.setReal([refs["wave_height"], refs["wave_period"]], [2.85, 10.04])
+    inst.setBoolean([refs["wave_period_is_te"]], [True])
+    inst.exitInitializationMode()
+    ins = [refs[f"{s}_{n}"] for s in ("aero", "moor") for n in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")]
+    outs = [
+        refs[n]
+        for n in (
+            "x",
+            "y",
+            "z",
+            "roll",
+            "pitch",
+            "yaw",
+            "vx",
+            "vy",
+            "vz",
+            "wx",
+            "wy",
+            "wz",
+            "ax",
+            "ay",
+            "az",
+            "alphax",
+            "alphay",
+            "alphaz",
+        )
+    ]
+    vals = [0.0] * 12
+    t, dt = 0.0, 0.02
+    times = np.empty(n_steps)
+    for k in range(n_steps):
+        t0 = time.perf_counter()
+        inst.setReal(ins, vals)
+        inst.doStep(t, dt)
+        inst.getReal(outs)
+        times[k] = time.perf_counter() - t0
+        t += dt
+    inst.terminate()
+    inst.freeInstance()
+    return times
+
+
+def main() -> None:
+    from hydro_fmu.build import build_hydro_fmu
+    from hydro_fmu.hydro_model import build_dynamics
+
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        db, label = database_file(tmp)
+        print(f"database: {label} ({db})")
+        t0 = time.perf_counter()
+        dyn = build_dynamics(
+            db, wave_kind=2, wave_height=2.85, wave_period=10.04, wave_period_is_te=True
+        )
+        print(
+            f"model set-up (reduction + radiation fit): {time.perf_counter() - t0:.2f} s, "
+            f"{dyn.rad.n_states} radiation states, state size {dyn.nx}"
+        )
+        t0 = time.perf_counter()
+        dyn.run(600.0, 0.02)
+        print(
+            f"standalone 600-s JONSWAP run (dt 0.02 s, 200 components): "
+            f"{time.perf_counter() - t0:.2f} s"
+        )
+        fmu = build_hydro_fmu(tmp / "hydro.fmu", database=db)
+        times = bench_fmi(fmu)
+        print(
+            f"FMI step (set 12 inputs, doStep 0.02 s, get 18 outputs), {len(times)} steps: "
+            f"median {np.median(times) * 1e6:.1f} us, p90 {np.percentile(times, 90) * 1e6:.1f} "
+            f"us"
+        )
+    # nonlinear hydrostatics: the exact Q(q) of the baseline design, 4 calls per RK4 step
+    from hydro_fmu.design import load_design
+    from hydro_fmu.hydrostatics import HydrostaticModel
+
+    model = HydrostaticModel(load_design(ROOT / "hydro_fmu" / "data" / "baseline.toml"))
+    q = np.r_[0.1, 0.0, -0.05, 0.01, 0.02, 0.0, 0.1, -0.1, 0.05]
+    model.generalized_force(q)
+    n = 50
+    t0 = time.perf_counter()
+    for _ in range(n):
+        model.generalized_force(q)
+    dt_q = (time.perf_counter() - t0) / n
+    print(
+        f"nonlinear hydrostatics: Q(q) of the baseline design {dt_q * 1e3:.2f} ms per call, "
+        f"so ~{4 * dt_q * 1e3:.1f} ms per RK4 step (x{int(600 / 0.02)} steps: "
+        f"{4 * dt_q * 30000:.0f} s per 600 s)"
+    )
+
+
+if __name__ == "__main__":
+    main()
