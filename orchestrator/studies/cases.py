@@ -51,10 +51,14 @@ def builtin_scenario(name: str) -> dict[str, Any]:
 
 
 def with_changes(base: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
-    """Deep copy of a scenario dict with ``{"waves.heading": 30.0, ...}`` applied."""
+    """Deep copy of a scenario dict with ``{"waves.heading": 30.0, ...}`` applied
+    (``"parameters.hydro.pto_mode"`` sets the FMU variable ``hydro.pto_mode``)."""
     out = copy.deepcopy(base)
     for dotted, value in changes.items():
         node = out
+        if dotted.startswith("parameters."):  # FMU variable names keep their dots
+            out.setdefault("parameters", {})[dotted[len("parameters.") :]] = value
+            continue
         *parents, last = dotted.split(".")
         for p in parents:
             node = node.setdefault(p, {})

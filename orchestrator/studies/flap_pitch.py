@@ -1,9 +1,10 @@
 """Study ``flap-pitch``: flap 1 held at −55..55°, no waves, 3 m/s wind → platform pitch.
 
-Time-domain cases: the master's ``still-water`` scenario with a steady 3 m/s wind and flap 1's
-PTO in its prescribed-angle mode holding θ1 (flaps 2 and 3 free on their dampers); the mean
-platform pitch of the last 100 s of a 600-s run. Static cases: the equilibrium of the nonlinear
-hydrostatics with θ1 fixed (flaps 2, 3 upright): heave, pitch and surge solved from
+Time-domain cases: the master's ``still-water`` scenario with a steady 3 m/s wind, the hydro
+FMU's nonlinear hydrostatics and its PTOs in prescribed-angle mode holding flap 1 at θ1 and flaps
+2 and 3 upright; the mean platform pitch of the last 100 s of a 600-s run. Static cases: the
+equilibrium of the nonlinear hydrostatics with θ1 fixed (flaps 2, 3 locked upright, or free with
+``--static-flaps free``): heave, pitch and surge solved from
 Q(q) + F_mooring(q) = 0, and flap 1's buoyancy and weight torques about the platform's centre of
 gravity (``orchestrator.studies.statics``). One figure, two panels, as the paper's.
 
@@ -25,9 +26,12 @@ from orchestrator.studies.engine import Case
 
 STUDY = "flap-pitch"
 PITCH_VAR = "hydro.pitch"
-# hydro FMU parameters of the prescribed-angle PTO mode of flap 1 (issue 4's hydro_slave)
-HOLD_MODE = "hydro.pto_mode_1"
-HOLD_ANGLE = "hydro.pto_angle_set_1"
+# hydro FMU parameters (issue 4's hydro_slave): pto_mode 1 holds every flap at its pto_angle_i
+# (flap 1 at theta1, flaps 2 and 3 upright); hydrostatics 1 is the exact nonlinear Q(q), needed
+# at flap angles up to 55 deg
+HOLD_MODE = "hydro.pto_mode"
+HOLD_ANGLE = "hydro.pto_angle_1"
+NONLINEAR = "hydro.hydrostatics"
 
 
 def angles(step_deg: float = 1.0, limit_deg: float = 55.0) -> list[float]:
@@ -54,6 +58,7 @@ def time_domain_cases(
                 "output.interval": RECORD_INTERVAL,
                 f"parameters.{HOLD_MODE}": 1,
                 f"parameters.{HOLD_ANGLE}": math.radians(th),
+                f"parameters.{NONLINEAR}": 1,
             },
         )
         scen["name"] = f"flap-pitch-{th:g}deg"
@@ -69,9 +74,9 @@ def time_domain_cases(
 
 
 def static_cases(
-    thetas_deg: Sequence[float], design: dict | None = None, free_flaps: bool = True
+    thetas_deg: Sequence[float], design: dict | None = None, free_flaps: bool = False
 ) -> list[Case]:
-    """Static equilibria; flaps 2 and 3 free (as on their dampers in the time domain) or locked."""
+    """Static equilibria; flaps 2 and 3 locked upright (as held in the time domain) or free."""
     return [
         Case(
             STUDY,
@@ -88,7 +93,7 @@ def flap_pitch_case(inputs: dict[str, Any], system: str | None = None) -> dict[s
         from orchestrator.studies.statics import flap_held_equilibrium
 
         return flap_held_equilibrium(
-            math.radians(inputs["flap1_deg"]), inputs.get("design"), inputs.get("free_flaps", True)
+            math.radians(inputs["flap1_deg"]), inputs.get("design"), inputs.get("free_flaps", False)
         )
     from orchestrator.studies.cases import run_case
 
@@ -177,8 +182,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument(
         "--static-flaps",
         choices=("free", "locked"),
-        default="free",
-        help="flaps 2 and 3 in the static version (default free, as in the runs)",
+        default="locked",
+        help="flaps 2 and 3 in the static version (default locked upright, as held in the runs)",
     )
     add_engine_options(p, default_out=f"results/{STUDY}", duration=600.0)
     args = p.parse_args(argv)
