@@ -176,6 +176,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     p = argparse.ArgumentParser(prog=f"hexsim study {STUDY}", description=__doc__.split("\n")[0])
     p.add_argument("--step", type=float, default=1.0, help="flap angle step [deg] (default 1)")
+    p.add_argument(
+        "--td-step", type=float, default=None, help="angle step of the time-domain runs (--step)"
+    )
     p.add_argument("--average", type=float, default=100.0, help="averaging window at the end [s]")
     p.add_argument("--static-only", action="store_true", help="only the static equilibrium")
     p.add_argument("--design", help="design TOML (default: baseline)")
@@ -197,7 +200,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     func, settings = flap_pitch_case, dict(vars(args))
     if not args.static_only:
         cases, func, settings["system"] = with_system(
-            cases + time_domain_cases(th, args.duration, args.average),
+            cases
+            + time_domain_cases(angles(args.td_step or args.step), args.duration, args.average),
             flap_pitch_case,
             only=lambda c: c.inputs["kind"] == "time-domain",
         )
