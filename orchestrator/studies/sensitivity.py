@@ -43,13 +43,21 @@ VARIABLES = [
 LEVELS = [round(float(x), 6) for x in np.linspace(-0.2, 0.2, 9)]
 
 
-def design_cases() -> list[Case]:
-    """The 108 one-at-a-time designs (sparse design dicts: the changed field only)."""
+def design_cases(variables: Sequence[str] | None = None) -> list[Case]:
+    """The 108 one-at-a-time designs (sparse design dicts: the changed field only), or those of
+    the named ``variables`` (labels as in the paper's table, e.g. ``l_f``)."""
+    from hexsim_common.errors import HexsimInputError
     from hydro_fmu.design import baseline
 
+    labels = [v[3] for v in VARIABLES]
+    for v in variables or []:
+        if v not in labels:
+            raise HexsimInputError("--variables", f"unknown {v!r} (one of {', '.join(labels)})")
     base = baseline()
     cases = []
     for name, sec, key, label in VARIABLES:
+        if variables and label not in variables:
+            continue
         for lev in LEVELS:
             value = round(getattr(base, name) * (1.0 + lev), 9)
             inputs = {
@@ -235,9 +243,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     p = argparse.ArgumentParser(prog=f"hexsim study {STUDY}", description=__doc__.split("\n")[0])
     p.add_argument("--statics-only", action="store_true", help="mass allocation and GM only")
+    p.add_argument("--variables", help="comma-separated subset of the 12 (e.g. l_f,h_f)")
     add_engine_options(p, default_out=f"results/{STUDY}", duration=600.0, resolution="coarse")
     args = p.parse_args(argv)
-    cases = design_cases()
+    cases = design_cases(args.variables.split(",") if args.variables else None)
     func = sensitivity_case
     settings = dict(vars(args))
     if not args.statics_only:  # stage 1 first: stable designs are known only after it
