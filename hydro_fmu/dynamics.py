@@ -324,7 +324,7 @@ class HydroDynamics:
         self.exc = ExcitationSeries(waves, coeff)
         self._exc_cache = None
 
-    # -- state --------------------------------------------------------------------------------------
+    # -- state ------------------------------------------------------------------------------------
     def reset(self, q0: Array | None = None, u0: Array | None = None, t0: float = 0.0) -> None:
         self.X = np.zeros(self.nx)
         if q0 is not None:
@@ -352,7 +352,7 @@ class HydroDynamics:
         if self.conv is not None:
             self.conv.set_state(st["conv"])
 
-    # -- forces -------------------------------------------------------------------------------------
+    # -- forces -----------------------------------------------------------------------------------
     def _const_force(self, f_ext: Array) -> Array:
         """Generalised forces constant over a step: Q0, external loads, PI set point, memory."""
         f = self.model.static_force + self._set_point
@@ -382,7 +382,7 @@ class HydroDynamics:
             d[3:6] = kin.qdot_from_u(q, u)[3:6]
         return d
 
-    # -- stepping ------------------------------------------------------------------------------------
+    # -- stepping ---------------------------------------------------------------------------------
     def _excitation(self, t: float, h: float, n: int) -> tuple[Array, Array]:
         """F_exc and eta at t + k h, k = 0..n; the start is reused from the previous step."""
         if n == 1:
@@ -477,7 +477,7 @@ class HydroDynamics:
             "excitation": fexc,
         }
 
-    # -- convenience --------------------------------------------------------------------------------
+    # -- convenience ------------------------------------------------------------------------------
     def run(
         self, t_end: float, dt: float = 0.02, f_ext: Array | None = None, record_every: int = 1
     ) -> dict[str, Array]:

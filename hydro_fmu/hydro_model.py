@@ -19,7 +19,7 @@ STOP_STIFFNESS_FACTOR = 20.0  # end-stop stiffness / flap hinge restoring stiffn
 
 
 def load_database(path: str | Path) -> HydroDatabase:
-    """Read a hydro database file (BEMIO HDF5 written by hydro_fmu.bemio); bad file -> input error."""
+    """Read a hydro database file (BEMIO HDF5 of hydro_fmu.bemio); a bad file -> input error."""
     from hydro_fmu.bemio import read_database
 
     p = Path(path)
@@ -30,7 +30,9 @@ def load_database(path: str | Path) -> HydroDatabase:
     except HexsimInputError:
         raise
     except Exception as exc:  # noqa: BLE001 - any reader failure means a malformed file
-        raise HexsimInputError("database_file", f"cannot read {p}: {type(exc).__name__}: {exc}")
+        raise HexsimInputError(
+            "database_file", f"cannot read {p}: {type(exc).__name__}: {exc}"
+        ) from None
     if db.n_dof != 24:
         raise HexsimInputError("database_file", f"{p}: {db.n_dof} DOFs, expected 24")
     return db

@@ -5,13 +5,17 @@ u(s) ds, with K(t) = (2/pi) int_0^inf B(w) cos(w t) dw, and its transfer functio
 
     K^(w) = int_0^inf K(t) exp(i w t) dt = B(w) - i w (A(w) - A_inf).
 
-The pairs (i, j) of the reduced (9-DOF) K(t) that matter (by the size of B_ij against the
-diagonal, normalised by the inertia) are realised as state-space systems K_ij(t) = c_i e^{A_j t} b_j,
-one common-pole system per velocity u_j, by vector fitting their transfer functions on the BEM
+The pairs (i, j) of the reduced (9-DOF) K(t) that matter (by the peak of their normalised
+transfer function) are realised as state-space systems K_ij(t) = c_i e^{A_j t} b_j, one
+common-pole system per velocity u_j, by vector fitting their transfer functions on the BEM
 frequencies (which matches B(w) and A(w) - A_inf directly, whatever the truncation ringing of a
-tabulated K(t)); the order is raised until the target R^2 is reached. (``era_fit``, Kung's
-Hankel-SVD realisation of a sampled K(t), is kept as a time-domain alternative.) The fit is reported as R^2 of K(t) and of B(w) and A(w) - A_inf rebuilt from it
-against the BEM values; pairs whose fit stays poor are convolved directly with K(t) instead. All pairs' systems are stacked into one block-diagonal
+tabulated K(t)), with B(0) = 0 imposed; the order is raised until the target R^2 is reached.
+Passivity (Re K^(w) positive semi-definite) is then enforced by a least-change perturbation of
+the residues, and the dynamics checks that the coupled system is stable. The fit is reported as
+R^2 of K(t) and of B(w) and A(w) - A_inf rebuilt from it against the BEM values; if a pair stays
+poor, the memory is convolved directly with K(t) instead. (``era_fit``, Kung's Hankel-SVD
+realisation of a sampled K(t), is kept as a time-domain alternative.) All systems are stacked
+into one block-diagonal
 (A_r, B_r, C_r): x_r' = A_r x_r + B_r u, F_r,mem = C_r x_r.
 """
 
@@ -354,6 +358,7 @@ def fit_radiation(
     tail: float = 4.0,
     tail_weight: float = 0.0,
     truncate: float = 0.0,
+    low_weight: float = 0.0,
 ) -> RadiationModel:
     """State-space radiation memory: per velocity u_j, one common-pole fit of column j of K.
 
@@ -389,7 +394,10 @@ def fit_radiation(
     hn = (damping + 1j * omega[:, None, None] * (added_mass - added_mass_inf)) * norm
     w_tail = omega[-1] * np.geomspace(1.15, tail, 10)
     w_fit = np.r_[omega, w_tail]
-    wt_fit = np.r_[np.ones(len(omega)), np.full(len(w_tail), tail_weight)]
+    wt_fit = np.r_[
+        (omega[-1] / np.maximum(omega, 0.2 * omega[-1])) ** low_weight,
+        np.full(len(w_tail), tail_weight),
+    ]
     cols = []
     for j in range(n):
         rows = [i for i, jj in pairs if jj == j]

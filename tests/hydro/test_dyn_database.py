@@ -152,8 +152,6 @@ def _solve_bem():
     import capytaine as cpt
     import xarray as xr
 
-    from hydro_fmu.bem import make_body  # lids against irregular frequencies
-
     bodies = []
     for b, mesh in enumerate(_meshes()):
         ref = (0.0, 0.0, 0.0) if b == 0 else tuple(HINGES[b - 1])
