@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
 
 REQUIREMENTS = ["numpy", "scipy", "h5py"]
@@ -11,20 +12,25 @@ def build_hydro_fmu(
     dest: str | Path = "fmus/hydro.fmu", database: str | Path | None = None
 ) -> Path:
     """Build ``fmus/hydro.fmu`` with ``database`` (default: the shipped baseline) as its
-    resource ``baseline_hydro.h5``."""
+    resource ``baseline_hydro.h5``, and that database's radiation fit (so that the FMU
+    initialises in about a second) as ``baseline_radiation.npz``."""
     from hydro_fmu.bemio import BASELINE_FILE
+    from hydro_fmu.hydro_model import file_key, fit_for, load_database
     from orchestrator.fmu_build import build_fmu
 
     db = Path(database) if database is not None else BASELINE_FILE
     if not db.is_file():
         raise FileNotFoundError(f"hydro database not found: {db} (run `hexsim hydro-db`)")
-    return build_fmu(
-        "hydro_fmu",
-        "hydro_slave",
-        dest,
-        requirements=REQUIREMENTS,
-        resources={"baseline_hydro.h5": db},
-    )
+    with tempfile.TemporaryDirectory() as tmp:
+        cache = Path(tmp) / "baseline_radiation.npz"
+        fit_for(load_database(db)).save(cache, file_key(db))
+        return build_fmu(
+            "hydro_fmu",
+            "hydro_slave",
+            dest,
+            requirements=REQUIREMENTS,
+            resources={"baseline_hydro.h5": db, "baseline_radiation.npz": cache},
+        )
 
 
 build = build_hydro_fmu

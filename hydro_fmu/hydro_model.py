@@ -38,6 +38,24 @@ def load_database(path: str | Path) -> HydroDatabase:
     return db
 
 
+def file_key(path: str | Path) -> str:
+    """SHA-1 of a file (keys the radiation fit shipped beside a database)."""
+    import hashlib
+
+    return hashlib.sha1(Path(path).read_bytes()).hexdigest()
+
+
+def fit_for(db: HydroDatabase, model: ReducedModel | None = None):
+    """The radiation fit of a database (as HydroDynamics makes it)."""
+    from hydro_fmu.radiation import fit_radiation
+
+    m = model or ReducedModel.from_database(db)
+    minf = m.mass + m.added_mass_inf
+    return fit_radiation(
+        m.irf_time, m.irf, m.omega, m.damping, m.added_mass, m.added_mass_inf, np.diag(minf)
+    )
+
+
 def nonlinear_statics(db: HydroDatabase):
     """Q(q) of the database's design (exact hydrostatics + gravity of hydro_fmu.hydrostatics)."""
     import tomllib
@@ -72,9 +90,24 @@ def build_dynamics(
     radiation: int = 0,
     drag: Sequence[float] = (0.0, 0.0, 0.0),
     internal_step: float = 0.02,
+    radiation_cache: str | Path | None = None,
 ) -> HydroDynamics:
-    """The HydroDynamics of the FMU's parameters (see hydro_slave for their meaning)."""
+    """The HydroDynamics of the FMU's parameters (see hydro_slave for their meaning).
+
+    ``radiation_cache``: an .npz of the state-space fit of this database file (made at FMU build
+    time), used if its key is the database file's hash; else the fit is made here.
+    """
     db = database if isinstance(database, HydroDatabase) else load_database(database)
+    rad = None
+    if (
+        radiation_cache is not None
+        and not isinstance(database, HydroDatabase)
+        and Path(radiation_cache).is_file()
+        and radiation == 0
+    ):
+        from hydro_fmu.radiation import RadiationModel
+
+        rad = RadiationModel.load(radiation_cache, file_key(database))
     model = ReducedModel.from_database(db)
     if np.allclose(model.static_force, 0) and np.allclose(model.stiffness[6:, 6:], 0):
         raise HexsimInputError("database_file", "no hydrostatics (volumes / stiffness) in it")
@@ -133,7 +166,7 @@ def build_dynamics(
         drag=np.r_[np.full(3, d_t), np.full(3, d_r), np.full(3, d_f)],
     )
     q_fun = nonlinear_statics(db) if hydrostatics == 1 else None
-    return HydroDynamics(model, waves, pto, opt, nonlinear_force=q_fun)
+    return HydroDynamics(model, waves, pto, opt, nonlinear_force=q_fun, radiation_model=rad)
 
 
 def _auto_damping(db, model, damping, period, kind):

@@ -189,6 +189,7 @@ class HexsimHydro(HexsimSlave):
             radiation=int(self.radiation),
             drag=(self.drag_translation, self.drag_rotation, self.drag_flap),
             internal_step=self.internal_step,
+            radiation_cache=Path(self.resources or ".") / "baseline_radiation.npz",
         )
         self.log(self._dyn.rad.report().splitlines()[0])
         self._publish()

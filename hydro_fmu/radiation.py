@@ -192,6 +192,38 @@ class RadiationModel:
     def has_convolution(self) -> bool:
         return any(f.method == "conv" for f in self.fits)
 
+    def save(self, path, key: str = "") -> None:
+        """Write the fitted model (and ``key``, e.g. the database's hash) to an .npz file."""
+        fits = np.array(
+            [(f.i, f.j, f.order, f.r2_k, f.r2_b, f.r2_a, f.method == "ss") for f in self.fits],
+            dtype=float,
+        ).reshape(-1, 7)
+        np.savez(
+            path,
+            a=self.a,
+            b=self.b,
+            c=self.c,
+            conv_kernel=self.conv_kernel,
+            conv_time=self.conv_time,
+            fits=fits,
+            passive=self.passive,
+            key=key,
+        )
+
+    @classmethod
+    def load(cls, path, key: str = "") -> RadiationModel | None:
+        """The model saved by :meth:`save`, or None if its key differs."""
+        with np.load(path) as z:
+            if str(z["key"]) != key:
+                return None
+            fits = [
+                PairFit(int(r[0]), int(r[1]), "ss" if r[6] else "conv", int(r[2]), *r[3:6])
+                for r in z["fits"]
+            ]
+            return cls(
+                z["a"], z["b"], z["c"], z["conv_kernel"], z["conv_time"], fits, bool(z["passive"])
+            )
+
     def report(self) -> str:
         lines = [
             f"radiation: {self.n_states} states, {len(self.fits)} pairs, passive: {self.passive}"

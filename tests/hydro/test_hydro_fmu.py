@@ -180,3 +180,38 @@ def test_malformed_database_is_refused(fmu, tmp_path):
     except Exception:  # noqa: BLE001 - fmpy may raise when initialisation fails
         pass
     assert any("database_file" in m and "cannot read" in m for m in messages), messages[-3:]
+
+
+def test_baseline_fmu_builds_validates_and_runs(tmp_path):
+    """The FMU as `hexsim build-fmus` makes it: the shipped baseline database and its fit."""
+    import zipfile
+
+    from hydro_fmu.bemio import BASELINE_FILE
+    from hydro_fmu.build import build_hydro_fmu
+
+    if not BASELINE_FILE.is_file():
+        pytest.skip("baseline hydro database not shipped")
+    fmu = build_hydro_fmu(tmp_path / "hydro.fmu")
+    assert validate_fmu(str(fmu)) == []
+    names = zipfile.ZipFile(fmu).namelist()
+    assert "resources/baseline_hydro.h5" in names
+    assert "resources/baseline_radiation.npz" in names
+    assert "resources/_hexsim_hydro_fmu/dynamics.py" in names
+    f_moor = 1.053e6  # the baseline's pull at rest (mass allocation), N
+    r = simulate_fmu(
+        str(fmu),
+        stop_time=20.0,
+        output_interval=0.02,
+        input=_moor(20.0, -f_moor),
+        start_values={
+            "wave_kind": 2,
+            "wave_height": 2.85,
+            "wave_period": 10.04,
+            "wave_period_is_te": True,
+            "ramp_time": 5.0,
+        },
+        output=["z", "pitch", "flap1_angle", "flap1_pto_power", "wave_elevation"],
+    )
+    assert r["time"][-1] == pytest.approx(20.0)
+    assert np.all(np.isfinite(r["pitch"])) and np.abs(r["z"]).max() < 2.0
+    assert np.std(r["wave_elevation"][r["time"] > 5]) > 0.2
