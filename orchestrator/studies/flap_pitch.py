@@ -190,6 +190,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     add_engine_options(p, default_out=f"results/{STUDY}", duration=600.0)
     args = p.parse_args(argv)
+    if args.post_only:
+        from orchestrator.studies.options import post_only
+
+        return post_only(STUDY, args, post)
     th = angles(args.step)
     design = None
     if args.design:

@@ -69,6 +69,7 @@ def post(table, out: Path) -> dict[str, Any]:
     if len(t):
         i_max = int(np.nanargmax(total))
         derived.update(
+            total_at_0_kW=float(total[np.argmin(np.abs(h))]),
             total_max_kW=float(total[i_max]),
             heading_of_total_max_deg=float(h[i_max]),
             flap_peak_heading_deg=[float(h[int(np.nanargmax(p))]) for p in flaps],
@@ -86,6 +87,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--step", type=float, default=5.0, help="heading step [deg] (default 5)")
     add_engine_options(p, default_out=f"results/{STUDY}", duration=600.0)
     args = p.parse_args(argv)
+    if args.post_only:
+        from orchestrator.studies.options import post_only
+
+        return post_only(STUDY, args, post)
     cases, func, system = with_system(headings_cases(args.duration, args.step))
     settings = {**vars(args), "system": system}
     run, _ = run_and_aggregate(STUDY, cases, func, args, settings, post=post)

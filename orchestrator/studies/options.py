@@ -48,6 +48,33 @@ def add_engine_options(
         "--memory-limit", default="3GiB", help="per local worker (default 3GiB; 0: no limit)"
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--post-only",
+        action="store_true",
+        help="only redo the figures from the existing table (no cases run, no FMU build)",
+    )
+
+
+def post_only(study: str, args: argparse.Namespace, post: Callable) -> int:
+    """Redo figures and derived figures from ``<out>/<study>.csv``; update ``study.json``."""
+    import json
+
+    import pandas as pd
+
+    from hexsim_common.errors import HexsimInputError
+
+    out = Path(args.out)
+    csv = out / f"{study}.csv"
+    if not csv.exists():
+        raise HexsimInputError("--post-only", f"no table {csv}: run the study first")
+    table = pd.read_csv(csv, keep_default_na=True)
+    table["error"] = table["error"].fillna("")
+    manifest = out / "study.json"
+    rec = json.loads(manifest.read_text()) if manifest.exists() else {"study": study}
+    rec.update(dict(post(table, out) or {}))
+    manifest.write_text(json.dumps(rec, indent=2, default=float) + "\n")
+    print(f"{study}: figures redone from {csv}", file=sys.stderr)
+    return 0
 
 
 def with_system(cases: Sequence[Case], func: Callable | None = None, only=None):

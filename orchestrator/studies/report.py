@@ -19,7 +19,9 @@ from typing import Any
 # (what, published key in [paper.<section>], our key in study.json, unit)
 COMPARISONS: dict[str, tuple[str, list[tuple[str, str, str, str]]]] = {
     "headings": ("direction_sweep", [
-        ("max total WEC power (heading 0°)", "total_max_kW", "total_max_kW", "kW"),
+        ("total WEC power at heading 0° (paper: its maximum)", "total_max_kW", "total_at_0_kW",
+         "kW"),
+        ("maximum total WEC power over headings", "total_max_kW", "total_max_kW", "kW"),
         ("heading of each flap's peak", "flap_peak_heading_deg", "flap_peak_heading_deg", "deg"),
         ("flap 1 power at 60°", "flap1_kW_at.h60", "flap1_kW_at.h60", "kW"),
         ("flap 1 power at 90°", "flap1_kW_at.h90", "flap1_kW_at.h90", "kW"),

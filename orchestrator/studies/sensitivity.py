@@ -246,6 +246,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--variables", help="comma-separated subset of the 12 (e.g. l_f,h_f)")
     add_engine_options(p, default_out=f"results/{STUDY}", duration=600.0, resolution="coarse")
     args = p.parse_args(argv)
+    if args.post_only:
+        from orchestrator.studies.options import post_only
+
+        return post_only(STUDY, args, post)
     cases = design_cases(args.variables.split(",") if args.variables else None)
     func = sensitivity_case
     settings = dict(vars(args))

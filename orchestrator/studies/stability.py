@@ -106,6 +106,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     add_engine_options(p, default_out=f"results/{STUDY}")
     args = p.parse_args(argv)
+    if args.post_only:
+        from orchestrator.studies.options import post_only
+
+        return post_only(STUDY, args, post)
     design = None
     if args.design:
         from orchestrator.studies.statics import design_dict

@@ -219,6 +219,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--discard", type=float, default=120.0, help="start-up to discard [s]")
     add_engine_options(p, default_out=f"results/{STUDY}", duration=600.0)
     args = p.parse_args(argv)
+    if args.post_only:
+        from orchestrator.studies.options import post_only
+
+        return post_only(
+            STUDY,
+            args,
+            lambda t, o: post(t, o, "(EXAMPLE data)" if not (args.record or args.table) else ""),
+        )
     states, source, records = load_states(args)
     cases, func, system = with_system(wave_aep_cases(states, args.duration, args.discard))
     note = "(EXAMPLE data)" if "EXAMPLE" in source else ""
