@@ -1,8 +1,9 @@
 """Benchmark of the hydro FMU: FMI step cost, standalone 600-s irregular run, nonlinear statics.
 
-    python tests/benchmarks/bench_hydro.py [database.h5]
+    OPENBLAS_NUM_THREADS=1 python tests/benchmarks/bench_hydro.py [database.h5]
 
-Without an argument it uses the shipped baseline database if present, else the small capytaine
+(one BLAS thread: the step's matrices are small, and BLAS threads only contend on a shared
+machine — compare with and without.) Without an argument it uses the shipped baseline database if present, else the small capytaine
 test system of tests/hydro/test_dyn_database.py. Prints the figures; asserts nothing.
 """
 
