@@ -178,8 +178,35 @@ def _unzip_dir(name: str, fmu: Path, root: Path | None) -> tuple[Path, bool]:
             break
         n += 1
     _IN_USE.add(d)
+    _BY_CONTENT.setdefault(digest, set()).add(d)
     fresh = not (d / "modelDescription.xml").is_file()
     return d, fresh
+
+
+_BY_CONTENT: dict[str, set[Path]] = {}  # FMU content digest -> its unzip folders
+
+
+def _isolate_python_modules(unzipdir: Path) -> None:
+    """Before a pythonfmu FMU is instantiated: forget modules it ships that this process
+    imported from a *different* FMU file (another build of the same package), so that it
+    imports its own. Two builds sharing cached modules mismatch variables and can crash."""
+    import sys
+
+    res = unzipdir / "resources"
+    slave = res / "slavemodule.txt"
+    if not slave.is_file():
+        return
+    names = {slave.read_text().strip()}
+    names |= {p.name for p in res.iterdir() if (p / "__init__.py").is_file()}
+    names |= {p.stem for p in res.glob("*.py")}
+    names.discard("pythonfmu")  # the wrapper's own package: the installed one is used
+    same = [d for dirs in _BY_CONTENT.values() if unzipdir in dirs for d in dirs]
+    for mod in list(sys.modules):
+        if mod.split(".")[0] not in names:
+            continue
+        file = getattr(sys.modules[mod], "__file__", None)
+        if file and not any(Path(file).is_relative_to(d) for d in same):
+            del sys.modules[mod]
 
 
 @contextmanager
@@ -275,6 +302,7 @@ class FmuInstance:
         return FmuError(self.name, t, function, status, self.messages)
 
     def instantiate(self, t0: float, t_stop: float) -> None:
+        _isolate_python_modules(self.unzipdir)
         self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
         self.instantiated = True
         self.comp = self.fmu.component
@@ -323,7 +351,10 @@ class FmuInstance:
             except Exception:  # noqa: BLE001 - a failed FMU may refuse to terminate
                 pass
             try:
-                self.fmu.freeInstance()
+                # not fmpy's freeInstance(): it also unloads the library, and a pythonfmu
+                # library unloaded under Python objects it made can crash the interpreter at
+                # exit. The library stays loaded (its folder lives as long as the process).
+                self.fmu.fmi2FreeInstance(self.fmu.component)
             except Exception:  # noqa: BLE001
                 pass
             self.instantiated = False

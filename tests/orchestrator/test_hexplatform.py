@@ -90,6 +90,7 @@ def _standin_run(fmus_dir, tmp_path, tag, **kw):
     return summarize(tmp_path / f"{tag}.h5")
 
 
+@pytest.mark.slow  # the real system's test_integration covers it by default
 def test_real_turbine_and_mooring_jacobi_vs_gauss_seidel(fmus_dir, tmp_path):
     # turbulent wind 11.35 m/s on the real turbine, real mooring, linear stand-in platform
     gs = _standin_run(fmus_dir, tmp_path, "gs")

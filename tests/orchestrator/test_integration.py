@@ -43,7 +43,7 @@ def test_still_water_stays_at_rest(system, tmp_path):
     df, s = _run(system, tmp_path, "still-water", "gs", duration=60.0)
     translations = df[POSE[:3]].abs().to_numpy().max()
     rotations = df[POSE[3:]].abs().to_numpy().max()
-    assert translations < 0.05, df[POSE[:3]].abs().max()  # m
+    assert translations < 0.01, df[POSE[:3]].abs().max()  # m (measured 1.3 mm heave)
     assert rotations < math.radians(0.1), df[POSE[3:]].abs().max()
     flaps = [c for c in df.columns if c.startswith("hydro.flap") and c.endswith("_angle")]
     assert flaps and df[flaps].abs().to_numpy().max() < math.radians(0.1)
@@ -64,17 +64,27 @@ def _agree(a, b, rel):
 
 
 def test_jacobi_and_gauss_seidel_agree_short(system, tmp_path):
+    # 150 s (100 s after the ramp): mean powers within 1 %; the maximum pitch is one peak of a
+    # short record, within 2 % (measured 0.1 % and 1.0 %; over 600 s: 0.1 % and 0.6 %)
     _, gs = _run(system, tmp_path, "baseline-0deg", "gs", duration=150.0)
     _, ja = _run(system, tmp_path, "baseline-0deg", "ja", duration=150.0, algorithm="jacobi")
+    a, b = _figures(ja), _figures(gs)
+    pitch_a, pitch_b = a.pop("pitch"), b.pop("pitch")
+    _agree(a, b, rel=0.01)
+    assert pitch_a == pytest.approx(pitch_b, rel=0.02)
+
+
+@pytest.mark.slow
+def test_jacobi_and_gauss_seidel_agree_full_baseline(system, tmp_path):
+    _, gs = _run(system, tmp_path, "baseline-0deg", "gs")
+    _, ja = _run(system, tmp_path, "baseline-0deg", "ja", algorithm="jacobi")
     _agree(_figures(ja), _figures(gs), rel=0.01)
 
 
 @pytest.mark.slow
-def test_jacobi_gauss_seidel_and_step_halving_full_baseline(system, tmp_path):
+def test_halving_the_step_full_baseline(system, tmp_path):
     _, gs = _run(system, tmp_path, "baseline-0deg", "gs")
-    _, ja = _run(system, tmp_path, "baseline-0deg", "ja", algorithm="jacobi")
     _, half = _run(system, tmp_path, "baseline-0deg", "half", step=0.01)
-    _agree(_figures(ja), _figures(gs), rel=0.01)
     _agree(_figures(half), _figures(gs), rel=0.01)
 
 
