@@ -179,11 +179,12 @@ def _unzip_dir(name: str, fmu: Path, root: Path | None) -> tuple[Path, bool]:
         n += 1
     _IN_USE.add(d)
     _BY_CONTENT.setdefault(digest, set()).add(d)
-    fresh = not (d / "modelDescription.xml").is_file()
+    fresh = not (d / _EXTRACTED).is_file()
     return d, fresh
 
 
 _BY_CONTENT: dict[str, set[Path]] = {}  # FMU content digest -> its unzip folders
+_EXTRACTED = ".hexsim-extracted"  # written once a folder is completely extracted
 
 
 def _isolate_python_modules(unzipdir: Path) -> None:
@@ -252,7 +253,9 @@ class FmuInstance:
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.messages: deque[str] = deque(maxlen=20)
         if fresh:
+            shutil.rmtree(self.unzipdir, ignore_errors=True)
             extract(str(self.path), self.unzipdir)
+            (self.unzipdir / _EXTRACTED).write_text(str(self.path))
         self.fmu = FMU2Slave(
             guid=self.md.guid,
             unzipDirectory=str(self.unzipdir),
