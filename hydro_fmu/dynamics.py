@@ -21,7 +21,8 @@ i acts on theta_i alone; optional quadratic drag F_drag,k = -c_k u_k |u_k| per D
 Radiation memory: a fitted state-space system x_r' = A_r x_r + B_r u, memory force C_r x_r (see
 ``radiation``), plus direct convolution for pairs whose fit is poor (or for all pairs on request).
 
-Integration at a fixed internal step h (sub-steps per communication step). The state X = (q, u,
+Integration at a fixed internal step h: ceil(dt / h_int) equal sub-steps per communication step
+dt, never longer than the requested internal step h_int. The state X = (q, u,
 e, x_r), with e the integral of the flap angle errors of the angle-hold PTO. When the model is
 linear over a step (linear hydrostatics, no drag, flaps inside their end stops) the step is exact:
 X(t + h) = Phi X(t) + G0 f(t) + G1 f(t + h), with the forcing f taken linear over the step
@@ -208,6 +209,7 @@ class HydroDynamics:
             raise HexsimInputError("hydrostatics", "nonlinear needs the statics code's Q(q)")
         if self.opt.radiation not in ("ss", "conv"):
             raise HexsimInputError("radiation", f"ss or conv, got {self.opt.radiation!r}")
+        self._warned_substeps = False
         self.drag = np.broadcast_to(np.asarray(self.opt.drag, dtype=float), (N,)).copy()
         minf = model.mass + model.added_mass_inf
         self.minv = np.linalg.inv(minf)
@@ -223,6 +225,20 @@ class HydroDynamics:
             **self.opt.fit_kwargs,
         )
         self._assemble()
+        if radiation_model is None and self.rad.n_states and not self._stable():
+            # the wave-band weighting of the residues can cost passivity beyond the data
+            log.warning("weighted radiation fit destabilises the model: refitting unweighted")
+            self.rad = fit_radiation(
+                model.irf_time,
+                model.irf,
+                model.omega,
+                model.damping,
+                model.added_mass,
+                model.added_mass_inf,
+                np.diag(minf),
+                **{**self.opt.fit_kwargs, "residue_bands": ()},
+            )
+            self._assemble()
         if self.rad.n_states and not self._stable():
             # the fit is not passive enough to keep the coupled system stable: convolve instead
             log.warning("state-space radiation destabilises the model: using convolution")
@@ -402,8 +418,7 @@ class HydroDynamics:
         f_ext = np.asarray(f_ext, dtype=float)
         if not np.isfinite(f_ext).all():
             check_finite_array("external load", f_ext)
-        n = max(1, int(round(dt / self.opt.dt)))
-        h = dt / n
+        n, h = self._substeps(dt)
         fconst = self._const_force(f_ext)
         fexc, eta = self._excitation(t, h, n)
         exact = self.opt.integrator == "auto" and not self._nonlinear
@@ -437,6 +452,23 @@ class HydroDynamics:
         self.t = t + dt
         self.f_ext = f_ext
         self._update_outputs(f_ext, fexc[-1], float(eta[-1]))
+
+    def _substeps(self, dt: float) -> tuple[int, float]:
+        """(n, dt / n): the fewest equal sub-steps no longer than the internal step (a ratio a
+        few ulp above an integer counts as that integer); warns once if dt is not a multiple."""
+        r = dt / self.opt.dt
+        n = max(1, int(np.ceil(r - 1e-9)))
+        if abs(r - round(r)) > 1e-6 * max(r, 1.0) and not self._warned_substeps:
+            self._warned_substeps = True
+            log.warning(
+                "communication step %.6g s is not a multiple of the internal step %.6g s: "
+                "%d sub-steps of %.6g s",
+                dt,
+                self.opt.dt,
+                n,
+                dt / n,
+            )
+        return n, dt / n
 
     def _rk4(self, X0: Array, f0: Array, f1: Array, h: float) -> None:
         m = 1

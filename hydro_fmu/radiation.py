@@ -9,7 +9,8 @@ The pairs (i, j) of the reduced (9-DOF) K(t) that matter (by the peak of their n
 transfer function) are realised as state-space systems K_ij(t) = c_i e^{A_j t} b_j, one
 common-pole system per velocity u_j, by vector fitting their transfer functions on the BEM
 frequencies (which matches B(w) and A(w) - A_inf directly, whatever the truncation ringing of a
-tabulated K(t)), with B(0) = 0 imposed; the order is raised until the target R^2 is reached.
+tabulated K(t)), with B(0) = 0 imposed; the order is raised until the target R^2 is reached,
+then the residues are refitted with weights toward the wave band (``RESIDUE_BANDS``).
 Passivity (Re K^(w) positive semi-definite) is then enforced by a least-change perturbation of
 the residues, and the dynamics checks that the coupled system is stable. The fit is reported as
 R^2 of K(t) and of B(w) and A(w) - A_inf rebuilt from it against the BEM values; if a pair stays
@@ -267,12 +268,21 @@ def significant_pairs(
     return out
 
 
+def _worst_r2(h: NDArray[np.complex128], fit: NDArray[np.complex128]) -> float:
+    """Worst R^2 over the columns of h of its real (B) and imaginary (w (A - A_inf)) parts."""
+    return min(
+        min(r2(h[:, k].real, fit[:, k].real), r2(h[:, k].imag, fit[:, k].imag))
+        for k in range(h.shape[1])
+    )
+
+
 def _column_fit(
     omega: Array,
     h: NDArray[np.complex128],
     n_pairs: int,
     n_iter: int = 10,
     weight: Array | None = None,
+    res_weight: Array | None = None,
 ):
     """Common-pole vector fit of the responses h (nw, nresp) of one input, with H(0) = 0.
 
@@ -301,6 +311,8 @@ def _column_fit(
             rhs.append(b[npb:])
         ct = np.linalg.lstsq(np.vstack(eqs), np.concatenate(rhs), rcond=None)[0]
         poles = _relocate(*_real_poles(poles), ct)
+    if res_weight is not None:
+        wt = wt * np.asarray(res_weight, dtype=float)
     phi = _basis(s, poles) * wt[:, None]
     nsp = null_space(_basis(np.array([0j]), poles).real)  # (npb, npb - 1)
     mm = np.vstack([phi.real, phi.imag]) @ nsp
@@ -311,20 +323,31 @@ def _column_fit(
 
 _DEBUG = False
 
+# Residue weights (w_max [rad/s], weight) of the default fit: the wave band of periods above
+# 3.7 s weighs 10 x the rest, and below 0.8 rad/s (periods above 7.9 s) 300 x. There the flaps
+# work near their hinge resonance (baseline: 0.45 rad/s with A(w)), where the motion is
+# [C - w^2 (M + A)]^-1 F with C - w^2 (M + A) ~ 0.1 C, so a 1 % error of A(w) becomes a ~10 %
+# error of the motion; the poles still come from the unweighted vector fit.
+RESIDUE_BANDS: tuple[tuple[float, float], ...] = ((0.8, 300.0), (1.7, 10.0))
 
-def _passivity(omega_data, cols, n, grid, max_iter=40, margin=1e-5, loose=1e-4, ridge=1e-6):
+
+def _passivity(
+    omega_data, cols, n, grid, max_iter=40, margin=1e-5, loose=1e-4, ridge=1e-6, weight=None
+):
     """Perturb the column fits least-squares so that Re H(i w) is PSD on ``grid``.
 
     cols: list of dicts (j, rows, poles, N, z); H_ij = sum_l basis_l N z. Linearised
     constraints v^T dRe H(w_k) v = -lambda_k + margin at the violating frequencies, minimum change
-    of the fit at the data frequencies (KKT, solved in the multipliers).
+    of the fit at the data frequencies, weighted by ``weight`` (KKT, solved in the multipliers).
     """
     s_data = 1j * np.asarray(omega_data)
+    wt = np.ones(len(s_data)) if weight is None else np.asarray(weight, dtype=float)
     for c in cols:
         phi = _basis(s_data, c["poles"]) @ c["N"]
         q = np.vstack([phi.real, phi.imag])
-        g = q.T @ q
-        c["Qinv"] = np.linalg.inv(g + ridge * np.trace(g) * np.eye(len(g)))
+        qw = q * np.r_[wt, wt][:, None]
+        g = qw.T @ qw
+        c["Qinv"] = np.linalg.inv(g + ridge * np.trace(q.T @ q) * np.eye(len(g)))
         c["R"] = (_basis(1j * grid, c["poles"]) @ c["N"]).real  # (ng, nz)
     ref = None
     for _ in range(max_iter):
@@ -391,6 +414,8 @@ def fit_radiation(
     tail_weight: float = 0.0,
     truncate: float = 0.0,
     low_weight: float = 0.0,
+    residue_bands: tuple[tuple[float, float], ...] = RESIDUE_BANDS,
+    r2_weighted: float = 0.99,
 ) -> RadiationModel:
     """State-space radiation memory: per velocity u_j, one common-pole fit of column j of K.
 
@@ -409,6 +434,11 @@ def fit_radiation(
     would break its passivity). Each column's system is finally reduced by balanced truncation
     (Hankel singular values below ``truncate`` of the largest dropped); the reported R^2 are
     those of the reduced model. R^2 of K(t) against the database's IRF is reported.
+
+    ``residue_bands`` ((w_max, weight), ...): with the poles and order found, the residues are
+    refitted with these weights at the frequencies below each w_max (first match; 1 elsewhere),
+    so that the fit is near-exact where the waves are (see RESIDUE_BANDS); kept if every pair of
+    the column still has R^2 >= ``r2_weighted`` on B and A - A_inf.
     """
     t = np.asarray(t, dtype=float)
     omega = np.asarray(omega, dtype=float)
@@ -430,6 +460,9 @@ def fit_radiation(
         (omega[-1] / np.maximum(omega, 0.2 * omega[-1])) ** low_weight,
         np.full(len(w_tail), tail_weight),
     ]
+    res_wt = np.ones(len(w_fit))
+    for w_max, weight in reversed(residue_bands):
+        res_wt[w_fit < w_max] = weight
     cols = []
     for j in range(n):
         rows = [i for i, jj in pairs if jj == j]
@@ -441,21 +474,31 @@ def fit_radiation(
         best = None
         for order in range(2, max_order + 1, 2):
             poles, nsp, z = _column_fit(w_fit, hx, order // 2, weight=wt_fit)
-            fit = _basis(1j * omega, poles) @ nsp @ z
-            worst = min(
-                min(r2(hd[:, k].real, fit[:, k].real), r2(hd[:, k].imag, fit[:, k].imag))
-                for k in range(len(rows))
-            )
+            worst = _worst_r2(hd, _basis(1j * omega, poles) @ nsp @ z)
             if best is None or worst > best[0]:
                 best = (worst, order, poles, nsp, z)
             if worst >= r2_target:
                 break
         _, order, poles, nsp, z = best
+        if residue_bands:  # same poles, residues weighted toward the wave band
+            poles_w, nsp_w, z_w = _column_fit(
+                w_fit, hx, order // 2, weight=wt_fit, res_weight=res_wt
+            )
+            r2w = _worst_r2(hd, _basis(1j * omega, poles_w) @ nsp_w @ z_w)
+            if _DEBUG:
+                print("column", j, "weighted residues: worst R2", r2w)
+            if r2w >= r2_weighted:
+                poles, nsp, z = poles_w, nsp_w, z_w
         if _DEBUG:
             print("column", j, "order", order, "worst R2", best[0])
         cols.append({"j": j, "rows": rows, "poles": poles, "N": nsp, "z": z, "order": order})
-    grid = np.unique(np.r_[np.geomspace(omega[0] / 20, passive_band * omega[-1], 600), omega])
-    passive = _passivity(omega, cols, n, grid)
+    # check grid: log-spaced, the data, and every pole's resonance (where narrow dips would hide)
+    w_hi = passive_band * omega[-1]
+    res = np.concatenate([np.abs(c["poles"].imag) for c in cols]) if cols else np.zeros(0)
+    res = res[(res > omega[0] / 20) & (res < w_hi)]
+    grid = np.unique(np.r_[np.geomspace(omega[0] / 20, w_hi, 1200), omega, res])
+    # the least change that makes it passive is also weighted toward the wave band
+    passive = _passivity(omega, cols, n, grid, weight=np.sqrt(res_wt[: len(omega)]))
     # assemble (physical units) and report
     blocks, fits = [], []
     for c in cols:

@@ -226,10 +226,7 @@ def test_regular_waves_match_frequency_domain(system, heading_deg):
         for k in range(9):
             scale = trans if k < 3 else rot
             err = abs(x_td[k] - x_fd[k]) / (abs(x_fd[k]) + (2e-3 / 0.03) * scale)
-            # flaps in the longest waves: their motion relative to a platform that moves almost
-            # with the water is a small difference of large motions, so it amplifies the fit's
-            # ~0.1 % error in the platform's A(w); 5 % there (see the report), 3 % elsewhere
-            tol = 0.05 if (k >= 6 and period > 14.0) else 0.03
+            tol = 0.03
             errors.append(
                 (
                     err / tol,
@@ -241,17 +238,11 @@ def test_regular_waves_match_frequency_domain(system, heading_deg):
             errors.append(
                 (err / 0.05, f"T={period:.1f}s {heading_deg}deg power {i + 1}: rel err {err:.4f}")
             )
-    known = [e for e in errors if system.name == "baseline" and "T=14.7s" in e[1]]
-    others = [e for e in errors if e not in known]
-    worst = sorted(others, reverse=True)[:5]
+    # (the flaps work near their hinge resonance in the longest waves, where the motion is most
+    # sensitive to the fit of A(w): see radiation.RESIDUE_BANDS)
+    worst = sorted(errors, reverse=True)[:5]
     print(system.name, heading_deg, [w[1] for w in worst])
     assert worst[0][0] < 1.0, worst
-    bad = sorted([e for e in known if e[0] >= 1.0], reverse=True)
-    if bad:
-        # known limitation: at 14.7 s (0.43 rad/s, 6th point of the baseline's coarse grid) the
-        # state-space fit of the flaps' A, B is ~1 % / 20 % off, which the flaps' small relative
-        # motion in long waves amplifies to ~10 %
-        pytest.xfail(f"baseline flaps at 14.7 s: {bad[0][1]}")
 
 
 def test_absorbed_power_below_incident_and_symmetric(system):
@@ -325,3 +316,38 @@ def test_end_stop_and_angle_mode(model):
     rec_free = free.run(10.0, 0.02, f_ext=f + [0, 0, -F_MOOR, 0, 0, 0])
     assert np.degrees(rec_free["q"][:, 6].max()) > 65.0  # without the stop it swings beyond
     assert np.degrees(rec["q"][:, 6].max()) < 60.0 + 4.0
+
+
+def test_substeps_never_longer_than_internal_step(model):
+    """dt / internal_step = 2.5 (0.05 s / 0.02 s), a few ulp either way as fmpy's steps are:
+    always 3 sub-steps of dt / 3, one warning; the run matches one at a 0.01-s step."""
+    import logging
+
+    from hydro_fmu.dynamics import log as dyn_log
+
+    waves = regular_waves(1.0, 7.0, np.radians(30.0), ramp_time=10.0)
+    pto = PTOSettings(damping=np.full(3, 1e5))
+    dyn = HydroDynamics(model, waves, pto, Options(dt=0.02))
+    ref = HydroDynamics(model, waves, pto, Options(dt=0.01), radiation_model=dyn.rad)
+    assert dyn._substeps(0.04) == (2, 0.02)
+    assert dyn._substeps(0.02 * (1 + 4e-16))[0] == 1
+    records: list[logging.LogRecord] = []
+    handler = logging.Handler()
+    handler.emit = records.append
+    dyn_log.addHandler(handler)
+    try:
+        for dt in (0.05 * (1 - 2e-16), 0.05, 0.05 * (1 + 2e-16)):
+            n, h = dyn._substeps(dt)
+            assert n == 3 and h <= 0.02
+        t = 0.0
+        for k in range(400):
+            dt = 0.05 * (1 + (-1) ** k * 2e-16)
+            dyn.step(t, dt, np.zeros(6))
+            ref.step(t, dt, np.zeros(6))
+            t += dt
+    finally:
+        dyn_log.removeHandler(handler)
+    warnings = [r for r in records if r.levelno == logging.WARNING and "sub-steps" in r.msg]
+    assert len(warnings) == 1
+    # first-order hold of the excitation: O((w h)^2 / 12) ~ 2e-5 apart at h = 1/60 s vs 0.01 s
+    np.testing.assert_allclose(dyn.X[:9], ref.X[:9], rtol=0, atol=2e-4 * np.abs(ref.X[:9]).max())
