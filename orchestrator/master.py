@@ -256,6 +256,11 @@ class FmuInstance:
             shutil.rmtree(self.unzipdir, ignore_errors=True)
             extract(str(self.path), self.unzipdir)
             (self.unzipdir / _EXTRACTED).write_text(str(self.path))
+        from fmpy import platform, sharedLibraryExtension
+
+        lib = f"binaries/{platform}/{self.md.coSimulation.modelIdentifier}{sharedLibraryExtension}"
+        if not (self.unzipdir / lib).is_file():
+            raise HexsimInputError(f"{name} ({self.path})", f"the FMU has no {lib}")
         self.fmu = FMU2Slave(
             guid=self.md.guid,
             unzipDirectory=str(self.unzipdir),

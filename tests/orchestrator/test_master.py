@@ -164,3 +164,19 @@ def test_instances_have_own_folders_kept_for_later_runs(osc_ssp, tmp_path):
     with Master(read_ssp(osc_ssp, tmp_path / "b"), s) as m:
         assert {i.name: i.unzipdir for i in m.instances} == dirs  # same FMU: same folder
         m.run()
+
+
+def test_fmu_without_binary_for_this_platform(test_fmus, tmp_path):
+    import zipfile
+
+    from hexsim_common.errors import HexsimInputError
+    from orchestrator.master import FmuInstance
+
+    src = zipfile.ZipFile(test_fmus["mass"])
+    stripped = tmp_path / "nobin.fmu"
+    with zipfile.ZipFile(stripped, "w") as zf:
+        for n in src.namelist():
+            if not n.startswith("binaries/"):
+                zf.writestr(n, src.read(n))
+    with pytest.raises(HexsimInputError, match="has no binaries/linux64/HexsimMass.so"):
+        FmuInstance("mass1", stripped)
