@@ -80,7 +80,31 @@ def is_stale(fmus_dir: str | Path, names: Sequence[str] = NAMES) -> list[str]:
 
 
 def build_one(name: str, dest: Path) -> Path:
-    """Build ``<name>.fmu`` with its package's builder (or the generic one)."""
+    """Build ``<name>.fmu`` with its package's builder (or the generic one).
+
+    The FMU is built under a temporary name and moved into place once it is complete (with a
+    binary for this platform), so a run or a build in another process never sees half an FMU.
+    """
+    import os
+    import zipfile
+
+    from fmpy import platform, read_model_description, sharedLibraryExtension
+
+    dest = Path(dest).resolve()
+    tmp = dest.with_name(f".{dest.stem}-{os.getpid()}.fmu")
+    try:
+        built = _build_with_package_builder(name, tmp)
+        ident = read_model_description(str(built)).coSimulation.modelIdentifier
+        lib = f"binaries/{platform}/{ident}{sharedLibraryExtension}"
+        if lib not in zipfile.ZipFile(built).namelist():
+            raise HexsimInputError(f"{name}.fmu", f"the build made no {lib}")
+        os.replace(built, dest)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return dest
+
+
+def _build_with_package_builder(name: str, dest: Path) -> Path:
     package = f"{name}_fmu"
     if not (ROOT / package / f"{name}_slave.py").is_file():
         raise HexsimInputError(package, f"no {name}_slave.py yet: the {name} FMU cannot be built")
