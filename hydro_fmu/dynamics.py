@@ -455,10 +455,11 @@ class HydroDynamics:
 
     def _substeps(self, dt: float) -> tuple[int, float]:
         """(n, dt / n): the fewest equal sub-steps no longer than the internal step (a ratio a
-        few ulp above an integer counts as that integer); warns once if dt is not a multiple."""
+        few ulp above an integer counts as that integer); warns once if dt is longer than the
+        internal step and not a multiple of it."""
         r = dt / self.opt.dt
         n = max(1, int(np.ceil(r - 1e-9)))
-        if abs(r - round(r)) > 1e-6 * max(r, 1.0) and not self._warned_substeps:
+        if r > 1.0 and abs(r - round(r)) > 1e-6 * r and not self._warned_substeps:
             self._warned_substeps = True
             log.warning(
                 "communication step %.6g s is not a multiple of the internal step %.6g s: "
