@@ -512,6 +512,16 @@ def aggregate(study: str, cases: Sequence[Case], out: str | Path):
     return table
 
 
+def _nan_to_none(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {k: _nan_to_none(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_nan_to_none(v) for v in obj]
+    if isinstance(obj, (float, np.floating)) and not math.isfinite(obj):
+        return None
+    return obj
+
+
 def write_manifest(
     out: str | Path,
     study: str,
@@ -532,7 +542,7 @@ def write_manifest(
         "n_run_this_run": len(run.ran),
         "wall_time_s_this_run": round(run.wall_time_s, 3),
         "table_csv": f"{study}.csv",
-        **(_plain(dict(extra)) if extra else {}),
+        **(_plain(_nan_to_none(dict(extra))) if extra else {}),
     }
     _atomic_write(path, lambda tmp: tmp.write_text(json.dumps(record, indent=2) + "\n"))
     return path

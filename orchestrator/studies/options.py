@@ -71,6 +71,10 @@ def post_only(study: str, args: argparse.Namespace, post: Callable) -> int:
     table["error"] = table["error"].fillna("")
     manifest = out / "study.json"
     rec = json.loads(manifest.read_text()) if manifest.exists() else {"study": study}
+    rec.setdefault("n_cases", int(len(table)))
+    rec.setdefault("n_ok", int((table["status"] == "ok").sum()))
+    rec.setdefault("n_failed", int((table["status"] == "error").sum()))
+    rec.setdefault("table_csv", csv.name)
     rec.update(dict(post(table, out) or {}))
     manifest.write_text(json.dumps(rec, indent=2, default=float) + "\n")
     print(f"{study}: figures redone from {csv}", file=sys.stderr)

@@ -203,7 +203,9 @@ def post(table, out: Path) -> dict[str, Any]:
         "designs": int((table["in.kind"] == "statics").sum()),
         "valid": int(st["valid"].astype(bool).sum()) if "valid" in st else 0,
         "stable": int(st["stable"].astype(bool).sum()) if "stable" in st else 0,
-        "min_gm_baseline_m": float(g[LEVELS.index(0.0), 0]),
+        "min_gm_baseline_m": float(np.nanmax(g[LEVELS.index(0.0)]))
+        if np.isfinite(g[LEVELS.index(0.0)]).any()
+        else None,
         "coupled_ok": int(len(cp)),
         "published": dict(published()["sensitivity"]),
     }
