@@ -3,8 +3,9 @@
     OPENBLAS_NUM_THREADS=1 python tests/benchmarks/bench_hydro.py [database.h5]
 
 (one BLAS thread: the step's matrices are small, and BLAS threads only contend on a shared
-machine — compare with and without.) Without an argument it uses the shipped baseline database if present, else the small capytaine
-test system of tests/hydro/test_dyn_database.py. Prints the figures; asserts nothing.
+machine — compare with and without.) Without an argument it uses the shipped baseline
+database if present, else the small capytaine test system of
+tests/hydro/test_dyn_database.py. Prints the figures; asserts nothing.
 """
 
 from __future__ import annotations
