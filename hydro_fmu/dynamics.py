@@ -44,7 +44,7 @@ from hexsim_common.logs import get_logger
 from hydro_fmu import kinematics as kin
 from hydro_fmu.database import HydroDatabase
 from hydro_fmu.pto import PTOSettings, stop_torque
-from hydro_fmu.radiation import Convolution, RadiationModel, fit_radiation, reduce
+from hydro_fmu.radiation import RadiationModel, fit_radiation, reduce
 from hydro_fmu.waves import ExcitationSeries, WaveField, excitation_coefficients, none_waves
 
 Array = NDArray[np.float64]
@@ -253,11 +253,7 @@ class HydroDynamics:
                 force_convolution=True,
             )
             self._assemble()
-        self.conv = (
-            Convolution(self.rad.conv_time, self.rad.conv_kernel, self.opt.dt)
-            if self.rad.has_convolution
-            else None
-        )
+        self.conv = self.rad.convolution(self.opt.dt)
         self.set_waves(waves or none_waves())
         self.reset()
 

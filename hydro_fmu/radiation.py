@@ -14,9 +14,10 @@ then the residues are refitted with weights toward the wave band (``RESIDUE_BAND
 Passivity (Re K^(w) positive semi-definite) is then enforced by a least-change perturbation of
 the residues, and the dynamics checks that the coupled system is stable. The fit is reported as
 R^2 of K(t) and of B(w) and A(w) - A_inf rebuilt from it against the BEM values; if a pair stays
-poor, the memory is convolved directly with K(t) instead. (``era_fit``, Kung's Hankel-SVD
-realisation of a sampled K(t), is kept as a time-domain alternative.) All systems are stacked
-into one block-diagonal
+poor, the memory is convolved directly instead, with a kernel matched to B(w) and A(w) - A_inf
+at the database frequencies at the time step used (``matched_kernel``). (``era_fit``, Kung's
+Hankel-SVD realisation of a sampled K(t), is kept as a time-domain alternative.) All systems are
+stacked into one block-diagonal
 (A_r, B_r, C_r): x_r' = A_r x_r + B_r u, F_r,mem = C_r x_r.
 """
 
@@ -184,6 +185,8 @@ class RadiationModel:
     conv_time: Array  # (nt,)
     fits: list[PairFit] = field(default_factory=list)
     passive: bool = True  # Re H(i w) positive semi-definite on the check grid
+    # BEM data the convolution kernel is matched to (see matched_kernel); None: K(t) as given
+    conv_data: tuple[Array, Array, Array, Array] | None = None  # (omega, B, A, A_inf)
 
     @property
     def n_states(self) -> int:
@@ -192,6 +195,16 @@ class RadiationModel:
     @property
     def has_convolution(self) -> bool:
         return any(f.method == "conv" for f in self.fits)
+
+    def convolution(self, dt: float) -> Convolution | None:
+        """The direct convolution of the pairs marked "conv" at step dt (None if none): the
+        kernel matched to the BEM data at that step if it is known, else K(t) as tabulated."""
+        if not self.has_convolution:
+            return None
+        if self.conv_data is None:
+            return Convolution(self.conv_time, self.conv_kernel, dt)
+        taps, g = matched_kernel(*self.conv_data, dt)
+        return Convolution(None, g, dt, taps=taps)
 
     def save(self, path, key: str = "") -> None:
         """Write the fitted model (and ``key``, e.g. the database's hash) to an .npz file."""
@@ -449,7 +462,13 @@ def fit_radiation(
     if force_convolution:
         fits = [PairFit(i, j, "conv", 0, nan, nan, nan) for i, j in pairs]
         return RadiationModel(
-            np.zeros((0, 0)), np.zeros((0, n)), np.zeros((n, 0)), irf.copy(), t, fits
+            np.zeros((0, 0)),
+            np.zeros((0, n)),
+            np.zeros((n, 0)),
+            irf.copy(),
+            t,
+            fits,
+            conv_data=(omega, damping, added_mass, added_mass_inf),
         )
     dh = np.sqrt(np.maximum(inertia_diag, 1e-30))
     norm = 1.0 / (dh[:, None] * dh[None, :])
@@ -521,7 +540,14 @@ def fit_radiation(
     if min(min(f.r2_b, f.r2_a) for f in fits) < r2_min:
         fits = [PairFit(f.i, f.j, "conv", f.order, f.r2_k, f.r2_b, f.r2_a) for f in fits]
         return RadiationModel(
-            np.zeros((0, 0)), np.zeros((0, n)), np.zeros((n, 0)), irf.copy(), t, fits, passive
+            np.zeros((0, 0)),
+            np.zeros((0, n)),
+            np.zeros((n, 0)),
+            irf.copy(),
+            t,
+            fits,
+            passive,
+            conv_data=(omega, damping, added_mass, added_mass_inf),
         )
     nr = sum(blk[1].shape[0] for blk in blocks)
     A = np.zeros((nr, nr))
@@ -569,24 +595,153 @@ def ss_transfer_mimo(a: Array, b: Array, c: Array, omega: Array) -> NDArray[np.c
     return -np.einsum("ik,wk,kj->wij", cv, d, vb)
 
 
-class Convolution:
-    """Radiation memory by direct convolution at a fixed step: F(t_n) = sum_m w_m K(t_m) u_{n-m}.
+def zoh_factor(omega: Array, dt: float) -> NDArray[np.complex128]:
+    """Fundamental of a force held constant over each step (zero-order hold), exp(-i w t):
+    sinc(w dt / 2) exp(i w dt / 2), a delay of dt / 2."""
+    x = 0.5 * np.asarray(omega, dtype=float) * dt
+    return np.sinc(x / np.pi) * np.exp(1j * x)
 
-    Trapezoidal weights; the history holds the last len(kernel) velocities (a ring buffer).
+
+def discrete_transfer(
+    g: Array, dt: float, omega: Array, taps: NDArray[np.int64] | None = None
+) -> NDArray[np.complex128]:
+    """K^(w) = B(w) - i w (A(w) - A_inf) realised by the discrete convolution F_n = sum_m g_m
+    u_{n - taps_m} (weights included in g; taps 0, 1, 2, ... by default) held over each step,
+    for u = Re(U exp(-i w t))."""
+    tm = dt * (np.arange(len(g)) if taps is None else np.asarray(taps))
+    e = np.exp(1j * np.outer(omega, tm))  # (nw, nt)
+    return zoh_factor(omega, dt)[:, None, None] * np.tensordot(e, g, axes=(1, 0))
+
+
+def rebuild_coefficients(t: Array, k: Array, omega: Array) -> tuple[Array, Array]:
+    """B(w) = int K cos(w t) dt and A(w) - A_inf = -(1/w) int K sin(w t) dt of a tabulated K(t)
+    (trapezoid over its span): the diagnostic of what a kernel really gives."""
+    w = np.asarray(omega, dtype=float)
+    wt = np.zeros(len(t))
+    wt[1:] += 0.5 * np.diff(t)
+    wt[:-1] += 0.5 * np.diff(t)
+    b = np.einsum("t,tw,t...->w...", wt, np.cos(np.outer(t, w)), k)
+    a = -np.einsum("t,tw,t...->w...", wt, np.sin(np.outer(t, w)), k)
+    return b, a / w.reshape((-1,) + (1,) * (k.ndim - 1))
+
+
+CONV_SPAN = 120.0  # s: > 2 pi / d_omega of the baseline grid (83 s), so its frequencies resolve
+CONV_TAPER = 0.25  # the last quarter of the span is a cosine taper to 0
+# every step up to CONV_DENSE, every CONV_STRIDE-th beyond (K(t) has no content above the
+# database's ~3 rad/s; 0.1 s resolves 31 rad/s): 4 x fewer products per step
+CONV_DENSE = 10.0  # s
+CONV_STRIDE = 5
+# the change of the kernel is weighted by exp(-t / CONV_MEMORY): a correction smooth in w, so
+# that Re K^(w) stays nearly positive between the database frequencies (without it, the
+# baseline's flap damping dips to -3 % of its peak at 0.1-0.4 rad/s, which drives the slow
+# horizontal modes: 23 % sway error at 14.7 s, 60 deg; with 30 s: -1 %, errors below 2 %)
+CONV_MEMORY = 30.0  # s
+
+
+def matched_kernel(
+    omega: Array,
+    damping: Array,
+    added_mass: Array,
+    added_mass_inf: Array,
+    dt: float,
+    span: float = CONV_SPAN,
+    taper: float = CONV_TAPER,
+    dense: float = CONV_DENSE,
+    stride: int = CONV_STRIDE,
+    rel_reg: float = 1e-12,
+    memory: float = CONV_MEMORY,
+) -> tuple[NDArray[np.int64], Array]:
+    """Discrete convolution weights g_m (m dt, m = 0..span/dt; trapezoid weights included) whose
+    stepped convolution reproduces the BEM transfer function at every database frequency.
+
+    Prior: K0(t) = (2/pi) int B cos(w t) dw of B linearly interpolated on a fine grid (0.005
+    rad/s, so K0 does not repeat within the span), cosine-tapered to 0 at ``span``. The tabulated
+    K(t) alone is not enough: cut at 60 s its ringing (sharp flap resonances) is lost, and B
+    truncated at the database's last frequency is not Kramers-Kronig consistent with the BEM
+    A(w) (flap A(w) - A_inf rebuilt from B alone is 1-10 % off). So the least change of g
+    (weighted by the taper times exp(-t / ``memory``), Tikhonov ``rel_reg``) is added that
+    makes the stepped transfer
+    function zoh(w) sum_m g_m exp(i w t_m) equal B(w_k) - i w_k (A(w_k) - A_inf) at the
+    database frequencies and 0 at w = 0 (no memory force for a constant velocity); zoh(w)
+    (:func:`zoh_factor`) is the dt/2 delay of a memory force held over each step.
+    The taps are every step up to ``dense`` and every ``stride``-th step beyond (the matching
+    makes the sparse sum exact at the data frequencies all the same).
+    Returns (taps, g): tap indices m (in steps) and g (ntaps, n, n).
+    """
+    omega = np.asarray(omega, dtype=float)
+    n_all = int(round(span / dt)) + 1
+    n_dense = min(int(round(dense / dt)), n_all)
+    taps = np.r_[np.arange(n_dense), np.arange(n_dense, n_all, max(1, int(stride)))]
+    if taps[-1] != n_all - 1:
+        taps = np.r_[taps, n_all - 1]
+    tm = dt * taps
+    nt = len(taps)
+    s = np.ones(nt)
+    t0 = (1.0 - taper) * span
+    tail = tm > t0
+    s[tail] = 0.5 * (1.0 + np.cos(np.pi * (tm[tail] - t0) / (span - t0)))
+    wf = np.arange(0.005, omega[-1] + 1e-9, 0.005)
+    shp = damping.shape[1:]
+    b2 = damping.reshape(len(omega), -1)
+    bf = np.stack([np.interp(wf, omega, b2[:, k]) for k in range(b2.shape[1])], axis=1)
+    k0 = irf_from_damping(wf, bf, tm) * s[:, None]  # (nt, n*n)
+    wtr = np.zeros(nt)  # trapezoid weights of the (non-uniform) taps
+    wtr[1:] += 0.5 * np.diff(tm)
+    wtr[:-1] += 0.5 * np.diff(tm)
+    g0 = k0 * wtr[:, None]
+    # real equations: Re, Im of zoh * sum g e^{i w t} at each w, and sum g = 0
+    z = zoh_factor(omega, dt)
+    e = z[:, None] * np.exp(1j * np.outer(omega, tm))
+    W = np.vstack([e.real, e.imag, np.ones((1, nt))])  # (2 nw + 1, nt)
+    h = damping - 1j * omega[:, None, None] * (added_mass - added_mass_inf)
+    h2 = h.reshape(len(omega), -1)
+    r = np.vstack([h2.real, h2.imag, np.zeros((1, h2.shape[1]))]) - W @ g0
+    ws = W * (s * np.exp(-tm / memory)) ** 2
+    gram = ws @ W.T
+    gram += rel_reg * np.trace(gram) / len(gram) * np.eye(len(gram))
+    g = g0 + ws.T @ np.linalg.solve(gram, r)
+    return taps, g.reshape((nt,) + shp)
+
+
+class Convolution:
+    """Radiation memory by direct convolution at a fixed step: F(t_n) = sum_m w_m K(t_m) u_{n-m},
+    held over the step [t_n, t_n + dt].
+
+    ``kernel`` is K(t) on ``kernel_t`` (interpolated to the step, trapezoidal weights), or with
+    ``taps`` the weighted discrete kernel g_m at those step indices (from
+    :func:`matched_kernel`; ``kernel_t`` is then unused). The history holds the last
+    taps[-1] + 1 velocities.
     """
 
-    def __init__(self, kernel_t: Array, kernel: Array, dt: float):
-        nt = int(np.floor(kernel_t[-1] / dt)) + 1
-        tk = dt * np.arange(nt)
-        n = kernel.shape[1]
-        kk = np.empty((nt, n, n))
-        for i in range(n):
-            for j in range(n):
-                kk[:, i, j] = np.interp(tk, kernel_t, kernel[:, i, j])
-        w = np.full(nt, dt)
-        w[0] = w[-1] = dt / 2
-        self.kernel = kk * w[:, None, None]  # (nt, n, n), weights included
-        self.hist = np.zeros((nt, n))  # hist[m] = u at t_n - m dt
+    def __init__(
+        self,
+        kernel_t: Array | None,
+        kernel: Array,
+        dt: float,
+        taps: NDArray[np.int64] | None = None,
+    ):
+        if taps is not None:
+            self.taps = np.asarray(taps, dtype=np.int64)
+            self.kernel = np.ascontiguousarray(kernel)
+            n = kernel.shape[1]
+            nh = int(self.taps[-1]) + 1
+        else:
+            nt = int(np.floor(kernel_t[-1] / dt + 1e-9)) + 1
+            tk = dt * np.arange(nt)
+            n = kernel.shape[1]
+            kk = np.empty((nt, n, n))
+            for i in range(n):
+                for j in range(n):
+                    kk[:, i, j] = np.interp(tk, kernel_t, kernel[:, i, j])
+            w = np.full(nt, dt)
+            w[0] = w[-1] = dt / 2
+            self.kernel = kk * w[:, None, None]  # (nt, n, n), weights included
+            self.taps = np.arange(nt)
+            nh = nt
+        self._dense = len(self.taps) == nh
+        # (n, ntaps * n) for one matrix-vector product per step
+        self._k2 = np.ascontiguousarray(self.kernel.transpose(1, 0, 2).reshape(n, -1))
+        self.hist = np.zeros((nh, n))  # hist[m] = u at t_n - m dt
         self.dt = dt
 
     def push(self, u: Array) -> None:
@@ -596,7 +751,8 @@ class Convolution:
 
     def force(self) -> Array:
         """Memory force int K(s) u(t - s) ds at the newest recorded time."""
-        return np.einsum("mij,mj->i", self.kernel, self.hist)
+        h = self.hist if self._dense else self.hist[self.taps]
+        return self._k2 @ h.reshape(-1)
 
     def get_state(self) -> Array:
         return self.hist.copy()
