@@ -9,7 +9,7 @@ def _build(args: argparse.Namespace) -> int:
     from orchestrator.hexplatform import build_all
 
     ssp = build_all(args.out, only=args.only)
-    print(f"system: {ssp}")
+    print(f"system: {ssp}" if ssp else f"built {', '.join(args.only or [])} into {args.out}")
     return 0
 
 

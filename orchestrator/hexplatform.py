@@ -157,12 +157,19 @@ def write_system(fmus_dir: str | Path, names: Sequence[str] = NAMES) -> Path:
     return write_ssp(desc, fmus_dir / SSP_NAME, {f"resources/{n}.fmu": p for n, p in fmus.items()})
 
 
-def build_all(fmus_dir: str | Path | None = None, only: Sequence[str] | None = None) -> Path:
-    """Build the FMUs (all, or ``only``) into ``fmus_dir`` and write the SSP. Returns the SSP."""
+def build_all(
+    fmus_dir: str | Path | None = None, only: Sequence[str] | None = None
+) -> Path | None:
+    """Build the FMUs (all, or ``only``) into ``fmus_dir`` and write the SSP once all three are
+    there. Returns the SSP path, or None when ``only`` left some FMU missing (nothing to couple)."""
     fmus_dir = Path(fmus_dir or default_fmus_dir())
     fmus_dir.mkdir(parents=True, exist_ok=True)
     for name in only or NAMES:
         build_one(name, (fmus_dir / f"{name}.fmu").resolve())
+    missing = [n for n in NAMES if not (fmus_dir / f"{n}.fmu").is_file()]
+    if missing:
+        log.info("no SSP written: %s not built in %s", ", ".join(missing), fmus_dir)
+        return None
     return write_system(fmus_dir)
 
 
