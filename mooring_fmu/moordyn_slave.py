@@ -17,14 +17,10 @@ from pathlib import Path
 
 from hexsim_common.errors import HexsimInputError, check_finite
 from hexsim_common.fmi_slave import HexsimSlave
+from mooring_fmu.interface import POSE, VEL, declare_mooring_io
 from mooring_fmu.lines import LineSystemSpec
 from mooring_fmu.moordyn_model import MoorDynMooring
 from mooring_fmu.table import DEFAULT_TABLE
-
-POSE = ("x", "y", "z", "roll", "pitch", "yaw")
-VEL = ("vx", "vy", "vz", "wx", "wy", "wz")
-LOADS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
-
 
 SPEC_RESOURCE = "moordyn_line_system.json"
 
@@ -58,14 +54,7 @@ class HexsimMoorDyn(HexsimSlave):
             "table_file", "parameter", "", description="not used (interface of the table FMU)",
             kind="string",
         )  # fmt: skip
-        for name, unit in zip(POSE, ("m",) * 3 + ("rad",) * 3, strict=True):
-            self.declare(name, "input", 0.0, unit, f"platform pose: {name}")
-        for name, unit in zip(VEL, ("m/s",) * 3 + ("rad/s",) * 3, strict=True):
-            self.declare(name, "input", 0.0, unit, f"platform velocity (global): {name}")
-        for name, unit in zip(LOADS, ("N",) * 3 + ("N.m",) * 3, strict=True):
-            self.declare(name, "output", 0.0, unit, f"mooring load on the platform: {name}")
-        for i in range(1, 4):
-            self.declare(f"tension{i}", "output", 0.0, "N", f"fairlead tension of line {i}")
+        declare_mooring_io(self)
         self.declare(
             "out_of_table", "output", 0.0, "", "always 0 (no table; interface of the table FMU)"
         )  # fmt: skip

@@ -16,12 +16,10 @@ from pythonfmu.enums import Fmi2Status
 
 from hexsim_common.errors import HexsimInputError, check_finite, check_positive
 from hexsim_common.fmi_slave import HexsimSlave
+from mooring_fmu.interface import POSE, VEL, declare_mooring_io
 from mooring_fmu.interp import TableInterpolator
 from mooring_fmu.table import load_table, shipped_table
 
-POSE = ("x", "y", "z", "roll", "pitch", "yaw")
-VEL = ("vx", "vy", "vz", "wx", "wy", "wz")
-LOADS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 DAMP = ("damping_x", "damping_y", "damping_z", "damping_roll", "damping_pitch", "damping_yaw")
 
 
@@ -36,14 +34,7 @@ class HexsimMooring(HexsimSlave):
         )  # fmt: skip
         for name, unit in zip(DAMP, ("N.s/m",) * 3 + ("N.m.s/rad",) * 3, strict=True):
             self.declare(name, "parameter", 0.0, unit, f"linear damping, diagonal term {name[8:]}")
-        for name, unit in zip(POSE, ("m",) * 3 + ("rad",) * 3, strict=True):
-            self.declare(name, "input", 0.0, unit, f"platform pose: {name}")
-        for name, unit in zip(VEL, ("m/s",) * 3 + ("rad/s",) * 3, strict=True):
-            self.declare(name, "input", 0.0, unit, f"platform velocity (global): {name}")
-        for name, unit in zip(LOADS, ("N",) * 3 + ("N.m",) * 3, strict=True):
-            self.declare(name, "output", 0.0, unit, f"mooring load on the platform: {name}")
-        for i in range(1, 4):
-            self.declare(f"tension{i}", "output", 0.0, "N", f"fairlead tension of line {i}")
+        declare_mooring_io(self)
         self.declare(
             "out_of_table", "output", 0.0, "",
             "1 if the pose was outside the table in this step (clamped), else 0 (Real, so the "
