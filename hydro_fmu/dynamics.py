@@ -213,45 +213,25 @@ class HydroDynamics:
         self.drag = np.broadcast_to(np.asarray(self.opt.drag, dtype=float), (N,)).copy()
         minf = model.mass + model.added_mass_inf
         self.minv = np.linalg.inv(minf)
-        self.rad = radiation_model or fit_radiation(
-            model.irf_time,
-            model.irf,
-            model.omega,
-            model.damping,
-            model.added_mass,
-            model.added_mass_inf,
-            np.diag(minf),
-            force_convolution=self.opt.radiation == "conv",
-            **self.opt.fit_kwargs,
+        def fit(**kw):
+            return fit_radiation(
+                model.irf_time, model.irf, model.omega, model.damping, model.added_mass,
+                model.added_mass_inf, np.diag(minf), **kw,
+            )  # fmt: skip
+
+        self.rad = radiation_model or fit(
+            force_convolution=self.opt.radiation == "conv", **self.opt.fit_kwargs
         )
         self._assemble()
         if radiation_model is None and self.rad.n_states and not self._stable():
             # the wave-band weighting of the residues can cost passivity beyond the data
             log.warning("weighted radiation fit destabilises the model: refitting unweighted")
-            self.rad = fit_radiation(
-                model.irf_time,
-                model.irf,
-                model.omega,
-                model.damping,
-                model.added_mass,
-                model.added_mass_inf,
-                np.diag(minf),
-                **{**self.opt.fit_kwargs, "residue_bands": ()},
-            )
+            self.rad = fit(**{**self.opt.fit_kwargs, "residue_bands": ()})
             self._assemble()
         if self.rad.n_states and not self._stable():
             # the fit is not passive enough to keep the coupled system stable: convolve instead
             log.warning("state-space radiation destabilises the model: using convolution")
-            self.rad = fit_radiation(
-                model.irf_time,
-                model.irf,
-                model.omega,
-                model.damping,
-                model.added_mass,
-                model.added_mass_inf,
-                np.diag(minf),
-                force_convolution=True,
-            )
+            self.rad = fit(force_convolution=True)
             self._assemble()
         self.conv = self.rad.convolution(self.opt.dt)
         self.set_waves(waves or none_waves())
