@@ -472,22 +472,22 @@ class Master:
         order = self.settings.order or [i.name for i in self.instances]
         self.order = [by_name[n] for n in order]
 
-    def units(self) -> dict[str, str]:
-        """Unit of each recorded variable (from the model descriptions)."""
+    def _record_attr(self, attr: str) -> dict[str, str]:
+        """One model-description attribute of each recorded variable ("" where missing)."""
+        by_name = {i.name: i for i in self.instances}
         out = {}
         for full in self.records:
             comp, var = full.split(".", 1)
-            inst = next(i for i in self.instances if i.name == comp)
-            out[full] = inst.variables[var].unit or ""
+            out[full] = getattr(by_name[comp].variables[var], attr) or ""
         return out
 
+    def units(self) -> dict[str, str]:
+        """Unit of each recorded variable (from the model descriptions)."""
+        return self._record_attr("unit")
+
     def descriptions(self) -> dict[str, str]:
-        out = {}
-        for full in self.records:
-            comp, var = full.split(".", 1)
-            inst = next(i for i in self.instances if i.name == comp)
-            out[full] = inst.variables[var].description or ""
-        return out
+        """Description of each recorded variable (from the model descriptions)."""
+        return self._record_attr("description")
 
     def guids(self) -> dict[str, str]:
         return {i.name: i.md.guid for i in self.instances}
