@@ -40,6 +40,7 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from hexsim_common.errors import HexsimInputError, check_finite_array
+from hexsim_common.frames import force_at_point
 from hexsim_common.logs import get_logger
 from hydro_fmu import kinematics as kin
 from hydro_fmu.database import HydroDatabase
@@ -133,8 +134,7 @@ def static_force_at_rest(db: HydroDatabase, J: Array) -> Array:
         ref = db.reference_points[b]
         fb = np.array([0.0, 0.0, db.rho * db.g * vols[b]])
         fw = np.array([0.0, 0.0, -db.mass_matrices[b][0, 0] * db.g])
-        f24[6 * b : 6 * b + 3] = fb + fw
-        f24[6 * b + 3 : 6 * b + 6] = np.cross(cob[b] - ref, fb) + np.cross(cog[b] - ref, fw)
+        f24[6 * b : 6 * b + 6] = force_at_point(fb, cob[b], ref) + force_at_point(fw, cog[b], ref)
     return J.T @ f24
 
 
