@@ -10,6 +10,7 @@ exception there is logged with its message and turned into an FMI error status â
 from __future__ import annotations
 
 import copy
+import operator
 import traceback
 from typing import Any
 from xml.etree.ElementTree import Element, SubElement
@@ -47,6 +48,10 @@ class HexsimSlave(Fmi2Slave):
         super().__init__(**kwargs)
         self._units: dict[str, str] = {}
         self._initialized = False
+        self._real_attr: dict[int, str] = {}  # value reference -> attribute, Real variables
+        self._real_getters: dict[tuple[int, ...], Any] = {}
+        self._real_settable: dict[int, str] = {}  # the same, without constants
+        self._real_setters: dict[tuple[int, ...], list[str]] = {}
 
     # -- variables ------------------------------------------------------------------------------
     def declare(
@@ -75,7 +80,12 @@ class HexsimSlave(Fmi2Slave):
             kw["variability"] = getattr(Fmi2Variability, variability)
         if causality == "output":
             kw["initial"] = Fmi2Initial.exact
-        self.register_variable(_KINDS[kind](name, **kw))
+        var = _KINDS[kind](name, **kw)
+        self.register_variable(var)
+        if kind == "real":
+            self._real_attr[var.value_reference] = name
+            if variability != "constant":
+                self._real_settable[var.value_reference] = name
         if unit:
             self._units[name] = unit
 
@@ -94,6 +104,33 @@ class HexsimSlave(Fmi2Slave):
                     if real is not None:
                         real.set("unit", u)
         return root
+
+    # -- fast Real access (pythonfmu's get_real/set_real look up one getter lambda per value) -----
+    def get_real(self, vrs: list[int]) -> list[float]:
+        key = tuple(vrs)
+        getter = self._real_getters.get(key)
+        if getter is None:
+            if not key or any(vr not in self._real_attr for vr in key):
+                return super().get_real(vrs)  # pythonfmu's checks and messages
+            names = [self._real_attr[vr] for vr in key]
+            getter = operator.attrgetter(*names)
+            if len(names) == 1:
+                one = getter
+                getter = lambda obj: (one(obj),)  # noqa: E731 - attrgetter of 1 is a scalar
+            self._real_getters[key] = getter
+        return list(map(float, getter(self)))
+
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        key = tuple(vrs)
+        names = self._real_setters.get(key)
+        if names is None:
+            if any(vr not in self._real_settable for vr in key):
+                return super().set_real(vrs, values)  # pythonfmu's checks and messages
+            names = self._real_setters[key] = [self._real_settable[vr] for vr in key]
+        if len(values) != len(names):
+            return super().set_real(vrs, values)
+        for name, value in zip(names, values, strict=True):
+            setattr(self, name, value)
 
     # -- hooks for subclasses -------------------------------------------------------------------
     def initialize(self) -> None:

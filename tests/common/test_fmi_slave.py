@@ -1,0 +1,56 @@
+"""HexsimSlave's Real access agrees with pythonfmu's own get_real/set_real and keeps its checks."""
+
+import numpy as np
+import pytest
+from pythonfmu import Fmi2Slave, Integer
+from pythonfmu.enums import Fmi2Causality
+
+from hexsim_common.fmi_slave import HexsimSlave
+
+
+class _Slave(HexsimSlave):
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.declare("a", "parameter", 2.0, "s")
+        self.declare("b", "input", 0.5, "m")
+        self.declare("c", "output", np.float64(3.25), "N")
+        self.declare("k", "local", 1.0, variability="constant")
+        self.n = 7
+        self.register_variable(Integer("n", causality=Fmi2Causality.local))
+
+
+def _slave() -> _Slave:
+    return _Slave(instance_name="t", resources="", visible=False, logger=None)
+
+
+def _vr(s: _Slave, name: str) -> int:
+    return next(v.value_reference for v in s.vars.values() if v.name == name)
+
+
+def test_get_real_matches_pythonfmu():
+    s = _slave()
+    vrs = [_vr(s, n) for n in ("c", "a", "b", "c", "k")]
+    assert s.get_real(vrs) == Fmi2Slave.get_real(s, vrs) == [3.25, 2.0, 0.5, 3.25, 1.0]
+    assert all(type(x) is float for x in s.get_real(vrs))
+    s.c = 9.5  # values are read at call time, not cached with the lookup
+    assert s.get_real(vrs)[0] == 9.5
+    assert s.get_real([_vr(s, "b")]) == [0.5]
+
+
+def test_set_real_matches_pythonfmu():
+    s, ref = _slave(), _slave()
+    vrs = [_vr(s, "b"), _vr(s, "a")]
+    s.set_real(vrs, [1.5, 4.0])
+    Fmi2Slave.set_real(ref, vrs, [1.5, 4.0])
+    assert (s.a, s.b) == (ref.a, ref.b) == (4.0, 1.5)
+
+
+def test_wrong_type_and_constant_refused_as_pythonfmu_does():
+    s = _slave()
+    with pytest.raises(TypeError, match="not of type Real"):
+        s.get_real([_vr(s, "a"), _vr(s, "n")])
+    with pytest.raises(TypeError, match="not of type Real"):
+        s.set_real([_vr(s, "n")], [1.0])
+    with pytest.raises(TypeError):  # a constant has no setter in pythonfmu
+        s.set_real([_vr(s, "k")], [2.0])
+    assert s.k == 1.0
