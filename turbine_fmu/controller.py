@@ -107,7 +107,7 @@ def tune(tab: RotorTables, spec: TurbineSpec, p: ControllerParams) -> Tuning:
     p_mech = spec.rated_power / spec.generator_efficiency
     # optimum at fine pitch, refined on a fine TSR grid
     lam = np.linspace(tab.grid_tsr[0], tab.grid_tsr[-1], 2000)
-    cps = np.array([tab.lookup(x, p.min_pitch)[0] for x in lam])
+    cps = tab.lookup_many(lam, p.min_pitch)[0]
     i = int(np.argmax(cps))
     tsr_opt, cp_opt = float(lam[i]), float(cps[i])
     k = 0.5 * rho * area * R**3 * cp_opt / (tsr_opt**3 * Ng**3)
@@ -124,11 +124,14 @@ def tune(tab: RotorTables, spec: TurbineSpec, p: ControllerParams) -> Tuning:
     betas = np.linspace(p.min_pitch, math.radians(35.0), 1401)
     winds = np.linspace(3.0, 30.0, 271)
     pitch_op, om_op, thrust_op = [], [], []
-    for v in winds:
+    # Cp over the pitch sweep for every wind at once (same values as scalar look-ups)
+    lam_w = [min(tsr_opt * v / R, om_r) * R / v for v in winds.tolist()]
+    cp_wb = tab.lookup_many(np.array(lam_w)[:, None], betas[None, :])[0]
+    for n, v in enumerate(winds.tolist()):
         om = min(tsr_opt * v / R, om_r)
         lam_v = om * R / v
         cp_need = p_mech / (0.5 * rho * area * v**3)
-        cpb = np.array([tab.lookup(lam_v, b)[0] for b in betas])
+        cpb = cp_wb[n]
         if cpb[0] <= cp_need:
             beta = p.min_pitch
         else:
@@ -166,7 +169,7 @@ def tune(tab: RotorTables, spec: TurbineSpec, p: ControllerParams) -> Tuning:
             if thrust_op[n] <= limit:
                 continue
             lam_v = om_op[n] * R / v
-            ctb = np.array([tab.lookup(lam_v, b)[1] for b in betas]) * 0.5 * rho * area * v**2
+            ctb = tab.lookup_many(lam_v, betas)[1] * 0.5 * rho * area * v**2
             j = int(np.argmax(ctb <= limit))
             min_ps[n] = betas[j]
     return Tuning(

@@ -17,6 +17,7 @@ from hexsim_common.errors import HexsimInputError
 
 DATA = Path(__file__).resolve().parent / "data"
 DEFAULT_TABLES = DATA / "Cp_Ct_Cq.NREL5MW.hexsim.txt"
+_CHUNK = 4096  # elements per block in RotorTables.lookup_many
 
 
 @dataclass
@@ -126,6 +127,37 @@ class RotorTables:
         a, b = self._ct[i], self._ct[i + 1]
         ct = (a[j] * (1 - fy) + a[j + 1] * fy) * (1 - fx) + (b[j] * (1 - fy) + b[j + 1] * fy) * fx
         return cp, ct
+
+    def lookup_many(self, tsr, pitch) -> tuple[np.ndarray, np.ndarray]:
+        """(Cp, Ct) arrays at broadcast arrays of ``tsr`` and ``pitch`` [rad].
+
+        The same arithmetic as :meth:`lookup`, element by element and in the same order, so the
+        values are bit-identical to scalar look-ups; for the controller tuning's sweeps. Worked
+        in chunks of small arrays (no large temporaries to allocate and page in).
+        """
+        x, y = np.broadcast_arrays(np.asarray(tsr, dtype=float), np.asarray(pitch, dtype=float))
+        shape = x.shape
+        x, y = x.ravel(), y.ravel()
+        cp, ct = np.empty(x.size), np.empty(x.size)
+        nx, ny = self.ntsr - 1, self.np_ - 1
+        gcp, gct = self.cp_grid.ravel(), self.ct_grid.ravel()
+        w = self.np_
+        for k in range(0, x.size, _CHUNK):
+            gx = (x[k : k + _CHUNK] - self.tsr0) / self.dtsr
+            gy = (y[k : k + _CHUNK] - self.p0) / self.dp
+            np.clip(gx, 0.0, float(nx), out=gx)
+            np.clip(gy, 0.0, float(ny), out=gy)
+            i = np.minimum(gx.astype(np.intp), nx - 1)
+            j = np.minimum(gy.astype(np.intp), ny - 1)
+            fx, fy = gx - i, gy - j
+            ex, ey = 1 - fx, 1 - fy
+            i00 = i * w + j
+            i10 = i00 + w
+            for g, out in ((gcp, cp), (gct, ct)):
+                out[k : k + _CHUNK] = (g[i00] * ey + g[i00 + 1] * fy) * ex + (
+                    g[i10] * ey + g[i10 + 1] * fy
+                ) * fx
+        return cp.reshape(shape), ct.reshape(shape)
 
     def cp_max(self) -> tuple[float, float, float]:
         """(Cp_max, TSR, pitch) at the grid's maximum."""
