@@ -32,6 +32,7 @@ on the same continuous equations, with enough sub-steps for the end-stop stiffne
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -213,6 +214,7 @@ class HydroDynamics:
         self.drag = np.broadcast_to(np.asarray(self.opt.drag, dtype=float), (N,)).copy()
         minf = model.mass + model.added_mass_inf
         self.minv = np.linalg.inv(minf)
+
         def fit(**kw):
             return fit_radiation(
                 model.irf_time, model.irf, model.omega, model.damping, model.added_mass,
@@ -277,6 +279,17 @@ class HydroDynamics:
         self._has_stops = bool(np.any(p.stop_stiffness > 0))
         self._nonlinear = self.opt.hydrostatics == "nonlinear" or bool(np.any(self.drag > 0))
         self._disc: dict[float, Array] = {}
+        self._steps: dict[float, tuple] = {}  # dt -> (n, h, [Phi | G0 | G1] or None)
+        # constant generalised force (Q0 + PI set point) and its buffer with the external load
+        self._f_base = self.model.static_force + self._set_point
+        self._f_const = self._f_base.copy()
+        self._theta_stop = float(p.theta_stop)
+        self._pto_lin = (
+            self._set_point[6:9].tolist(),
+            self.kp_lin.tolist(),
+            self.bp_lin.tolist(),
+            ki.tolist(),
+        )
         # stiffest flap mode inside the stops, for the RK4 sub-step count
         inert = np.diag(self.model.mass + self.model.added_mass_inf)[6:9]
         self._w_stop = float(np.sqrt(np.max((p.stop_stiffness + self.kp_lin) / inert)))
@@ -389,12 +402,23 @@ class HydroDynamics:
         self._exc_cache = (t + n * h, fg[-1], float(eg[-1]))
         return fg, eg
 
+    def _step_setup(self, dt: float) -> tuple:
+        """(n, h, [Phi | G0 | G1] or None) of a communication step dt (cached per dt)."""
+        n, h = self._substeps(dt)
+        exact = self.opt.integrator == "auto" and not self._nonlinear
+        st = self._steps[dt] = (n, h, self._discrete(h) if exact else None)
+        return st
+
     def step(self, t: float, dt: float, f_ext: Array) -> None:
         """Advance from t to t + dt with the external load f_ext (6,) held over the step."""
         f_ext = np.asarray(f_ext, dtype=float)
-        if not np.isfinite(f_ext).all():
+        if not math.isfinite(np.add.reduce(f_ext)):
             check_finite_array("external load", f_ext)
-        n, h = self._substeps(dt)
+        st = self._steps.get(dt) or self._step_setup(dt)
+        if st[0] == 1 and st[2] is not None and self.conv is None:
+            self._step_exact1(t, dt, st[1], st[2], f_ext)
+            return
+        n, h = st[0], st[1]
         fconst = self._const_force(f_ext)
         fexc, eta = self._excitation(t, h, n)
         exact = self.opt.integrator == "auto" and not self._nonlinear
@@ -428,6 +452,89 @@ class HydroDynamics:
         self.t = t + dt
         self.f_ext = f_ext
         self._update_outputs(f_ext, fexc[-1], float(eta[-1]))
+
+    def _step_exact1(self, t: float, dt: float, h: float, P: Array, f_ext: Array) -> None:
+        """One exact sub-step without convolution: the same operations as the general loop of
+        :meth:`step` and :meth:`_update_outputs` (same values to the bit), fewer numpy calls."""
+        nx, nf = self.nx, N + 3
+        v = self._v
+        fc = self._f_const
+        np.add(self._f_base[:6], f_ext, out=fc[:6])
+        cache = self._exc_cache
+        if cache is not None and cache[0] == t:
+            f0, e0 = cache[1], cache[2]
+        else:
+            f0, e0 = self.exc.at(t)
+        f1, e1 = self.exc.at(t + h)
+        self._exc_cache = (t + h, f1, e1)
+        np.add(fc, f0, out=v[nx : nx + N])
+        f = v[nx + nf : nx + nf + N]
+        np.add(fc, f1, out=f)
+        X0 = self.X
+        v[:nx] = X0
+        X1 = P @ v
+        th = X1[6:9].tolist()
+        if self._has_stops:
+            lim = self.pto.theta_stop
+            a0, a1, a2 = X0[6:9].tolist()
+            if max(abs(th[0]), abs(th[1]), abs(th[2]), abs(a0), abs(a1), abs(a2)) >= lim:
+                self._rk4(X0, v[nx : nx + nf].copy(), v[nx + nf :].copy(), h)
+                X1 = self.X
+                th = X1[6:9].tolist()
+        if not math.isfinite(np.add.reduce(X1)) and not np.isfinite(X1).all():
+            raise FloatingPointError(f"the state diverged at t = {t + dt:.4g} s")
+        self.X = X1
+        self.t = t + dt
+        self.f_ext = f_ext
+        # outputs: f = Q0 + set point + F_ext + F_exc(t + h) (+ end stops), as _update_outputs
+        if self._has_stops:
+            ts = self._theta_stop
+            if abs(th[0]) > ts or abs(th[1]) > ts or abs(th[2]) > ts:
+                f = f + self._nonlinear_force(X1)
+        self._finish_outputs(X1, f, th, f1, float(e1))
+
+    def _finish_outputs(self, X: Array, f: Array, th: list, fexc: Array, eta: float) -> None:
+        acc = self._a_u @ X + self.minv @ f
+        w = X[N + 6 : N + 9].tolist()
+        e = X[self.ie].tolist()
+        sp, kp, bp, ki = self._pto_lin
+        tau = [sp[i] - kp[i] * th[i] - bp[i] * w[i] - ki[i] * e[i] for i in range(3)]
+        self._pub = (X, acc, tau, [-tau[i] * w[i] for i in range(3)], eta, fexc)
+        self._out = None
+
+    @property
+    def out(self) -> dict:
+        """The outputs of the current state: q, u, acc, pto_torque, pto_power,
+        wave_elevation, excitation."""
+        if self._out is None:
+            X, acc, tau, power, eta, fexc = self._pub
+            self._out = {
+                "q": X[:N].copy(),
+                "u": X[N : 2 * N].copy(),
+                "acc": acc,
+                "pto_torque": np.array(tau),
+                "pto_power": np.array(power),
+                "wave_elevation": eta,
+                "excitation": fexc,
+            }
+        return self._out
+
+    @out.setter
+    def out(self, value: dict) -> None:
+        self._out = value
+        self._pub = None
+
+    def output_values(self) -> list[float]:
+        """The FMU outputs as floats: q (9), u (9), acc[:6], PTO torques (3), PTO powers (3),
+        wave elevation — without building :attr:`out`."""
+        if self._pub is None:
+            o = self._out
+            return (
+                o["q"].tolist() + o["u"].tolist() + o["acc"][:6].tolist()
+                + o["pto_torque"].tolist() + o["pto_power"].tolist() + [float(o["wave_elevation"])]
+            )  # fmt: skip
+        X, acc, tau, power, eta, _ = self._pub
+        return X[: 2 * N].tolist() + acc[:6].tolist() + tau + power + [eta]
 
     def _substeps(self, dt: float) -> tuple[int, float]:
         """(n, dt / n): the fewest equal sub-steps no longer than the internal step (a ratio a
@@ -472,19 +579,7 @@ class HydroDynamics:
         f = self._const_force(f_ext) + fexc
         if self._nonlinear or self._has_stops:
             f = f + self._nonlinear_force(X)
-        acc = self._a_u @ X + self.minv @ f
-        q, u = X[:N], X[N : 2 * N]
-        th, w = q[6:9], u[6:9]
-        tau = self._set_point[6:9] - self.kp_lin * th - self.bp_lin * w - self.ki_lin * X[self.ie]
-        self.out = {
-            "q": q.copy(),
-            "u": u.copy(),
-            "acc": acc,
-            "pto_torque": tau,
-            "pto_power": -tau * w,
-            "wave_elevation": eta,
-            "excitation": fexc,
-        }
+        self._finish_outputs(X, f, X[6:9].tolist(), fexc, eta)
 
     # -- convenience ------------------------------------------------------------------------------
     def run(
