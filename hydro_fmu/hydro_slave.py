@@ -11,6 +11,7 @@ K_p,opt of flap i for ``wave_period`` (0 = no damping).
 from __future__ import annotations
 
 import math
+import operator
 from pathlib import Path
 
 import numpy as np
@@ -153,6 +154,15 @@ class HexsimHydro(HexsimSlave):
         d("wave_elevation", "output", 0.0, "m", "incident wave elevation at the origin")
         self._dyn = None
         self._inputs = [f"aero_{n}" for n in LOADS] + [f"moor_{n}" for n in LOADS]
+        self._get_inputs = operator.attrgetter(*self._inputs)
+        # in the order of HydroDynamics.output_values
+        flaps = [f"flap{i}_" for i in (1, 2, 3)]
+        self._outputs = (
+            [*POSE, *(f + "angle" for f in flaps), *VEL, *(f + "rate" for f in flaps), *ACC]
+            + [f + "pto_torque" for f in flaps]
+            + [f + "pto_power" for f in flaps]
+            + ["wave_elevation"]
+        )
 
     # -- set-up ---------------------------------------------------------------------------------
     def _database_path(self) -> Path:
@@ -196,25 +206,17 @@ class HexsimHydro(HexsimSlave):
 
     # -- stepping -------------------------------------------------------------------------------
     def step(self, t: float, dt: float) -> None:
-        f = [getattr(self, n) for n in self._inputs]
-        for name, v in zip(self._inputs, f, strict=True):
-            if not math.isfinite(v):
-                raise HexsimInputError(name, f"must be finite, got {v}")
-        self._dyn.step(t, dt, np.add(f[:6], f[6:]))
+        f = self._get_inputs(self)
+        if not math.isfinite(sum(f)):
+            for name, v in zip(self._inputs, f, strict=True):
+                if not math.isfinite(v):
+                    raise HexsimInputError(name, f"must be finite, got {v}")
+        self._dyn.step(t, dt, np.array([f[i] + f[i + 6] for i in range(6)]))
         self._publish()
 
     def _publish(self) -> None:
-        out = self._dyn.out
-        q, u, a = out["q"].tolist(), out["u"].tolist(), out["acc"].tolist()
-        (self.x, self.y, self.z, self.roll, self.pitch, self.yaw) = q[:6]
-        (self.vx, self.vy, self.vz, self.wx, self.wy, self.wz) = u[:6]
-        (self.ax, self.ay, self.az, self.alphax, self.alphay, self.alphaz) = a[:6]
-        self.flap1_angle, self.flap2_angle, self.flap3_angle = q[6:9]
-        self.flap1_rate, self.flap2_rate, self.flap3_rate = u[6:9]
-        tq, pw = out["pto_torque"].tolist(), out["pto_power"].tolist()
-        self.flap1_pto_torque, self.flap2_pto_torque, self.flap3_pto_torque = tq
-        self.flap1_pto_power, self.flap2_pto_power, self.flap3_pto_power = pw
-        self.wave_elevation = float(out["wave_elevation"])
+        for name, v in zip(self._outputs, self._dyn.output_values(), strict=True):
+            setattr(self, name, v)
 
     def get_state(self):
         return {} if self._dyn is None else self._dyn.get_state()
