@@ -36,6 +36,7 @@ from turbine_fmu.wind import WindField, step_value
 G = 9.81
 _BLADE_R = (0.5, 0.7, 0.9)  # sample radii / R for the rotor-effective wind
 _TWO_PI_3 = 2 * math.pi / 3
+_FOUR_PI_3 = 2 * _TWO_PI_3  # = 2 * (2 pi / 3), as the blade loop's k * _TWO_PI_3 gave
 
 
 @dataclass
@@ -82,6 +83,7 @@ class Turbine:
         self.up_b = (st, 0.0, ct)  # in the rotor plane, blade up at azimuth 0
         wd = self.wind.direction
         self.wind_dir = (math.cos(wd), math.sin(wd))
+        self._constants()
         self.u = [0.0] * 18
         self.t = 0.0
         self.azimuth = 0.0
@@ -111,10 +113,12 @@ class Turbine:
 
     def set_inputs(self, values) -> None:
         """Set the 18 kinematic inputs (pose, velocities, accelerations), checked finite."""
-        for i, v in enumerate(values):
-            if not math.isfinite(v):
-                raise HexsimInputError(self.inputs[i], f"must be finite, got {v}")
-        self.u = list(values)
+        u = list(values)
+        if not math.isfinite(sum(u)):  # a finite sum means every value is finite
+            for i, v in enumerate(u):
+                if not math.isfinite(v):
+                    raise HexsimInputError(self.inputs[i], f"must be finite, got {v}")
+        self.u = u
 
     # -- one step -------------------------------------------------------------------------------
     def step(self, dt: float) -> None:
@@ -140,6 +144,21 @@ class Turbine:
         if n == 1:
             self.evaluate()
 
+    def _constants(self) -> None:
+        """Per-step constants from the spec (the same expressions as written out in the step)."""
+        s = self.spec
+        self._rho_a = 0.5 * s.rho_air * self.area
+        self._blade_d = tuple(rr * s.rotor_radius for rr in _BLADE_R)
+        den = 0.0
+        for _ in range(3):
+            for rr in _BLADE_R:
+                den += rr
+        self._blade_den = den
+        zb = s.tower_base
+        self._tb_points = ((s.rna_mass, s.rna_cog, s.rna_cog - zb),
+                           (s.tower_mass, s.tower_cog, s.tower_cog - zb))  # fmt: skip
+        self._half_diam = s.tower_base_diameter / 2
+
     def evaluate(self) -> None:
         """Wind, aerodynamics and loads for the current state and inputs."""
         s = self.spec
@@ -152,14 +171,14 @@ class Turbine:
         r10, r11, r12 = sy * cp_, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
         r20, r21, r22 = -sp, cp_ * sr, cp_ * cr
         self.R = (r00, r01, r02, r10, r11, r12, r20, r21, r22)
-        hb = self.hub_b
-        hx = r00 * hb[0] + r01 * hb[1] + r02 * hb[2]
-        hy = r10 * hb[0] + r11 * hb[1] + r12 * hb[2]
-        hz = r20 * hb[0] + r21 * hb[1] + r22 * hb[2]
-        sb = self.shaft_b
-        nx = r00 * sb[0] + r01 * sb[1] + r02 * sb[2]
-        ny = r10 * sb[0] + r11 * sb[1] + r12 * sb[2]
-        nz = r20 * sb[0] + r21 * sb[1] + r22 * sb[2]
+        hb0, hb1, hb2 = self.hub_b
+        hx = r00 * hb0 + r01 * hb1 + r02 * hb2
+        hy = r10 * hb0 + r11 * hb1 + r12 * hb2
+        hz = r20 * hb0 + r21 * hb1 + r22 * hb2
+        sb0, sb1, sb2 = self.shaft_b
+        nx = r00 * sb0 + r01 * sb1 + r02 * sb2
+        ny = r10 * sb0 + r11 * sb1 + r12 * sb2
+        nz = r20 * sb0 + r21 * sb1 + r22 * sb2
         # hub velocity v + w x r
         hvx = vx + wy * hz - wz * hy
         hvy = vy + wz * hx - wx * hz
@@ -171,27 +190,43 @@ class Turbine:
             f = w.field
             fa, fb, a = f.frame_weights(self.t)
             lat_h = -dcy * px + dcx * py
-            self.wind_hub = f.sample(fa, fb, a, lat_h, pz)
-            ub = self.up_b
-            ux = r00 * ub[0] + r02 * ub[2]
-            uy = r10 * ub[0] + r12 * ub[2]
-            uz = r20 * ub[0] + r22 * ub[2]
+            ub0, _, ub2 = self.up_b
+            ux = r00 * ub0 + r02 * ub2
+            uy = r10 * ub0 + r12 * ub2
+            uz = r20 * ub0 + r22 * ub2
             # side vector: body y
             lat_up = -dcy * ux + dcx * uy
             lat_side = -dcy * r01 + dcx * r11
-            num = den = 0.0
-            R = s.rotor_radius
-            for k in range(3):
-                psi = self.azimuth + k * _TWO_PI_3
-                c, sn = math.cos(psi), math.sin(psi)
-                for rr in _BLADE_R:
-                    d = rr * R
-                    lat = lat_h + d * (c * lat_up + sn * lat_side)
-                    zz = pz + d * (c * uz + sn * r21)
-                    uu = f.sample(fa, fb, a, lat, zz)
-                    num += rr * uu * uu * uu
-                    den += rr
-            m = num / den
+            # the hub, then 3 blades x 3 radii: one call to the field's sampler
+            d1, d2, d3 = self._blade_d
+            az = self.azimuth
+            c, sn = math.cos(az), math.sin(az)
+            l0, z0 = c * lat_up + sn * lat_side, c * uz + sn * r21
+            psi = az + _TWO_PI_3
+            c, sn = math.cos(psi), math.sin(psi)
+            l1, z1 = c * lat_up + sn * lat_side, c * uz + sn * r21
+            psi = az + _FOUR_PI_3
+            c, sn = math.cos(psi), math.sin(psi)
+            l2, z2 = c * lat_up + sn * lat_side, c * uz + sn * r21
+            us = f.sample_points(
+                fa, fb, a,
+                (lat_h, lat_h + d1 * l0, lat_h + d2 * l0, lat_h + d3 * l0, lat_h + d1 * l1,
+                 lat_h + d2 * l1, lat_h + d3 * l1, lat_h + d1 * l2, lat_h + d2 * l2,
+                 lat_h + d3 * l2),
+                (pz, pz + d1 * z0, pz + d2 * z0, pz + d3 * z0, pz + d1 * z1, pz + d2 * z1,
+                 pz + d3 * z1, pz + d1 * z2, pz + d2 * z2, pz + d3 * z2),
+            )  # fmt: skip
+            self.wind_hub = us[0]
+            r1, r2, r3 = _BLADE_R
+            num = 0.0
+            for k in (1, 4, 7):
+                uu = us[k]
+                num += r1 * uu * uu * uu
+                uu = us[k + 1]
+                num += r2 * uu * uu * uu
+                uu = us[k + 2]
+                num += r3 * uu * uu * uu
+            m = num / self._blade_den
             u_eff = m ** (1 / 3) if m > 0 else 0.0
         else:
             u0 = step_value(w.steps, self.t) if w.kind == 3 else w.speed
@@ -202,7 +237,7 @@ class Turbine:
         vn = (u_eff * dcx - hvx) * nx + (u_eff * dcy - hvy) * ny + (-hvz) * nz
         self.wind_eff = vn
         om = self.rotor_speed
-        rho_a = 0.5 * s.rho_air * self.area
+        rho_a = self._rho_a
         if vn > 0.1:
             tsr = om * s.rotor_radius / vn
             cpv, ctv = self.tables.lookup(tsr, self.pitch)
@@ -214,12 +249,13 @@ class Turbine:
         self.tsr, self.cp, self.ct = tsr, cpv, ctv
         self.thrust, self.q_aero = thrust, q
         self.power_aero = q * om
-        wg = om * self.ng
-        self.power_elec = s.generator_efficiency * self.gen_torque * wg
+        ng = self.ng
+        gt = self.gen_torque
+        self.power_elec = s.generator_efficiency * gt * (om * ng)
         # platform pitch rate in the body frame (R^T w)_y
         self.pitch_rate = r01 * wx + r11 * wy + r21 * wz
         # loads about the platform reference point, global frame
-        q_shaft = self.ng * self.gen_torque
+        q_shaft = ng * gt
         fx, fy, fz = thrust * nx, thrust * ny, thrust * nz
         self.loads = (
             fx,
@@ -232,7 +268,6 @@ class Turbine:
         self._tower_base(thrust, q_shaft)
 
     def _tower_base(self, thrust: float, q_shaft: float) -> None:
-        s = self.spec
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = self.R
         wx, wy, wz, ax, ay, az, alx, aly, alz = self.u[9:18]
         # to the body frame: R^T v
@@ -245,45 +280,43 @@ class Turbine:
         obz = r02 * wx + r12 * wy + r22 * wz
         lbx = r00 * alx + r10 * aly + r20 * alz
         lby = r01 * alx + r11 * aly + r21 * alz
-        zb = s.tower_base
-        fx = fy = fz = mx = my = mz = 0.0
-        for m, zc in ((s.rna_mass, s.rna_cog), (s.tower_mass, s.tower_cog)):
-            # point on the tower axis at height zc: r = (0, 0, zc)
-            # a = a0 + alpha x r + w x (w x r)
-            wxr_x, wxr_y, wxr_z = oby * zc, -obx * zc, 0.0
-            px_ = abx + lby * zc + (oby * wxr_z - obz * wxr_y)
-            py_ = aby - lbx * zc + (obz * wxr_x - obx * wxr_z)
-            pz_ = abz + (obx * wxr_y - oby * wxr_x)
-            ex, ey, ez = m * (px_ - gx), m * (py_ - gy), m * (pz_ - gz)
-            fx += ex
-            fy += ey
-            fz += ez
-            d = zc - zb  # arm from the base section
-            mx += -d * ey
-            my += d * ex
+        # points on the tower axis at height zc: r = (0, 0, zc), arm d = zc - z_base;
+        # a = a0 + alpha x r + w x (w x r), w x r = (oby zc, -obx zc, 0)
+        (m1, zc1, d1), (m2, zc2, d2) = self._tb_points
+        wxr_x, wxr_y = oby * zc1, -obx * zc1
+        ex1 = m1 * (abx + lby * zc1 - obz * wxr_y - gx)
+        ey1 = m1 * (aby - lbx * zc1 + obz * wxr_x - gy)
+        ez1 = m1 * (abz + (obx * wxr_y - oby * wxr_x) - gz)
+        wxr_x, wxr_y = oby * zc2, -obx * zc2
+        ex2 = m2 * (abx + lby * zc2 - obz * wxr_y - gx)
+        ey2 = m2 * (aby - lbx * zc2 + obz * wxr_x - gy)
+        ez2 = m2 * (abz + (obx * wxr_y - oby * wxr_x) - gz)
+        fx, fy, fz = ex1 + ex2, ey1 + ey2, ez1 + ez2
         jt = self.tower_rot_inertia
-        mx += jt * lbx
-        my += jt * lby
+        mx = -d1 * ey1 - d2 * ey2 + jt * lbx
+        my = d1 * ex1 + d2 * ex2 + jt * lby
+        mz = 0.0
         # minus the aero loads on the RNA (body frame)
-        sb, hb = self.shaft_b, self.hub_b
-        tx, ty, tz = thrust * sb[0], thrust * sb[1], thrust * sb[2]
-        rx, ry, rz = hb[0], hb[1], hb[2] - zb
+        sb0, sb1, sb2 = self.shaft_b
+        hb0, hb1, hb2 = self.hub_b
+        tx, ty, tz = thrust * sb0, thrust * sb1, thrust * sb2
+        rx, ry, rz = hb0, hb1, hb2 - self.spec.tower_base
         fx -= tx
         fy -= ty
         fz -= tz
-        mx -= ry * tz - rz * ty + q_shaft * sb[0]
-        my -= rz * tx - rx * tz + q_shaft * sb[1]
-        mz -= rx * ty - ry * tx + q_shaft * sb[2]
+        mx -= ry * tz - rz * ty + q_shaft * sb0
+        my -= rz * tx - rx * tz + q_shaft * sb1
+        mz -= rx * ty - ry * tx + q_shaft * sb2
         bend = math.hypot(mx, my)
         self.tower_base_moment = bend
         self.tower_base_force = (fx, fy, fz)
-        sig = fz / self.sec_area + bend / self.sec_mod  # compression side (fz > 0: compression)
-        sig2 = abs(fz / self.sec_area - bend / self.sec_mod)
-        sig = max(abs(sig), sig2)
-        tau = (
-            2 * math.hypot(fx, fy) / self.sec_area
-            + abs(mz) * (s.tower_base_diameter / 2) / self.sec_polar
-        )
+        area, smod = self.sec_area, self.sec_mod
+        sig = fz / area + bend / smod  # compression side (fz > 0: compression)
+        sig2 = abs(fz / area - bend / smod)
+        sig = abs(sig)
+        if sig2 > sig:
+            sig = sig2
+        tau = 2 * math.hypot(fx, fy) / area + abs(mz) * self._half_diam / self.sec_polar
         self.tower_base_stress = math.sqrt(sig * sig + 3 * tau * tau)
 
     # -- state ----------------------------------------------------------------------------------

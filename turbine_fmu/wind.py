@@ -49,8 +49,12 @@ class WindField:
 
     def __post_init__(self):
         self.nt, self.ny, self.nz = self.u.shape
-        # rows as Python lists for fast scalar sampling: frames[k][iy * nz + iz]
-        self._frames = [list(map(float, fr.ravel())) for fr in self.u]
+        # frames as flat float64 memoryviews for fast scalar sampling: frames[k][iy * nz + iz]
+        # (indexing one costs about what a list's does, and making them copies nothing)
+        npts = self.ny * self.nz
+        self._flat = np.ascontiguousarray(self.u, dtype=float).reshape(-1)
+        mv = memoryview(self._flat)
+        self._frames = [mv[k * npts : (k + 1) * npts] for k in range(self.nt)]
 
     @property
     def duration(self) -> float:
@@ -68,6 +72,33 @@ class WindField:
             k = min(int(x), self.nt - 2)
             k1 = k + 1
         return self._frames[k], self._frames[k1], x - k
+
+    def sample_points(self, fa, fb, w: float, ys, zs) -> list[float]:
+        """:meth:`sample` at the points (ys[i], zs[i]), in one call (the same arithmetic)."""
+        y0, dy, z0, dz, nzs = self.y0, self.dy, self.z0, self.dz, self.nz
+        ny, nz = self.ny - 1, nzs - 1
+        fny, fnz = float(ny), float(nz)
+        ny1, nz1 = ny - 1, nz - 1
+        out = []
+        for y, z in zip(ys, zs, strict=True):
+            gy = (y - y0) / dy
+            gz = (z - z0) / dz
+            gy = 0.0 if gy < 0.0 else (fny if gy > ny else gy)
+            gz = 0.0 if gz < 0.0 else (fnz if gz > nz else gz)
+            iy = int(gy)
+            if iy > ny1:
+                iy = ny1
+            iz = int(gz)
+            if iz > nz1:
+                iz = nz1
+            fy, fz = gy - iy, gz - iz
+            ey, ez = 1 - fy, 1 - fz
+            i00 = iy * nzs + iz
+            i10 = i00 + nzs
+            a = (fa[i00] * ez + fa[i00 + 1] * fz) * ey + (fa[i10] * ez + fa[i10 + 1] * fz) * fy
+            b = (fb[i00] * ez + fb[i00 + 1] * fz) * ey + (fb[i10] * ez + fb[i10 + 1] * fz) * fy
+            out.append(a + (b - a) * w)
+        return out
 
     def sample(self, fa: list[float], fb: list[float], w: float, y: float, z: float) -> float:
         """u at (y, z) between frames ``fa`` and ``fb`` (weight ``w`` on ``fb``); clamped."""
@@ -88,6 +119,9 @@ class WindField:
             fb[i10] * (1 - fz) + fb[i10 + 1] * fz
         ) * fy
         return a + (b - a) * w
+
+
+_BLOCK = 64  # frequencies per block of Cholesky factorisations in generate_turbulence
 
 
 def generate_turbulence(
@@ -131,13 +165,23 @@ def generate_turbulence(
     phases = np.exp(2j * np.pi * rng.random((f.size, npts)))
     dmin = dist[dist > 0].min()
     eye = np.eye(npts)
-    for i, fi in enumerate(f):
-        if math.exp(-12 * fi * dmin / mean) < 1e-6:  # coherence negligible: independent points
-            coeff[i + 1 :] = amp[i:, None] * phases[i:]
+    # coherent up to the first frequency where the coherence is negligible: independent beyond
+    n_coh = f.size
+    for i, fi in enumerate(f.tolist()):
+        if math.exp(-12 * fi * dmin / mean) < 1e-6:
+            n_coh = i
             break
-        coh = np.exp(-12 * np.sqrt((fi * dist / mean) ** 2 + (0.12 * dist / lc) ** 2))
+    coeff[n_coh + 1 :] = amp[n_coh:, None] * phases[n_coh:]
+    # the coherent frequencies in blocks: coherence matrices and their Cholesky factors stacked
+    # (element by element the same arithmetic as one frequency at a time)
+    d2 = (0.12 * dist / lc) ** 2
+    for i0 in range(0, n_coh, _BLOCK):
+        fb = f[i0 : min(i0 + _BLOCK, n_coh)]
+        coh = np.exp(-12 * np.sqrt((fb[:, None, None] * dist / mean) ** 2 + d2))
         L = np.linalg.cholesky(coh + 1e-10 * eye)
-        coeff[i + 1] = amp[i] * (L @ phases[i])
+        for k in range(fb.size):
+            i = i0 + k
+            coeff[i + 1] = amp[i] * (L[k] @ phases[i])
     coeff[-1] = coeff[-1].real  # Nyquist term real
     # u(t) = sum 2 Re(c_k e^{i w t}); irfft(X)*nt = X0 + 2 Re sum X_k e^{...}
     fluct = np.fft.irfft(coeff, n=nt, axis=0) * nt

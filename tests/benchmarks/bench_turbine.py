@@ -2,9 +2,12 @@
 
     python tests/benchmarks/bench_turbine.py            # steady + turbulent, built-in and DISCON
     python tests/benchmarks/bench_turbine.py --n 20000  # more steps
+    OPENBLAS_NUM_THREADS=1 python tests/benchmarks/bench_turbine.py --init-repeat 5
 
 Prints figures; asserts nothing (target: full step <= 60 us median with the built-in controller).
 "Full step" = setReal of the 18 kinematic inputs + doStep(0.02) + getReal of the 15 outputs.
+"Init" = instantiate + set the start values + enter/exit initialisation mode (table read,
+controller tuning, wind field generation), best of --init-repeat instances.
 """
 
 from __future__ import annotations
@@ -23,18 +26,16 @@ OUTPUTS = (
 ).split()
 
 
-def bench_fmi(fmu_path: str, start: dict, n: int) -> tuple[float, float]:
-    """Median doStep alone and median full step [us] with a small platform motion as input."""
-    from fmpy import extract, read_model_description
+def _start(md, unzipped: str, start: dict, name: str):
+    """An initialised FMU2Slave with the start values ``start``."""
     from fmpy.fmi2 import FMU2Slave
 
-    md = read_model_description(fmu_path)
     vr = {v.name: v.valueReference for v in md.modelVariables}
     fmu = FMU2Slave(
         guid=md.guid,
-        unzipDirectory=extract(fmu_path),
+        unzipDirectory=unzipped,
         modelIdentifier=md.coSimulation.modelIdentifier,
-        instanceName="bench",
+        instanceName=name,
     )
     fmu.instantiate()
     fmu.setupExperiment(startTime=0.0)
@@ -47,6 +48,25 @@ def bench_fmi(fmu_path: str, start: dict, n: int) -> tuple[float, float]:
         else:
             fmu.setReal([vr[k]], [v])
     fmu.exitInitializationMode()
+    return fmu
+
+
+def bench_fmi(fmu_path: str, start: dict, n: int, init_repeat: int = 3) -> tuple[float, ...]:
+    """(init [s], median doStep [us], median and mean full step [us]) with a small platform
+    motion as input; init is the best of ``init_repeat`` instances."""
+    from fmpy import extract, read_model_description
+
+    md = read_model_description(fmu_path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    unzipped = extract(fmu_path)
+    inits = []
+    for r in range(max(1, init_repeat)):
+        t0 = time.perf_counter()
+        fmu = _start(md, unzipped, start, f"bench{r}")
+        inits.append(time.perf_counter() - t0)
+        if r < init_repeat - 1:
+            fmu.terminate()
+            fmu.freeInstance()
     vin = [vr[k] for k in INPUTS]
     vout = [vr[k] for k in OUTPUTS]
     h = 0.02
@@ -67,12 +87,18 @@ def bench_fmi(fmu_path: str, start: dict, n: int) -> tuple[float, float]:
         full.append(t3 - t0)
     fmu.terminate()
     fmu.freeInstance()
-    return statistics.median(step) / 1e3, statistics.median(full) / 1e3
+    return (
+        min(inits),
+        statistics.median(step) / 1e3,
+        statistics.median(full) / 1e3,
+        statistics.fmean(full) / 1e3,
+    )
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=10000, help="steps per case")
+    ap.add_argument("--init-repeat", type=int, default=3, help="instances timed for init")
     a = ap.parse_args()
     from turbine_fmu.build import build_turbine_fmu
     from turbine_fmu.discon import rosco_library
@@ -85,6 +111,12 @@ def main() -> None:
         fmu = str(build_turbine_fmu(Path(tmp) / "turbine.fmu"))
         cases = {
             "built-in, steady 11.4 m/s": {"wind_speed": 11.4},
+            "built-in, turbulent 11.35 m/s TI 0.174 (baseline)": {
+                "wind_kind": 1,
+                "wind_speed": 11.35,
+                "turbulence_intensity": 0.174,
+                "wind_seed": 1,
+            },
             "built-in, turbulent 11.4 m/s TI 0.1": {
                 "wind_kind": 1,
                 "wind_speed": 11.4,
@@ -104,8 +136,11 @@ def main() -> None:
                 "discon_infile": str(infile),
             }
         for name, start in cases.items():
-            step, full = bench_fmi(fmu, start, a.n)
-            print(f"{name:48s} doStep {step:6.1f} us   full step {full:6.1f} us (median)")
+            init, step, full, mean = bench_fmi(fmu, start, a.n, a.init_repeat)
+            print(
+                f"{name:50s} init {init:5.2f} s   doStep {step:5.1f} us   "
+                f"full step {full:5.1f} us (median), {mean:5.1f} us (mean)"
+            )
 
 
 if __name__ == "__main__":

@@ -18,3 +18,63 @@ def test_lookup_many_is_bit_identical_to_lookup(tables):
     assert cp2.shape == (50, 70)
     ref2 = [[tables.lookup(a, b)[1] for b in pitch[:70]] for a in tsr[:50]]
     assert np.array_equal(ct2, np.array(ref2))
+
+
+def _turbulence_one_frequency_at_a_time(mean, ti, hub_height, seed, duration, dt, width, n):
+    """The generator's coefficients with the original frequency-by-frequency loop (reference)."""
+    import math
+
+    from turbine_fmu.wind import iec_lengths, kaimal_spectrum
+
+    nt = int(round(duration / dt))
+    nt += nt % 2
+    half = width / 2
+    ys = np.linspace(-half, half, n)
+    zs = hub_height + np.linspace(-half, half, n)
+    Y, Z = np.meshgrid(ys, zs, indexing="ij")
+    y, z = Y.ravel(), Z.ravel()
+    sigma = ti * mean
+    lu, lc = iec_lengths(hub_height)
+    f = np.fft.rfftfreq(nt, dt)[1:]
+    df = 1.0 / (nt * dt)
+    amp = np.sqrt(kaimal_spectrum(f, sigma, mean, lu) * df / 2)
+    dist = np.hypot(y[:, None] - y[None, :], z[:, None] - z[None, :])
+    rng = np.random.default_rng(seed)
+    coeff = np.zeros((f.size + 1, y.size), dtype=complex)
+    phases = np.exp(2j * np.pi * rng.random((f.size, y.size)))
+    dmin = dist[dist > 0].min()
+    for i, fi in enumerate(f):
+        if math.exp(-12 * fi * dmin / mean) < 1e-6:
+            coeff[i + 1 :] = amp[i:, None] * phases[i:]
+            break
+        coh = np.exp(-12 * np.sqrt((fi * dist / mean) ** 2 + (0.12 * dist / lc) ** 2))
+        L = np.linalg.cholesky(coh + 1e-10 * np.eye(y.size))
+        coeff[i + 1] = amp[i] * (L @ phases[i])
+    coeff[-1] = coeff[-1].real
+    fluct = np.fft.irfft(coeff, n=nt, axis=0) * nt
+    hub = np.argmin(np.hypot(y, z - hub_height))
+    fluct *= sigma / fluct[:, hub].std()
+    return (mean + fluct).reshape(nt, n, n)
+
+
+def test_blocked_turbulence_is_bit_identical_to_the_frequency_loop():
+    from turbine_fmu.wind import generate_turbulence
+
+    for mean, seed, dur, n in ((11.35, 1, 200.0, 9), (6.0, 4, 100.0, 5)):
+        w = generate_turbulence(mean, 0.15, 90.0, seed, duration=dur, dt=0.1, width=140.0, n=n)
+        ref = _turbulence_one_frequency_at_a_time(mean, 0.15, 90.0, seed, dur, 0.1, 140.0, n)
+        assert np.array_equal(w.u, ref)
+        assert list(w._frames[7]) == ref[7].ravel().tolist()
+
+
+def test_sample_points_is_bit_identical_to_sample():
+    from turbine_fmu.wind import generate_turbulence
+
+    w = generate_turbulence(10.0, 0.1, 90.0, 2, duration=30.0, n=5, width=100.0)
+    rng = np.random.default_rng(3)
+    ys = rng.uniform(-70, 70, 400).tolist() + [-50.0, 50.0, 0.0]  # outside, edges, inside
+    zs = rng.uniform(20, 160, 400).tolist() + [40.0, 140.0, 90.0]
+    for t in (0.0, 1.234, 29.99, 45.0):
+        fa, fb, a = w.frame_weights(t)
+        got = w.sample_points(fa, fb, a, ys, zs)
+        assert got == [w.sample(fa, fb, a, y, z) for y, z in zip(ys, zs, strict=True)]
