@@ -1,10 +1,10 @@
 """Lean 6-D multilinear interpolation of a mooring table, for one pose per call.
 
 scipy's RegularGridInterpolator costs ~100 µs per single-point call; here each call locates the
-cell with ``bisect`` per axis (pure Python), builds the 64 corner weights in plain Python
-and contracts them with the cell's 64 rows of a contiguous (N, 9) array (6 loads + 3
-tensions). Outside the table each coordinate is clamped to the table's range (documented
-behaviour: the load at the nearest table edge) and the call reports it.
+cell with ``bisect`` per axis (pure Python), builds the 64 corner weights with one gather and
+one product over the axes, and contracts them with the cell's 64 rows of a contiguous (N, 9)
+array (6 loads + 3 tensions). Outside the table each coordinate is clamped to the table's range
+(documented behaviour: the load at the nearest table edge) and the call reports it.
 """
 
 from __future__ import annotations
@@ -39,35 +39,37 @@ class TableInterpolator:
         self._last = [n - 2 for n in shape]
         bits = np.array([[(c >> (5 - d)) & 1 for d in range(6)] for c in range(64)])
         self._offsets = (bits * np.array(strides)).sum(axis=1)
+        # per axis, for one loop in __call__: breakpoints, ends, 1/spacing, last cell, stride
+        self._axes = list(
+            zip(self._bp, self._lo, self._hi, self._inv_h, self._last, strides, strict=True)
+        )
+        # corner c's factor on axis d is (1 - t_d, t_d)[bit]: index 2 d + bit of (1 - t_0, t_0,
+        # 1 - t_1, ...); (6, 64), reduced over axis 0 in axis order (the same products as the
+        # nested loops of the plain-Python form, to the bit)
+        self._widx = np.ascontiguousarray((2 * np.arange(6)[:, None] + bits.T).astype(np.intp))
 
     def __call__(self, pose: Sequence[float]) -> tuple[NDArray[np.float64], bool]:
         """(values, clamped): values = (Fx Fy Fz Mx My Mz, tension1..n) at ``pose``."""
         base = 0
         clamped = False
-        t = [0.0] * 6
-        for d in range(6):
-            x = pose[d]
-            if x <= self._lo[d]:
-                if x < self._lo[d]:
+        tw = []
+        for x, (bp, lo, hi, inv_h, last, stride) in zip(pose, self._axes, strict=True):
+            if x <= lo:
+                if x < lo:
                     clamped = True
-                x = self._lo[d]
+                x = lo
                 i = 0
-            elif x >= self._hi[d]:
-                if x > self._hi[d]:
+            elif x >= hi:
+                if x > hi:
                     clamped = True
-                x = self._hi[d]
-                i = self._last[d]
+                x = hi
+                i = last
             else:
-                i = bisect_right(self._bp[d], x) - 1
-            t[d] = (x - self._bp[d][i]) * self._inv_h[d][i]
-            base += i * self._strides[d]
-        w = [1.0]  # corner weights, first axis most significant (as in ``_offsets``)
-        for x in t:
-            u = 1.0 - x
-            nxt = []
-            for v in w:
-                nxt.append(v * u)
-                nxt.append(v * x)
-            w = nxt
+                i = bisect_right(bp, x) - 1
+            t = (x - bp[i]) * inv_h[i]
+            tw.append(1.0 - t)
+            tw.append(t)
+            base += i * stride
+        w = np.multiply.reduce(np.array(tw).take(self._widx), axis=0)  # corner weights (64,)
         rows = self._values.take(self._offsets + base, axis=0)
-        return np.array(w) @ rows, clamped
+        return w @ rows, clamped

@@ -9,6 +9,8 @@ table, empty for the shipped default. Optional linear damping F -= C (vx … wz)
 ``/damping`` matrix plus the diagonal parameters ``damping_x … damping_yaw``.
 """
 
+import math
+import operator
 from pathlib import Path
 
 import numpy as np
@@ -41,6 +43,7 @@ class HexsimMooring(HexsimSlave):
             "master records it)",
         )  # fmt: skip
         self._interp = None
+        self._get_inputs = operator.attrgetter(*POSE, *VEL)
         self._damping = np.zeros((6, 6))
         self._damped = False
         self._warned = False
@@ -59,12 +62,20 @@ class HexsimMooring(HexsimSlave):
         self._update()
 
     def _update(self) -> None:
-        pose = [check_finite(n, getattr(self, n)) for n in POSE]
-        vel = [check_finite(n, getattr(self, n)) for n in VEL]
+        vals = self._get_inputs(self)
+        try:
+            finite = math.isfinite(sum(vals))
+        except TypeError:
+            finite = False
+        if not finite:  # name the culprit (a sum overflowing to inf passes here)
+            vals = [check_finite(n, v) for n, v in zip(POSE + VEL, vals, strict=True)]
+        pose = list(vals[:6])
         values, clamped = self._interp(pose)
-        loads = values[:6] - self._damping @ np.array(vel) if self._damped else values[:6]
-        self.Fx, self.Fy, self.Fz, self.Mx, self.My, self.Mz = loads.tolist()
-        tens = values[6:9].tolist() + [0.0] * (3 - len(values[6:9]))
+        if self._damped:
+            values = np.r_[values[:6] - self._damping @ np.array(vals[6:]), values[6:]]
+        out = values.tolist()
+        self.Fx, self.Fy, self.Fz, self.Mx, self.My, self.Mz = out[:6]
+        tens = out[6:9] + [0.0] * (3 - len(out[6:9]))
         self.tension1, self.tension2, self.tension3 = tens
         self.out_of_table = 1.0 if clamped else 0.0
         if clamped and not self._warned:
