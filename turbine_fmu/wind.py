@@ -121,7 +121,7 @@ class WindField:
         return a + (b - a) * w
 
 
-_BLOCK = 64  # frequencies per block of Cholesky factorisations in generate_turbulence
+_BLOCK = 16  # frequencies per block of Cholesky factorisations in generate_turbulence
 
 
 def generate_turbulence(
@@ -172,16 +172,18 @@ def generate_turbulence(
             n_coh = i
             break
     coeff[n_coh + 1 :] = amp[n_coh:, None] * phases[n_coh:]
-    # the coherent frequencies in blocks: coherence matrices and their Cholesky factors stacked
-    # (element by element the same arithmetic as one frequency at a time)
-    d2 = (0.12 * dist / lc) ** 2
+    # the coherent frequencies in blocks: coherence matrices and their Cholesky factors stacked,
+    # the coherence evaluated once per distinct distance and spread to the point pairs (element
+    # by element the same arithmetic as one frequency and one pair at a time: same numbers)
+    du, inv = np.unique(dist, return_inverse=True)
+    inv = inv.reshape(-1)
+    d2 = (0.12 * du / lc) ** 2
     for i0 in range(0, n_coh, _BLOCK):
         fb = f[i0 : min(i0 + _BLOCK, n_coh)]
-        coh = np.exp(-12 * np.sqrt((fb[:, None, None] * dist / mean) ** 2 + d2))
-        L = np.linalg.cholesky(coh + 1e-10 * eye)
-        for k in range(fb.size):
-            i = i0 + k
-            coeff[i + 1] = amp[i] * (L[k] @ phases[i])
+        coh = np.exp(-12 * np.sqrt((fb[:, None] * du / mean) ** 2 + d2))
+        L = np.linalg.cholesky(coh[:, inv].reshape(fb.size, npts, npts) + 1e-10 * eye)
+        i1 = i0 + fb.size
+        coeff[i0 + 1 : i1 + 1] = amp[i0:i1, None] * (L @ phases[i0:i1, :, None])[:, :, 0]
     coeff[-1] = coeff[-1].real  # Nyquist term real
     # u(t) = sum 2 Re(c_k e^{i w t}); irfft(X)*nt = X0 + 2 Re sum X_k e^{...}
     fluct = np.fft.irfft(coeff, n=nt, axis=0) * nt
