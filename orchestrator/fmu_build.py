@@ -6,6 +6,8 @@ installed development copy instead of its own. The builder therefore copies the 
 and the shared ``hexsim_common`` into a private package (``_hexsim_<name>``, with ``hexsim_common``
 as its subpackage ``_common``) and rewrites their absolute imports to it — the way pip vendors its
 dependencies. The FMU's Python requirements are written to ``resources/requirements.txt``.
+The Linux binary that pythonfmu puts in the FMU gets one fix (see
+:mod:`orchestrator.pythonfmu_exit_fix`): without it a host process may abort at exit.
 """
 
 from __future__ import annotations
@@ -96,5 +98,34 @@ def build_fmu(
             # the build imported the bundle from a temporary folder: forget it, so that loading
             # the FMU later in this process imports the FMU's own copy
             _forget_modules(bundle, slave_module)
+    fix_linux_binaries(Path(out))
     log.info("built %s", out)
     return Path(out)
+
+
+def fix_linux_binaries(fmu: Path) -> list[str]:
+    """Apply pythonfmu's exit fix to the FMU's ``binaries/linux64/*.so``; what was done."""
+    import zipfile
+
+    from orchestrator.pythonfmu_exit_fix import patch_exit_destructor
+
+    done: list[str] = []
+    with zipfile.ZipFile(fmu) as zin:
+        infos = zin.infolist()
+        blobs = {i.filename: zin.read(i) for i in infos}
+    changed = False
+    for name, blob in blobs.items():
+        if name.startswith("binaries/linux64/") and name.endswith(".so"):
+            new, what = patch_exit_destructor(blob)
+            done.append(f"{name}: {what}")
+            if new is not blob:
+                blobs[name], changed = new, True
+    if changed:
+        tmp = fmu.with_name(fmu.name + ".tmp")
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zout:
+            for info in infos:
+                zout.writestr(info, blobs[info.filename])
+        tmp.replace(fmu)
+    for line in done:
+        log.debug("%s: %s", fmu.name, line)
+    return done

@@ -359,9 +359,9 @@ class FmuInstance:
             except Exception:  # noqa: BLE001 - a failed FMU may refuse to terminate
                 pass
             try:
-                # not fmpy's freeInstance(): it also unloads the library, and a pythonfmu
-                # library unloaded under Python objects it made can crash the interpreter at
-                # exit. The library stays loaded (its folder lives as long as the process).
+                # not fmpy's freeInstance(), which also dlcloses the library: the instance is
+                # freed, the library stays loaded while its folder is in use (pythonfmu's
+                # library is NODELETE anyway, through its STB_GNU_UNIQUE symbols).
                 self.fmu.fmi2FreeInstance(self.fmu.component)
             except Exception:  # noqa: BLE001
                 pass
