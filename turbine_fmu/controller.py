@@ -194,6 +194,9 @@ class BuiltinController:
         self.gen_rated = spec.rated_rotor_speed * self.ng
         self.tq_rated = spec.rated_generator_torque
         self.p_mech = spec.rated_power / spec.generator_efficiency
+        if not (self._kp.x0 == self._ki.x0 and self._kp.dx == self._ki.dx):
+            raise AssertionError("kp and ki schedules on one pitch grid")  # pragma: no cover
+        self._set_dt(0.02)
         self.reset(8.0)
 
     def steady_guess(self, wind: float) -> tuple[float, float]:
@@ -218,60 +221,87 @@ class BuiltinController:
         self.i_pc = beta
         self.ss_f = 0.0
 
+    def _set_dt(self, dt: float) -> None:
+        """Filter factors and rate limits for the step ``dt`` (the parameters are fixed once the
+        controller is built: its tuning is derived from them)."""
+        p = self.p
+        self._dt = dt
+        self._a_lpf = 1.0 - math.exp(-p.lpf_corner * dt)
+        self._a_we = 1.0 - math.exp(-p.we_corner * dt)
+        self._a_fl = 1.0 - math.exp(-p.float_corner * dt)
+        self._a_ss = 1.0 - math.exp(-p.ss_corner * dt)
+        self._dtq_max = p.max_torque_rate * dt
+        self._dpitch_max = p.max_pitch_rate * dt
+
     def step(
         self, dt: float, gen_speed: float, wind_meas: float, pitch_rate: float
     ) -> tuple[float, float]:
         """Advance by dt with the measured generator speed [rad/s], rotor-effective wind [m/s]
         and platform pitch rate [rad/s]; return (generator torque [N m], pitch command [rad])."""
         p = self.p
-        a = 1.0 - math.exp(-p.lpf_corner * dt)
-        self.gen_speed_f += a * (gen_speed - self.gen_speed_f)
+        if dt != self._dt:
+            self._set_dt(dt)
+        self.gen_speed_f += self._a_lpf * (gen_speed - self.gen_speed_f)
         wgf = self.gen_speed_f
-        self.wind_f += (1.0 - math.exp(-p.we_corner * dt)) * (wind_meas - self.wind_f)
-        self.q_f += (1.0 - math.exp(-p.float_corner * dt)) * (pitch_rate - self.q_f)
+        self.wind_f += self._a_we * (wind_meas - self.wind_f)
+        self.q_f += self._a_fl * (pitch_rate - self.q_f)
         min_pitch = self._minpitch(self.wind_f)
         # set-point smoothing (ROSCO)
+        pitch, torque, tq_rated, gen_rated = self.pitch, self.torque, self.tq_rated, self.gen_rated
         dw = (
-            (self.pitch - min_pitch) / 0.524 * p.ss_vs_gain
-            - (self.tq_rated - self.torque) / self.tq_rated * p.ss_pc_gain
-        ) * self.gen_rated
-        self.ss_f += (1.0 - math.exp(-p.ss_corner * dt)) * (dw - self.ss_f)
+            (pitch - min_pitch) / 0.524 * p.ss_vs_gain
+            - (tq_rated - torque) / tq_rated * p.ss_pc_gain
+        ) * gen_rated
+        ss_f = self.ss_f = self.ss_f + self._a_ss * (dw - self.ss_f)
         # torque: PI between k w^2 and constant power
-        ref_vs = self.gen_rated - (self.ss_f if self.ss_f > 0 else 0.0)
+        ref_vs = gen_rated - (ss_f if ss_f > 0 else 0.0)
         if ref_vs < p.min_gen_speed:
             ref_vs = p.min_gen_speed
         e = wgf - ref_vs
-        lo = self.tuning.k_omega2 * wgf * wgf
-        hi = self.p_mech / wgf if wgf > 1e-3 else p.max_torque
-        if hi > p.max_torque:
-            hi = p.max_torque
+        t = self.tuning
+        lo = t.k_omega2 * wgf * wgf
+        max_tq = p.max_torque
+        hi = self.p_mech / wgf if wgf > 1e-3 else max_tq
+        if hi > max_tq:
+            hi = max_tq
         if lo > hi:
             lo = hi
-        t = self.tuning
-        self.i_vs += t.ki_vs * e * dt
-        self.i_vs = lo if self.i_vs < lo else (hi if self.i_vs > hi else self.i_vs)
-        tq = t.kp_vs * e + self.i_vs
+        i_vs = self.i_vs + t.ki_vs * e * dt
+        i_vs = self.i_vs = lo if i_vs < lo else (hi if i_vs > hi else i_vs)
+        tq = t.kp_vs * e + i_vs
         tq = lo if tq < lo else (hi if tq > hi else tq)
-        dmax = p.max_torque_rate * dt
-        if tq > self.torque + dmax:
-            tq = self.torque + dmax
-        elif tq < self.torque - dmax:
-            tq = self.torque - dmax
+        dmax = self._dtq_max
+        if tq > torque + dmax:
+            tq = torque + dmax
+        elif tq < torque - dmax:
+            tq = torque - dmax
         self.torque = tq
         # pitch: gain-scheduled PI, then floating feedback, saturation, rate limit
-        ref_pc = self.gen_rated - (self.ss_f if self.ss_f < 0 else 0.0)
+        ref_pc = gen_rated - (ss_f if ss_f < 0 else 0.0)
         e = wgf - ref_pc
-        kp, ki = self._kp(self.pitch), self._ki(self.pitch)
-        self.i_pc += ki * e * dt
+        # kp, ki = self._kp(pitch), self._ki(pitch): one grid position for both (same grid)
+        s_kp, kpy, kiy = self._kp, self._kp.y, self._ki.y
+        g = (pitch - s_kp.x0) / s_kp.dx
+        if g <= 0.0:
+            kp, ki = kpy[0], kiy[0]
+        elif g >= s_kp.n - 1:
+            kp, ki = kpy[-1], kiy[-1]
+        else:
+            i = int(g)
+            f = g - i
+            f1 = 1 - f
+            kp = kpy[i] * f1 + kpy[i + 1] * f
+            ki = kiy[i] * f1 + kiy[i + 1] * f
+        i_pc = self.i_pc + ki * e * dt
         hi = p.max_pitch
-        self.i_pc = min_pitch if self.i_pc < min_pitch else (hi if self.i_pc > hi else self.i_pc)
-        b = kp * e + self.i_pc + p.kp_float * self.q_f
+        i_pc = self.i_pc = min_pitch if i_pc < min_pitch else (hi if i_pc > hi else i_pc)
+        b = kp * e + i_pc + p.kp_float * self.q_f
         b = min_pitch if b < min_pitch else (hi if b > hi else b)
-        dmax = p.max_pitch_rate * dt
-        if b > self.pitch + dmax:
-            b = self.pitch + dmax
-        elif b < self.pitch - dmax:
-            b = self.pitch - dmax
+        dmax = self._dpitch_max
+        if b > pitch + dmax:
+            b = pitch + dmax
+        elif b < pitch - dmax:
+            b = pitch - dmax
         self.pitch = b
         return tq, b
 

@@ -97,6 +97,7 @@ class RotorTables:
         self.data = t
         self.tsr0, self.dtsr, self.ntsr = float(tsr[0]), float(tsr[1] - tsr[0]), tsr.size
         self.p0, self.dp, self.np_ = float(pitch[0]), float(pitch[1] - pitch[0]), pitch.size
+        self._nx, self._ny = self.ntsr - 1, self.np_ - 1
         self._cp = [list(map(float, row)) for row in cp]
         self._ct = [list(map(float, row)) for row in ct]
         self.grid_tsr, self.grid_pitch = tsr, pitch
@@ -110,7 +111,7 @@ class RotorTables:
         """(Cp, Ct) at tip-speed ratio ``tsr`` and pitch [rad]."""
         x = (tsr - self.tsr0) / self.dtsr
         y = (pitch - self.p0) / self.dp
-        nx, ny = self.ntsr - 1, self.np_ - 1
+        nx, ny = self._nx, self._ny
         if x < 0.0:
             x = 0.0
         elif x > nx:
@@ -119,13 +120,19 @@ class RotorTables:
             y = 0.0
         elif y > ny:
             y = float(ny)
-        i = min(int(x), nx - 1)
-        j = min(int(y), ny - 1)
+        i = int(x)
+        if i >= nx:
+            i = nx - 1
+        j = int(y)
+        if j >= ny:
+            j = ny - 1
         fx, fy = x - i, y - j
+        gx, gy = 1 - fx, 1 - fy
+        j1 = j + 1
         a, b = self._cp[i], self._cp[i + 1]
-        cp = (a[j] * (1 - fy) + a[j + 1] * fy) * (1 - fx) + (b[j] * (1 - fy) + b[j + 1] * fy) * fx
+        cp = (a[j] * gy + a[j1] * fy) * gx + (b[j] * gy + b[j1] * fy) * fx
         a, b = self._ct[i], self._ct[i + 1]
-        ct = (a[j] * (1 - fy) + a[j + 1] * fy) * (1 - fx) + (b[j] * (1 - fy) + b[j + 1] * fy) * fx
+        ct = (a[j] * gy + a[j1] * fy) * gx + (b[j] * gy + b[j1] * fy) * fx
         return cp, ct
 
     def lookup_many(self, tsr, pitch) -> tuple[np.ndarray, np.ndarray]:

@@ -35,6 +35,7 @@ from turbine_fmu.wind import WindField, step_value
 
 G = 9.81
 _BLADE_R = (0.5, 0.7, 0.9)  # sample radii / R for the rotor-effective wind
+_TWO_PI = 2 * math.pi
 _TWO_PI_3 = 2 * math.pi / 3
 _FOUR_PI_3 = 2 * _TWO_PI_3  # = 2 * (2 pi / 3), as the blade loop's k * _TWO_PI_3 gave
 
@@ -84,6 +85,7 @@ class Turbine:
         wd = self.wind.direction
         self.wind_dir = (math.cos(wd), math.sin(wd))
         self._constants()
+        self._step_dt = None
         self.u = [0.0] * 18
         self.t = 0.0
         self.azimuth = 0.0
@@ -123,10 +125,14 @@ class Turbine:
     # -- one step -------------------------------------------------------------------------------
     def step(self, dt: float) -> None:
         """Advance from t to t + dt with the inputs held, then evaluate the outputs at t + dt."""
-        n = max(1, int(math.ceil(dt / 0.0200001)))
+        if dt != self._step_dt:
+            self._step_dt = dt
+            self._n_sub = max(1, int(math.ceil(dt / 0.0200001)))
+        n = self._n_sub
         h = dt / n
+        ng = self.ng
         for _ in range(n):
-            wg = self.rotor_speed * self.ng
+            wg = self.rotor_speed * ng
             if self.controller is None:
                 tq, beta = self.builtin.step(h, wg, self.wind_eff, self.pitch_rate)
             else:
@@ -135,9 +141,12 @@ class Turbine:
                     self.wind_hub,
                 )  # fmt: skip
             self.gen_torque, self.pitch = tq, beta
-            acc = (self.q_aero - self.ng * tq) / self.J
-            self.rotor_speed = max(self.rotor_speed + h * acc, 0.0)
-            self.azimuth = (self.azimuth + h * self.rotor_speed) % (2 * math.pi)
+            acc = (self.q_aero - ng * tq) / self.J
+            om = self.rotor_speed + h * acc
+            if om < 0.0:  # as max(om, 0.0): a NaN stays NaN (caught by the FMU's check)
+                om = 0.0
+            self.rotor_speed = om
+            self.azimuth = (self.azimuth + h * om) % _TWO_PI
             self.t += h
             if n > 1:
                 self.evaluate()
