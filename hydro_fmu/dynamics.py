@@ -347,6 +347,8 @@ class HydroDynamics:
         st = {"X": self.X.copy(), "t": self.t, "f_ext": self.f_ext.copy(), "out": dict(self.out)}
         if self.conv is not None:
             st["conv"] = self.conv.get_state()
+        # the excitation reused by the next step and the phasors it will be rotated from
+        st["exc"] = (self._exc_cache, self.exc.get_state())
         return st
 
     def set_state(self, st: dict) -> None:
@@ -356,6 +358,9 @@ class HydroDynamics:
         self.out = dict(st["out"])
         if self.conv is not None:
             self.conv.set_state(st["conv"])
+        if "exc" in st:
+            self._exc_cache, exc = st["exc"]
+            self.exc.set_state(exc)
 
     # -- forces -----------------------------------------------------------------------------------
     def _const_force(self, f_ext: Array) -> Array:
@@ -395,7 +400,7 @@ class HydroDynamics:
                 f0, e0 = self._exc_cache[1], self._exc_cache[2]
             else:
                 f0, e0 = self.exc.at(t)
-            f1, e1 = self.exc.at(t + h)
+            f1, e1 = self.exc.at_next(t, h)
             self._exc_cache = (t + h, f1, e1)
             return (f0, f1), (e0, e1)
         fg, eg = self.exc.on_grid(t, h, n)
@@ -465,7 +470,7 @@ class HydroDynamics:
             f0, e0 = cache[1], cache[2]
         else:
             f0, e0 = self.exc.at(t)
-        f1, e1 = self.exc.at(t + h)
+        f1, e1 = self.exc.at_next(t, h)
         self._exc_cache = (t + h, f1, e1)
         np.add(fc, f0, out=v[nx : nx + N])
         f = v[nx + nf : nx + nf + N]

@@ -340,7 +340,12 @@ class ExcitationSeries:
     """Fast evaluation of eta(t) and F(t) at a fixed step by rotating phasors (no exp per step).
 
     ``coeff`` (ndof, N) = X(w_k, beta) * a_k so that F(t) = r(t) Re(coeff @ exp(-i w t)).
+    :meth:`at` evaluates the phasors exp(-i w t) exactly; :meth:`at_next` steps them from the
+    previous call's time by one rotation exp(-i w h), and re-evaluates them exactly every
+    ``RESYNC`` steps (so the phase carries at most RESYNC rotations' round-off, ~1e-15).
     """
+
+    RESYNC = 32
 
     def __init__(self, waves: WaveField, coeff: CArray):
         self.waves = waves
@@ -349,14 +354,45 @@ class ExcitationSeries:
         self.amp = np.ascontiguousarray(waves.amplitude)
         self.ndof = coeff.shape[0]
         self.empty = self.omega.size == 0
+        # rows: the ndof force coefficients, then the elevation's amplitudes
+        self._rows = np.ascontiguousarray(np.vstack([self.coeff, self.amp[None, :]]))
+        self._miw = -1j * self.omega
+        self._phasor: tuple[float, NDArray[np.complex128], int] | None = None  # (t, z, age)
+        self._rot: tuple[float, NDArray[np.complex128]] | None = None  # (h, exp(-i w h))
+
+    def _values(self, t: float, z: NDArray[np.complex128]) -> tuple[Array, float]:
+        y = (self._rows @ z).real
+        r = self.waves.ramp(t)
+        return r * y[: self.ndof], r * float(y[self.ndof])
 
     def at(self, t: float) -> tuple[Array, float]:
         """(F(t), eta(t)) exactly."""
         if self.empty:
             return np.zeros(self.ndof), 0.0
-        z = np.exp(-1j * self.omega * t)
-        r = self.waves.ramp(t)
-        return r * (self.coeff @ z).real, r * float((self.amp @ z).real)
+        z = np.exp(self._miw * t)
+        self._phasor = (t, z, 0)
+        return self._values(t, z)
+
+    def get_state(self) -> tuple | None:
+        """The phasors :meth:`at_next` would rotate (with their time and age)."""
+        return self._phasor
+
+    def set_state(self, state: tuple | None) -> None:
+        self._phasor = state
+
+    def at_next(self, t: float, h: float) -> tuple[Array, float]:
+        """(F, eta) at t + h: the phasors of the previous call rotated by exp(-i w h) if that
+        call was at t (else, or every RESYNC steps, exactly as :meth:`at`)."""
+        ph = self._phasor
+        if self.empty or ph is None or ph[0] != t or ph[2] >= self.RESYNC:
+            return self.at(t + h)
+        rot = self._rot
+        if rot is None or rot[0] != h:
+            rot = self._rot = (h, np.exp(self._miw * h))
+        z = ph[1] * rot[1]
+        tn = t + h
+        self._phasor = (tn, z, ph[2] + 1)
+        return self._values(tn, z)
 
     def on_grid(self, t0: float, h: float, n: int) -> tuple[Array, Array]:
         """F and eta at t0 + k h, k = 0..n (arrays (n+1, ndof), (n+1,))."""
