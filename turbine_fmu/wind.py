@@ -49,16 +49,21 @@ class WindField:
 
     def __post_init__(self):
         self.nt, self.ny, self.nz = self.u.shape
-        # frames as flat float64 memoryviews for fast scalar sampling: frames[k][iy * nz + iz]
-        # (indexing one costs about what a list's does, and making them copies nothing)
-        npts = self.ny * self.nz
-        self._flat = np.ascontiguousarray(self.u, dtype=float).reshape(-1)
-        mv = memoryview(self._flat)
-        self._frames = [mv[k * npts : (k + 1) * npts] for k in range(self.nt)]
+        # frames as Python lists for fast scalar sampling: frames[k][iy * nz + iz], each made on
+        # first use (a run visits the frames of its own duration only; no up-front copy of all)
+        self._rows = np.ascontiguousarray(self.u, dtype=float).reshape(self.nt, -1)
+        self._frames: list[list[float] | None] = [None] * self.nt
 
     @property
     def duration(self) -> float:
         return self.nt * self.dt if self.periodic else (self.nt - 1) * self.dt
+
+    def frame(self, k: int) -> list[float]:
+        """Frame ``k`` as a flat list (index iy * nz + iz)."""
+        fr = self._frames[k]
+        if fr is None:
+            fr = self._frames[k] = self._rows[k].tolist()
+        return fr
 
     def frame_weights(self, t: float) -> tuple[list[float], list[float], float]:
         """The two frames around time t and the weight of the second."""
@@ -71,7 +76,13 @@ class WindField:
             x = min(max(x, 0.0), self.nt - 1.0)
             k = min(int(x), self.nt - 2)
             k1 = k + 1
-        return self._frames[k], self._frames[k1], x - k
+        frames = self._frames
+        fa, fb = frames[k], frames[k1]
+        if fa is None:
+            fa = self.frame(k)
+        if fb is None:
+            fb = self.frame(k1)
+        return fa, fb, x - k
 
     def sample_points(self, fa, fb, w: float, ys, zs) -> list[float]:
         """:meth:`sample` at the points (ys[i], zs[i]), in one call (the same arithmetic)."""

@@ -64,7 +64,7 @@ def test_blocked_turbulence_is_bit_identical_to_the_frequency_loop():
         w = generate_turbulence(mean, 0.15, 90.0, seed, duration=dur, dt=0.1, width=140.0, n=n)
         ref = _turbulence_one_frequency_at_a_time(mean, 0.15, 90.0, seed, dur, 0.1, 140.0, n)
         assert np.array_equal(w.u, ref)
-        assert list(w._frames[7]) == ref[7].ravel().tolist()
+        assert w.frame(7) == ref[7].ravel().tolist()
 
 
 def test_sample_points_is_bit_identical_to_sample():
