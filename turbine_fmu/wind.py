@@ -173,7 +173,8 @@ def generate_turbulence(
     rng = np.random.default_rng(seed)
     npts = y.size
     coeff = np.zeros((f.size + 1, npts), dtype=complex)
-    phases = np.exp(2j * np.pi * rng.random((f.size, npts)))
+    phases = np.multiply(2j * np.pi, rng.random((f.size, npts)))
+    np.exp(phases, out=phases)  # (in place: the same numbers as np.exp(2j pi r), no temporary)
     dmin = dist[dist > 0].min()
     eye = np.eye(npts)
     # coherent up to the first frequency where the coherence is negligible: independent beyond
@@ -182,7 +183,7 @@ def generate_turbulence(
         if math.exp(-12 * fi * dmin / mean) < 1e-6:
             n_coh = i
             break
-    coeff[n_coh + 1 :] = amp[n_coh:, None] * phases[n_coh:]
+    np.multiply(amp[n_coh:, None], phases[n_coh:], out=coeff[n_coh + 1 :])
     # the coherent frequencies in blocks: coherence matrices and their Cholesky factors stacked,
     # the coherence evaluated once per distinct distance and spread to the point pairs (element
     # by element the same arithmetic as one frequency and one pair at a time: same numbers)
@@ -197,7 +198,8 @@ def generate_turbulence(
         coeff[i0 + 1 : i1 + 1] = amp[i0:i1, None] * (L @ phases[i0:i1, :, None])[:, :, 0]
     coeff[-1] = coeff[-1].real  # Nyquist term real
     # u(t) = sum 2 Re(c_k e^{i w t}); irfft(X)*nt = X0 + 2 Re sum X_k e^{...}
-    fluct = np.fft.irfft(coeff, n=nt, axis=0) * nt
+    fluct = np.fft.irfft(coeff, n=nt, axis=0)
+    fluct *= nt
     # as TurbSim's ScaleIEC = 1: scale all points alike so the hub point has sigma exactly (the
     # finite record and the phases' randomness otherwise leave it a few per cent off)
     hub = np.argmin(np.hypot(y, z - hub_height))
@@ -205,7 +207,8 @@ def generate_turbulence(
     if s_hub > 0:
         fluct *= sigma / s_hub
     profile = mean * (np.maximum(z, 1e-3) / hub_height) ** shear
-    u = (profile[None, :] + fluct).reshape(nt, n, n)
+    fluct += profile[None, :]
+    u = fluct.reshape(nt, n, n)
     return WindField(u, dt, float(ys[0]), float(ys[1] - ys[0]), float(zs[0]), float(zs[1] - zs[0]))
 
 
