@@ -3,7 +3,8 @@
 :func:`read_tables` / :func:`write_tables` use the layout of ROSCO's ``Cp_Ct_Cq.*.txt`` (pitch in
 degrees as columns, TSR as rows), so ROSCO's own files can be read too. :class:`RotorTables`
 interpolates bilinearly on the uniform grid with plain-Python scalar arithmetic: one look-up costs
-about a microsecond, which keeps the FMU's step lean.
+about a microsecond, which keeps the FMU's step lean; :meth:`RotorTables.lookup_many` does the same
+arithmetic on numpy arrays (bit-identical values) for the controller tuning's sweeps.
 """
 
 from __future__ import annotations
