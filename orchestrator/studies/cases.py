@@ -5,6 +5,8 @@ A coupled case is plain data::
     {"scenario": {...},             # a scenario as TOML data (orchestrator.scenarios format)
      "design": {...} | None,        # a design as TOML data (hydro_fmu.design); None = baseline
      "resolution": "default",       # BEM mesh resolution for a non-baseline design's database
+     "mooring": {...} | None,       # the design's mooring (design_coupling.mooring_setting):
+                                    #   its table is made (cached) and set as mooring.table_file
      "window": [t0, t1] | None,     # time window of the statistics below [s]
      "means": ["hydro.pitch", ...], # recorded variables averaged over the window
      "maxima": [...]}               # recorded variables whose max |value| over the window is kept
@@ -113,6 +115,13 @@ def run_case(case: dict[str, Any], system: str | None = None) -> dict[str, Any]:
         if case.get("design"):
             db = design_database(case["design"], case.get("resolution", "default"), Path(tmp))
             scenario.parameters[DATABASE_PARAMETER] = str(db)
+        if case.get("mooring"):  # the design's mooring table (design_coupling.mooring_setting)
+            from orchestrator.studies.design_coupling import (
+                MOORING_TABLE_PARAMETER,
+                mooring_table_file,
+            )
+
+            scenario.parameters[MOORING_TABLE_PARAMETER] = str(mooring_table_file(case["mooring"]))
         result = api.run(system, scenario, out=Path(tmp) / "run.h5")
         if result.outcome is not None and result.outcome.error:
             raise RuntimeError(f"coupled run stopped early: {result.outcome.error}")

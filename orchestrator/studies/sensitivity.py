@@ -7,7 +7,9 @@ within ±45° (``hydro_fmu.stability.check_stable``); a design that cannot be bu
 longer than a side) is recorded as invalid with the reason. Stage 2, coupled (stable designs
 only, unless ``--statics-only``): the design's hydro database (``--resolution``, cached by the
 BEM issue) and a ``--duration`` coupled run of the representative case → max pitch, mean turbine
-power, mean WEC power, max tower-base stress. Heatmaps: variables × levels for each figure.
+power, mean WEC power, max tower-base stress. The turbine FMU (tower geometry, mass, cog, RNA and
+hub heights) and the mooring FMU (pretension target, fairleads: a design-specific table) follow
+the design: ``orchestrator.studies.design_coupling``. Heatmaps: variables × levels for each figure.
 
 ``hexsim study sensitivity [--statics-only] [--duration 600] [--resolution coarse] ...``
 """
@@ -100,8 +102,14 @@ def statics_case(inputs: dict[str, Any]) -> dict[str, Any]:
 
 
 def coupled_cases(statics_table, duration: float, resolution: str) -> list[Case]:
-    """One coupled case per stable design of the statics table."""
+    """One coupled case per stable design of the statics table.
+
+    The turbine and mooring FMUs follow the design (``design_coupling``): the tower, RNA and
+    hub heights as FMU parameters in the case's scenario, the mooring's pretension target and
+    fairleads as ``mooring`` (a table made when the case runs); both are in the case key.
+    """
     from orchestrator.studies.cases import builtin_scenario, with_changes
+    from orchestrator.studies.design_coupling import design_coupling
 
     base = with_changes(
         builtin_scenario("baseline-0deg"),
@@ -115,16 +123,31 @@ def coupled_cases(statics_table, duration: float, resolution: str) -> list[Case]
         var, lev = row["in.variable"], float(row["in.level"])
         sec, key = next((s, k) for _, s, k, lab in VARIABLES if lab == var)
         value = float(row[f"in.design.{sec}.{key}"])
+        design = {sec: {key: value}}
+        coupling = design_coupling(design, base)
+        scenario = with_changes(
+            base, {f"parameters.{k}": v for k, v in coupling["parameters"].items()}
+        )
         inputs = {
             "kind": "coupled",
             "variable": var,
             "level": lev,
-            "design": {sec: {key: value}},
+            "design": design,
             "resolution": resolution,
-            "scenario": base,
+            "scenario": scenario,
+            "mooring": coupling["mooring"],
         }
         cases.append(Case(STUDY, inputs, label=f"coupled {var} {lev:+.0%}"))
     return cases
+
+
+def _check_parameter_names(cases: Sequence[Case], fmus_dir: Path) -> None:
+    """Every FMU parameter a coupled case sets must be in its FMU's model description."""
+    from orchestrator.studies.design_coupling import check_names
+
+    names = {k: None for c in cases for k in c.inputs["scenario"].get("parameters", {})}
+    if names and all((fmus_dir / f"{k.split('.', 1)[0]}.fmu").is_file() for k in names):
+        check_names(names, fmus_dir)
 
 
 def sensitivity_case(inputs: dict[str, Any], system: str | None = None) -> dict[str, Any]:
@@ -269,6 +292,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         statics = aggregate(STUDY, cases, args.out)
         coupled = coupled_cases(statics, args.duration, args.resolution)
         coupled, func, settings["system"] = with_system(coupled, sensitivity_case)
+        _check_parameter_names(coupled, Path(settings["system"]).parent)
         cases = cases + coupled
     run, _ = run_and_aggregate(STUDY, cases, func, args, settings, post=post)
     return 1 if run.failed else 0
