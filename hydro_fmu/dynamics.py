@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
+import scipy.linalg.lapack
 from numpy.typing import NDArray
 
 from hexsim_common.errors import HexsimInputError, check_finite_array
@@ -172,6 +173,100 @@ def frequency_response(
 
 
 @dataclass
+class ModalBasis:
+    """Coordinates s in which the linear system X' = A X is block-diagonal: a small real block
+    of the (near-)zero eigenvalues (rigid-body drift and integrators, whose Jordan structure has
+    no eigenvector basis) and the other eigenvalues, diagonal, one of each complex-conjugate pair
+    (real and imaginary parts interleaved in s). X = rec s, s = proj X.
+
+    From the ordered real Schur form A = Z T Z^T, a Sylvester equation decoupling its two blocks
+    and the eigenvectors of the large one; None (see :func:`modal_basis`) if that fails."""
+
+    ns: int  # size of the small (slow) block
+    lam: NDArray[np.complex128]  # (m,) eigenvalues kept in the diagonal block
+    t11: Array  # (ns, ns) the slow block of A
+    rec: Array  # (nx, ns + 2 m)
+    proj: Array  # (ns + 2 m, nx)
+
+
+def modal_basis(A: Array, slow: float = 1e-6) -> ModalBasis | None:
+    """The :class:`ModalBasis` of A, eigenvalues |lambda| < ``slow`` in the small block."""
+    try:
+        T, Z, ns = scipy.linalg.schur(A, output="real", sort=lambda x, y: np.hypot(x, y) < slow)
+        t11, t12, t22 = T[:ns, :ns], T[:ns, ns:], T[ns:, ns:]
+        y, scale, info = scipy.linalg.lapack.dtrsyl(t11, t22, -t12, isgn=-1)
+        if info < 0 or not scale > 0:
+            return None
+        Y = y / scale  # t11 Y - Y t22 = -t12: [[I, Y], [0, I]] decouples the blocks
+        lam, V = np.linalg.eig(t22)
+        Vinv = np.linalg.inv(V)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    pos, real = lam.imag > 0, lam.imag == 0
+    if np.count_nonzero(lam.imag < 0) != np.count_nonzero(pos):
+        return None
+    keep = pos | real
+    c = np.where(pos[keep], 2.0, 1.0)  # a pair's two conjugate terms: 2 Re
+    Z1, Z2 = Z[:, :ns], Z[:, ns:]
+    wb = (Z1 @ Y + Z2) @ V[:, keep]  # (nx, m) right eigenvectors
+    qb = Vinv[keep] @ Z2.T  # (m, nx) left
+    m = wb.shape[1]
+    rec = np.empty((A.shape[0], ns + 2 * m))
+    rec[:, :ns] = Z1
+    rec[:, ns::2] = c * wb.real
+    rec[:, ns + 1 :: 2] = -c * wb.imag
+    proj = np.empty((ns + 2 * m, A.shape[0]))
+    proj[:ns] = Z1.T - Y @ Z2.T
+    proj[ns::2] = qb.real
+    proj[ns + 1 :: 2] = qb.imag
+    return ModalBasis(ns, lam[keep], t11, rec, proj)
+
+
+@dataclass
+class ModalStep:
+    """The exact step [Phi | G0 | G1] of :meth:`HydroDynamics._discrete` in a
+    :class:`ModalBasis`: s(t + h) = m [s_slow; f0; f1] + mu * s_diag (complex, interleaved),
+    and the rows ``out`` (X[:2N+3] and the linear part A[u] X of the acceleration) of s."""
+
+    basis: ModalBasis
+    m: Array  # (ns + 2 mm, ns + nf2)
+    mu: NDArray[np.complex128]  # (mm,)
+    out: Array  # (2 N + 3 + N, ns + 2 mm)
+
+
+def modal_step(
+    basis: ModalBasis, P: Array, h: float, a_u: Array, tol: float = 1e-10
+) -> ModalStep | None:
+    """The :class:`ModalStep` of P = [Phi | G0 | G1] (step h), or None if it does not
+    reproduce P to ``tol`` (relative: Phi on random states, each column of G0, G1)."""
+    b, nx = basis, P.shape[0]
+    ns, mm = b.ns, b.lam.size
+    phi, g = P[:, :nx], P[:, nx:]
+    mu = np.exp(b.lam * h)
+    m = np.zeros((ns + 2 * mm, ns + g.shape[1]))
+    # the slow block's own exponential (its drift integrators exact, not through the basis)
+    m[:ns, :ns] = scipy.linalg.expm(b.t11 * h)
+    m[:, ns:] = b.proj @ g
+    # check against P: Phi on random states, and each forcing column
+    x = np.random.default_rng(0).standard_normal((nx, 8))
+    sx = b.proj @ x
+    y = np.empty_like(sx)
+    y[:ns] = m[:ns, :ns] @ sx[:ns]
+    zr, zi, c, d = sx[ns::2], sx[ns + 1 :: 2], mu.real[:, None], mu.imag[:, None]
+    y[ns::2], y[ns + 1 :: 2] = c * zr - d * zi, d * zr + c * zi
+    px = phi @ x
+    err = np.abs(b.rec @ y - px).max() / np.abs(px).max()
+    gm, gmax = b.rec @ m[:, ns:], np.abs(g).max(axis=0)
+    used = gmax > 0
+    err = max(err, float(np.max(np.abs(gm - g).max(axis=0)[used] / gmax[used], initial=0.0)))
+    if not err <= tol:
+        log.info("modal step rejected (error %.3g): dense step kept", err)
+        return None
+    out = np.vstack([b.rec[: 2 * N + 3], a_u @ b.rec])
+    return ModalStep(b, m, mu, out)
+
+
+@dataclass
 class Options:
     """Options of the time-domain model."""
 
@@ -184,6 +279,9 @@ class Options:
     # the implicit linear part; the FMU leaves it zero (its mooring loads come as inputs)
     external_stiffness: Array = field(default_factory=lambda: np.zeros((6, 6)))
     fit_kwargs: dict = field(default_factory=dict)
+    # the exact step in the modal coordinates of the linear system (O(n) per step instead of a
+    # dense n x n product; the same step to round-off, ~1e-12 relative); False: dense
+    modal: bool = True
 
 
 class HydroDynamics:
@@ -268,6 +366,8 @@ class HydroDynamics:
         self._v = np.zeros(nx + 2 * (N + 3))
         self._v[nx + N : nx + N + 3] = self._theta_set_init(p)
         self._v[nx + 2 * N + 3 :] = self._theta_set_init(p)
+        # [s_slow | f0 | theta_set | f1 | theta_set] of the modal step (slow block size ns)
+        self._mbuf = np.zeros(0)
         self._exc_cache = None
         self.kp_lin, self.bp_lin, self.ki_lin = (
             kp[FLAPS, FLAPS].diagonal(),
@@ -279,7 +379,9 @@ class HydroDynamics:
         self._has_stops = bool(np.any(p.stop_stiffness > 0))
         self._nonlinear = self.opt.hydrostatics == "nonlinear" or bool(np.any(self.drag > 0))
         self._disc: dict[float, Array] = {}
-        self._steps: dict[float, tuple] = {}  # dt -> (n, h, [Phi | G0 | G1] or None)
+        self._steps: dict[float, tuple] = {}  # dt -> (n, h, [Phi | G0 | G1] or None, modal)
+        self._basis: ModalBasis | None | bool = False  # False: not computed yet
+        self._s: Array | None = None  # the state in modal coordinates, when it is current
         # constant generalised force (Q0 + PI set point) and its buffer with the external load
         self._f_base = self.model.static_force + self._set_point
         self._f_const = self._f_base.copy()
@@ -330,6 +432,19 @@ class HydroDynamics:
         self._exc_cache = None
 
     # -- state ------------------------------------------------------------------------------------
+    @property
+    def X(self) -> Array:
+        """The state (q, u, e, x_r). Read-only while the modal coordinates hold it."""
+        if self._X is None:
+            self._X = self._basis.rec @ self._s
+            self._X.flags.writeable = False
+        return self._X
+
+    @X.setter
+    def X(self, value: Array) -> None:
+        self._X = value
+        self._s = None
+
     def reset(self, q0: Array | None = None, u0: Array | None = None, t0: float = 0.0) -> None:
         self.X = np.zeros(self.nx)
         if q0 is not None:
@@ -345,6 +460,8 @@ class HydroDynamics:
 
     def get_state(self) -> dict:
         st = {"X": self.X.copy(), "t": self.t, "f_ext": self.f_ext.copy(), "out": dict(self.out)}
+        if self._s is not None:
+            st["modal"] = (self._s.copy(), list(self._s_th))
         if self.conv is not None:
             st["conv"] = self.conv.get_state()
         # the excitation reused by the next step and the phasors it will be rotated from
@@ -353,6 +470,8 @@ class HydroDynamics:
 
     def set_state(self, st: dict) -> None:
         self.X = np.array(st["X"], dtype=float)
+        if st.get("modal") is not None and isinstance(self._basis, ModalBasis):
+            self._s, self._s_th = st["modal"][0].copy(), list(st["modal"][1])
         self.t = float(st["t"])
         self.f_ext = np.array(st["f_ext"], dtype=float)
         self.out = dict(st["out"])
@@ -411,7 +530,19 @@ class HydroDynamics:
         """(n, h, [Phi | G0 | G1] or None) of a communication step dt (cached per dt)."""
         n, h = self._substeps(dt)
         exact = self.opt.integrator == "auto" and not self._nonlinear
-        st = self._steps[dt] = (n, h, self._discrete(h) if exact else None)
+        P = self._discrete(h) if exact else None
+        ms = None
+        if P is not None and n == 1 and self.conv is None and self.opt.modal:
+            if self._basis is False:
+                self._basis = modal_basis(self.A)
+            if self._basis is not None:
+                ms = modal_step(self._basis, P, h, self._a_u)
+            if ms is not None:
+                ns, nf = ms.basis.ns, N + 3
+                self._mbuf = np.zeros(ns + 2 * nf)
+                self._mbuf[ns + N : ns + nf] = self._theta_set_init(self.pto)
+                self._mbuf[ns + nf + N :] = self._theta_set_init(self.pto)
+        st = self._steps[dt] = (n, h, P, ms)
         return st
 
     def step(self, t: float, dt: float, f_ext: Array) -> None:
@@ -421,7 +552,10 @@ class HydroDynamics:
             check_finite_array("external load", f_ext)
         st = self._steps.get(dt) or self._step_setup(dt)
         if st[0] == 1 and st[2] is not None and self.conv is None:
-            self._step_exact1(t, dt, st[1], st[2], f_ext)
+            if st[3] is not None:
+                self._step_modal1(t, dt, st[1], st[3], f_ext)
+            else:
+                self._step_exact1(t, dt, st[1], st[2], f_ext)
             return
         n, h = st[0], st[1]
         fconst = self._const_force(f_ext)
@@ -457,6 +591,61 @@ class HydroDynamics:
         self.t = t + dt
         self.f_ext = f_ext
         self._update_outputs(f_ext, fexc[-1], float(eta[-1]))
+
+    def _step_modal1(self, t: float, dt: float, h: float, ms: ModalStep, f_ext: Array) -> None:
+        """One exact sub-step without convolution in the modal coordinates s (see
+        :class:`ModalStep`); the same forcing, end-stop fallback and outputs as
+        :meth:`_step_exact1`."""
+        nf, ns = N + 3, ms.basis.ns
+        b = self._mbuf
+        fc = self._f_const
+        np.add(self._f_base[:6], f_ext, out=fc[:6])
+        cache = self._exc_cache
+        if cache is not None and cache[0] == t:
+            f0, e0 = cache[1], cache[2]
+        else:
+            f0, e0 = self.exc.at(t)
+        f1, e1 = self.exc.at_next(t, h)
+        self._exc_cache = (t + h, f1, e1)
+        np.add(fc, f0, out=b[ns : ns + N])
+        f = b[ns + nf : ns + nf + N]
+        np.add(fc, f1, out=f)
+        s0, X0 = self._s, None
+        if s0 is None:
+            X0 = self._X
+            s0 = ms.basis.proj @ X0
+            self._s_th = X0[6:9].tolist()
+        b[:ns] = s0[:ns]
+        s1 = ms.m @ b
+        z1 = s1[ns:].view(np.complex128)
+        z1 += ms.mu * s0[ns:].view(np.complex128)
+        xo = ms.out @ s1
+        th = xo[6:9].tolist()
+        if self._has_stops:
+            a0, a1, a2 = self._s_th
+            if max(abs(th[0]), abs(th[1]), abs(th[2]), abs(a0), abs(a1), abs(a2)) >= (
+                self.pto.theta_stop
+            ):
+                if X0 is None:
+                    X0 = ms.basis.rec @ s0
+                self._rk4(X0, b[ns : ns + nf].copy(), b[ns + nf :].copy(), h)
+                X1 = self.X
+                if not np.isfinite(X1).all():
+                    raise FloatingPointError(f"the state diverged at t = {t + dt:.4g} s")
+                self.t = t + dt
+                self.f_ext = f_ext
+                th = X1[6:9].tolist()
+                ts = self._theta_stop
+                if abs(th[0]) > ts or abs(th[1]) > ts or abs(th[2]) > ts:
+                    f = f + self._nonlinear_force(X1)
+                self._finish_outputs(X1, f, th, f1, float(e1))
+                return
+        if not math.isfinite(np.add.reduce(s1)) and not np.isfinite(s1).all():
+            raise FloatingPointError(f"the state diverged at t = {t + dt:.4g} s")
+        self._s, self._s_th, self._X = s1, th, None
+        self.t = t + dt
+        self.f_ext = f_ext
+        self._finish_outputs(xo, f, th, f1, float(e1), xo[2 * N + 3 :])
 
     def _step_exact1(self, t: float, dt: float, h: float, P: Array, f_ext: Array) -> None:
         """One exact sub-step without convolution: the same operations as the general loop of
@@ -498,8 +687,12 @@ class HydroDynamics:
                 f = f + self._nonlinear_force(X1)
         self._finish_outputs(X1, f, th, f1, float(e1))
 
-    def _finish_outputs(self, X: Array, f: Array, th: list, fexc: Array, eta: float) -> None:
-        acc = self._a_u @ X + self.minv @ f
+    def _finish_outputs(
+        self, X: Array, f: Array, th: list, fexc: Array, eta: float, acc_lin: Array | None = None
+    ) -> None:
+        """Outputs from X (at least q, u, e) and the generalised force f; ``acc_lin`` is
+        A[u] X if known."""
+        acc = (self._a_u @ X if acc_lin is None else acc_lin) + self.minv @ f
         w = X[N + 6 : N + 9].tolist()
         e = X[self.ie].tolist()
         sp, kp, bp, ki = self._pto_lin

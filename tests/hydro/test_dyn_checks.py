@@ -351,3 +351,34 @@ def test_substeps_never_longer_than_internal_step(model):
     assert len(warnings) == 1
     # first-order hold of the excitation: O((w h)^2 / 12) ~ 2e-5 apart at h = 1/60 s vs 0.01 s
     np.testing.assert_allclose(dyn.X[:9], ref.X[:9], rtol=0, atol=2e-4 * np.abs(ref.X[:9]).max())
+
+
+def test_modal_step_matches_dense_step(system):
+    """The exact step in modal coordinates (default) against the dense [Phi | G0 | G1] product:
+    the same trajectory to round-off, through the end-stop fallback, save/restore bit-exact."""
+    model, rad = system.model, system.dyn.rad
+    waves = regular_waves(1.0, 7.0, np.radians(30.0), ramp_time=10.0)
+    k = model.stiffness[6, 6]
+    pto = PTOSettings(
+        damping=np.full(3, 1e5), stop_stiffness=np.full(3, 500 * k), stop_damping=np.zeros(3)
+    )
+    runs = []
+    for modal in (True, False):
+        dyn = HydroDynamics(model, waves, pto, Options(modal=modal), radiation_model=rad)
+        assert (dyn._step_setup(0.02)[3] is not None) == modal
+        # flap 1 thrown against its stop at first (RK4 steps), then free in waves
+        dyn.reset(q0=np.r_[np.zeros(6), np.radians(58.0), 0, 0], u0=np.r_[np.zeros(6), 1, 0, 0])
+        f = [1e4, 0, -system.f_moor, 0, 0, 0]
+        rec = dyn.run(30.0, 0.02, f_ext=f)
+        st = dyn.get_state()
+        a = dyn.run(40.0, 0.02, f_ext=f)
+        dyn.set_state(st)
+        b = dyn.run(40.0, 0.02, f_ext=f)
+        for key in a:
+            np.testing.assert_array_equal(a[key], b[key])
+        runs.append({key: np.r_[rec[key], a[key]] for key in a})
+    assert np.degrees(runs[1]["q"][:, 6].max()) > 59.0  # the stop was reached
+    for key in ("q", "u", "acc", "pto_torque", "pto_power"):
+        x, y = runs[0][key], runs[1][key]
+        scale = np.abs(y).max(axis=0)
+        np.testing.assert_array_less(np.abs(x - y).max(axis=0), 1e-9 * scale + 1e-300)
