@@ -101,12 +101,16 @@ def statics_case(inputs: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def coupled_cases(statics_table, duration: float, resolution: str) -> list[Case]:
+def coupled_cases(
+    statics_table, duration: float, resolution: str, mooring: str = "design"
+) -> list[Case]:
     """One coupled case per stable design of the statics table.
 
     The turbine and mooring FMUs follow the design (``design_coupling``): the tower, RNA and
     hub heights as FMU parameters in the case's scenario, the mooring's pretension target and
     fairleads as ``mooring`` (a table made when the case runs); both are in the case key.
+    ``mooring="baseline"`` keeps the shipped mooring table for every design (no MoorPy tables
+    to solve: a design that moves the fairleads costs ~500 s of one core for its table).
     """
     from orchestrator.studies.cases import builtin_scenario, with_changes
     from orchestrator.studies.design_coupling import design_coupling
@@ -135,7 +139,7 @@ def coupled_cases(statics_table, duration: float, resolution: str) -> list[Case]
             "design": design,
             "resolution": resolution,
             "scenario": scenario,
-            "mooring": coupling["mooring"],
+            "mooring": coupling["mooring"] if mooring == "design" else None,
         }
         cases.append(Case(STUDY, inputs, label=f"coupled {var} {lev:+.0%}"))
     return cases
@@ -269,6 +273,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog=f"hexsim study {STUDY}", description=__doc__.split("\n")[0])
     p.add_argument("--statics-only", action="store_true", help="mass allocation and GM only")
     p.add_argument("--variables", help="comma-separated subset of the 12 (e.g. l_f,h_f)")
+    p.add_argument(
+        "--mooring",
+        choices=["design", "baseline"],
+        default="design",
+        help="design: the mooring follows each design's pretension target and fairleads "
+        "(MoorPy table per design, cached); baseline: the shipped table for all",
+    )
     add_engine_options(p, default_out=f"results/{STUDY}", duration=600.0, resolution="coarse")
     args = p.parse_args(argv)
     if args.post_only:
@@ -290,7 +301,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             memory_limit=args.memory_limit,
         )
         statics = aggregate(STUDY, cases, args.out)
-        coupled = coupled_cases(statics, args.duration, args.resolution)
+        coupled = coupled_cases(statics, args.duration, args.resolution, args.mooring)
         coupled, func, settings["system"] = with_system(coupled, sensitivity_case)
         _check_parameter_names(coupled, Path(settings["system"]).parent)
         cases = cases + coupled

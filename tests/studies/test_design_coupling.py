@@ -191,3 +191,19 @@ def test_coupled_cases_carry_the_coupling_in_their_key():
     mid = cases[4].inputs["scenario"]["parameters"]
     assert mid == pytest.approx({f"turbine.{k}": v for k, v in TURBINE_DEFAULTS.items()})
     assert len({c.key for c in cases}) == 9
+
+
+def test_coupled_cases_mooring_follows_the_design_unless_asked_not_to():
+    import pandas as pd
+
+    row = {
+        "status": "ok",
+        "stable": True,
+        "in.variable": "z_dr",
+        "in.level": -0.2,
+        "in.design.platform.z_dr": -16.0,
+    }
+    (design,) = coupled_cases(pd.DataFrame([row]), 10.0, "coarse")
+    (fixed,) = coupled_cases(pd.DataFrame([row]), 10.0, "coarse", mooring="baseline")
+    assert design.inputs["mooring"]["table"] == "new"
+    assert fixed.inputs["mooring"] is None and fixed.key != design.key
