@@ -37,7 +37,8 @@ changes the mooring through
 
 - its pretension target (``hydro_fmu.mass``: F_moor = F_b / F_b,OC4 × 1.839e6 N, which the hydro
   database's static force at rest balances): variables that change the submerged volume (z_dr,
-  l_s, w_xy, w_z, d_c, l_f, h_f);
+  l_s, w_xy, w_z, d_c, l_f; not h_f, which grows the flap above the water, nor z_fr, l_t, b_b,
+  b_t, m_p^f);
 - its fairleads (side midpoint, outer pontoon face, mid-height: ``mooring_fmu.lines``): z_dr,
   l_s, w_xy, w_z.
 
@@ -46,7 +47,7 @@ k = F_moor(design) / F_moor(baseline): the chain diameter calibration scales wei
 EA by s², which leaves the catenary shapes unchanged and scales every load by s² exactly
 (``mooring_fmu.lines``), so this is the table MoorPy would give, not an approximation. When the
 fairleads move, a new table is solved with MoorPy on the shipped grid for the design's fairleads,
-calibrated to 1.05e6 N × k (about 250 s on 2 cores, ~500 s on one; cached on disk under
+calibrated to 1.05e6 N × k (289,835 poses at ~0.9 ms: about 260 s of one core; cached under
 ``$HEXSIM_CACHE_DIR`` or ``~/.cache/hexsim``, sub-folder ``mooring``). The target is relative to
 the baseline design's (1.0532e6 N) because the shipped table is calibrated to the rounded
 1.05e6 N: the baseline keeps the shipped table, and each design differs from it as the mass

@@ -110,7 +110,7 @@ def coupled_cases(
     hub heights as FMU parameters in the case's scenario, the mooring's pretension target and
     fairleads as ``mooring`` (a table made when the case runs); both are in the case key.
     ``mooring="baseline"`` keeps the shipped mooring table for every design (no MoorPy tables
-    to solve: a design that moves the fairleads costs ~500 s of one core for its table).
+    to solve: a design that moves the fairleads costs ~260 s of one core for its table).
     """
     from orchestrator.studies.cases import builtin_scenario, with_changes
     from orchestrator.studies.design_coupling import design_coupling
