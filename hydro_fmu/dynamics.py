@@ -47,7 +47,7 @@ from hexsim_common.logs import get_logger
 from hydro_fmu import kinematics as kin
 from hydro_fmu.database import HydroDatabase
 from hydro_fmu.pto import PTOSettings, stop_torque
-from hydro_fmu.radiation import RadiationModel, fit_radiation, reduce
+from hydro_fmu.radiation import RadiationModel, fit_radiation, reduce, reduce_stack
 from hydro_fmu.waves import ExcitationSeries, WaveField, excitation_coefficients, none_waves
 
 Array = NDArray[np.float64]
@@ -108,7 +108,7 @@ class ReducedModel:
             headings=np.asarray(db.headings, dtype=float),
             excitation=np.einsum("wbk,kj->wbj", db.excitation, J),
             irf_time=np.asarray(db.irf_time, dtype=float),
-            irf=reduce(J, db.irf),
+            irf=reduce_stack(J, db.irf),  # R2 of K(t) and a tabulated-K(t) convolution only
             hinge_points=hp,
             hinge_axes=ax,
             attrs=dict(db.attrs),

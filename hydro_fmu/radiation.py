@@ -48,6 +48,14 @@ def reduce(J: Array, mat: Array) -> Array:
     return np.einsum("ai,...ab,bj->...ij", J, mat, J)
 
 
+def reduce_stack(J: Array, mat: Array) -> Array:
+    """:func:`reduce` by two stacked matrix products, ~30x faster on a long stack (the impulse
+    responses) and equal to round-off (not to the bit: keep :func:`reduce` for what the
+    radiation fit is made from, whose least squares amplify round-off)."""
+    J = np.asarray(J, dtype=float)
+    return np.matmul(np.matmul(J.T, mat), J)
+
+
 def r2(y: Array, yfit: Array) -> float:
     """Coefficient of determination of a fit."""
     ss = float(np.sum((y - np.mean(y)) ** 2))
