@@ -225,17 +225,19 @@ def modal_basis(A: Array, slow: float = 1e-6) -> ModalBasis | None:
 @dataclass
 class ModalStep:
     """The exact step [Phi | G0 | G1] of :meth:`HydroDynamics._discrete` in a
-    :class:`ModalBasis`: s(t + h) = m [s_slow; f0; f1] + mu * s_diag (complex, interleaved),
-    and the rows ``out`` (X[:2N+3] and the linear part A[u] X of the acceleration) of s."""
+    :class:`ModalBasis`: [s(t + h); f1] = m [s_slow; f0; f1] + [0; mu * s_diag; 0] (s_diag
+    complex, interleaved; f1, the force at t + h, copied through), and from that the outputs
+    ``out`` @ [s; f1] = (X[:2N+3], the acceleration A[u] X + M^-1 f1)."""
 
     basis: ModalBasis
-    m: Array  # (ns + 2 mm, ns + nf2)
+    m: Array  # (n_s + N, ns + nf2)
     mu: NDArray[np.complex128]  # (mm,)
-    out: Array  # (2 N + 3 + N, ns + 2 mm)
+    out: Array  # (2 N + 3 + N, n_s + N)
+    n_s: int  # ns + 2 mm, the size of s
 
 
 def modal_step(
-    basis: ModalBasis, P: Array, h: float, a_u: Array, tol: float = 1e-10
+    basis: ModalBasis, P: Array, h: float, a_u: Array, minv: Array, tol: float = 1e-10
 ) -> ModalStep | None:
     """The :class:`ModalStep` of P = [Phi | G0 | G1] (step h), or None if it does not
     reproduce P to ``tol`` (relative: Phi on random states, each column of G0, G1)."""
@@ -262,8 +264,15 @@ def modal_step(
     if not err <= tol:
         log.info("modal step rejected (error %.3g): dense step kept", err)
         return None
-    out = np.vstack([b.rec[: 2 * N + 3], a_u @ b.rec])
-    return ModalStep(b, m, mu, out)
+    n_s, nf = ns + 2 * mm, N + 3
+    m_ext = np.zeros((n_s + N, m.shape[1]))
+    m_ext[:n_s] = m
+    m_ext[n_s + np.arange(N), ns + nf + np.arange(N)] = 1.0  # f1 through
+    out = np.zeros((3 * N + 3, n_s + N))
+    out[: 2 * N + 3, :n_s] = b.rec[: 2 * N + 3]
+    out[2 * N + 3 :, :n_s] = a_u @ b.rec
+    out[2 * N + 3 :, n_s:] = minv
+    return ModalStep(b, m_ext, mu, out, n_s)
 
 
 @dataclass
@@ -385,6 +394,7 @@ class HydroDynamics:
         # constant generalised force (Q0 + PI set point) and its buffer with the external load
         self._f_base = self.model.static_force + self._set_point
         self._f_const = self._f_base.copy()
+        self._f_base6, self._f_const6 = self._f_base[:6], self._f_const[:6]
         self._theta_stop = float(p.theta_stop)
         self._pto_lin = (
             self._set_point[6:9].tolist(),
@@ -536,7 +546,7 @@ class HydroDynamics:
             if self._basis is False:
                 self._basis = modal_basis(self.A)
             if self._basis is not None:
-                ms = modal_step(self._basis, P, h, self._a_u)
+                ms = modal_step(self._basis, P, h, self._a_u, self.minv)
             if ms is not None:
                 ns, nf = ms.basis.ns, N + 3
                 self._mbuf = np.zeros(ns + 2 * nf)
@@ -599,7 +609,7 @@ class HydroDynamics:
         nf, ns = N + 3, ms.basis.ns
         b = self._mbuf
         fc = self._f_const
-        np.add(self._f_base[:6], f_ext, out=fc[:6])
+        np.add(self._f_base6, f_ext, out=self._f_const6)
         cache = self._exc_cache
         if cache is not None and cache[0] == t:
             f0, e0 = cache[1], cache[2]
@@ -616,9 +626,10 @@ class HydroDynamics:
             s0 = ms.basis.proj @ X0
             self._s_th = X0[6:9].tolist()
         b[:ns] = s0[:ns]
+        n_s = ms.n_s
         s1 = ms.m @ b
-        z1 = s1[ns:].view(np.complex128)
-        z1 += ms.mu * s0[ns:].view(np.complex128)
+        z1 = s1[ns:n_s].view(np.complex128)
+        z1 += ms.mu * s0[ns:n_s].view(np.complex128)
         xo = ms.out @ s1
         th = xo[6:9].tolist()
         if self._has_stops:
@@ -642,7 +653,7 @@ class HydroDynamics:
                 return
         if not math.isfinite(np.add.reduce(s1)) and not np.isfinite(s1).all():
             raise FloatingPointError(f"the state diverged at t = {t + dt:.4g} s")
-        self._s, self._s_th, self._X = s1, th, None
+        self._s, self._s_th, self._X = s1[:n_s], th, None
         self.t = t + dt
         self.f_ext = f_ext
         self._finish_outputs(xo, f, th, f1, float(e1), xo[2 * N + 3 :])
@@ -653,7 +664,7 @@ class HydroDynamics:
         nx, nf = self.nx, N + 3
         v = self._v
         fc = self._f_const
-        np.add(self._f_base[:6], f_ext, out=fc[:6])
+        np.add(self._f_base6, f_ext, out=self._f_const6)
         cache = self._exc_cache
         if cache is not None and cache[0] == t:
             f0, e0 = cache[1], cache[2]
@@ -688,11 +699,12 @@ class HydroDynamics:
         self._finish_outputs(X1, f, th, f1, float(e1))
 
     def _finish_outputs(
-        self, X: Array, f: Array, th: list, fexc: Array, eta: float, acc_lin: Array | None = None
+        self, X: Array, f: Array, th: list, fexc: Array, eta: float, acc: Array | None = None
     ) -> None:
-        """Outputs from X (at least q, u, e) and the generalised force f; ``acc_lin`` is
-        A[u] X if known."""
-        acc = (self._a_u @ X if acc_lin is None else acc_lin) + self.minv @ f
+        """Outputs from X (at least q, u, e) and the generalised force f (``acc`` = A[u] X +
+        M^-1 f if known)."""
+        if acc is None:
+            acc = self._a_u @ X + self.minv @ f
         w = X[N + 6 : N + 9].tolist()
         e = X[self.ie].tolist()
         sp, kp, bp, ki = self._pto_lin

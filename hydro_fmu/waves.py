@@ -363,6 +363,8 @@ class ExcitationSeries:
     def _values(self, t: float, z: NDArray[np.complex128]) -> tuple[Array, float]:
         y = (self._rows @ z).real
         r = self.waves.ramp(t)
+        if r == 1.0:  # after the ramp (the same values)
+            return y[: self.ndof], float(y[self.ndof])
         return r * y[: self.ndof], r * float(y[self.ndof])
 
     def at(self, t: float) -> tuple[Array, float]:
