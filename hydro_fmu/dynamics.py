@@ -193,11 +193,15 @@ def modal_basis(A: Array, slow: float = 1e-6) -> ModalBasis | None:
     """The :class:`ModalBasis` of A, eigenvalues |lambda| < ``slow`` in the small block."""
     try:
         T, Z, ns = scipy.linalg.schur(A, output="real", sort=lambda x, y: np.hypot(x, y) < slow)
-        t11, t12, t22 = T[:ns, :ns], T[:ns, ns:], T[ns:, ns:]
-        y, scale, info = scipy.linalg.lapack.dtrsyl(t11, t22, -t12, isgn=-1)
-        if info < 0 or not scale > 0:
+        if ns == A.shape[0]:
             return None
-        Y = y / scale  # t11 Y - Y t22 = -t12: [[I, Y], [0, I]] decouples the blocks
+        t11, t12, t22 = T[:ns, :ns], T[:ns, ns:], T[ns:, ns:]
+        Y = np.zeros((0, A.shape[0]))
+        if ns:
+            y, scale, info = scipy.linalg.lapack.dtrsyl(t11, t22, -t12, isgn=-1)
+            if info < 0 or not scale > 0:
+                return None
+            Y = y / scale  # t11 Y - Y t22 = -t12: [[I, Y], [0, I]] decouples the blocks
         lam, V = np.linalg.eig(t22)
         Vinv = np.linalg.inv(V)
     except (np.linalg.LinAlgError, ValueError):
@@ -247,7 +251,8 @@ def modal_step(
     mu = np.exp(b.lam * h)
     m = np.zeros((ns + 2 * mm, ns + g.shape[1]))
     # the slow block's own exponential (its drift integrators exact, not through the basis)
-    m[:ns, :ns] = scipy.linalg.expm(b.t11 * h)
+    if ns:
+        m[:ns, :ns] = scipy.linalg.expm(b.t11 * h)
     m[:, ns:] = b.proj @ g
     # check against P: Phi on random states, and each forcing column
     x = np.random.default_rng(0).standard_normal((nx, 8))
