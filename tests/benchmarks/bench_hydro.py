@@ -1,4 +1,5 @@
-"""Benchmark of the hydro FMU: FMI step cost, standalone 600-s irregular run, nonlinear statics.
+"""Benchmark of the hydro FMU: FMI step cost, standalone 600-s irregular run, the model's step
+(modal and dense exact step), nonlinear statics.
 
     OPENBLAS_NUM_THREADS=1 python tests/benchmarks/bench_hydro.py [database.h5]
 
@@ -85,6 +86,29 @@ def bench_fmi(fmu: Path, n_steps: int = 3000) -> np.ndarray:
     return times
 
 
+def bench_dyn_step(dyn, modal: bool, n_steps: int = 3000, repeat: int = 5) -> float:
+    """Best-of-``repeat`` cost of one 0.02-s step (+ reading the FMU outputs) [us], with the
+    exact step in modal coordinates or as the dense [Phi | G0 | G1] product."""
+    import dataclasses
+
+    from hydro_fmu.dynamics import HydroDynamics
+
+    d = HydroDynamics(
+        dyn.model, dyn.waves, dyn.pto, dataclasses.replace(dyn.opt, modal=modal),
+        radiation_model=dyn.rad,
+    )  # fmt: skip
+    f = np.zeros(6)
+    d.step(0.0, 0.02, f)  # set-up of the step (discretisation, modal basis) not timed
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(n_steps):
+            d.step(d.t, 0.02, f)
+            d.output_values()
+        best = min(best, time.perf_counter() - t0)
+    return best / n_steps * 1e6
+
+
 def main() -> None:
     from hydro_fmu.build import build_hydro_fmu
     from hydro_fmu.hydro_model import build_dynamics
@@ -107,6 +131,9 @@ def main() -> None:
             f"standalone 600-s JONSWAP run (dt 0.02 s, 200 components): "
             f"{time.perf_counter() - t0:.2f} s"
         )
+        for modal in (True, False):
+            us = bench_dyn_step(dyn, modal)
+            print(f"HydroDynamics.step, {'modal' if modal else 'dense'} exact step: {us:.1f} us")
         fmu = build_hydro_fmu(tmp / "hydro.fmu", database=db)
         times = bench_fmi(fmu)
         print(

@@ -2,6 +2,7 @@
 
     python tests/benchmarks/bench_mooring.py            # quick (generation timed on 9/169 grid)
     python tests/benchmarks/bench_mooring.py --full     # also time the full default table
+    python tests/benchmarks/bench_mooring.py --step     # FMI step and interpolation only
 
 Prints figures; asserts nothing (targets: step <= 30 us median, default table <= 10 min on 2
 cores).
@@ -111,16 +112,23 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--full", action="store_true", help="time the full default table (minutes)")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--step", action="store_true", help="FMI step and interpolation only")
+    ap.add_argument("--repeat", type=int, default=3, help="best of N for the step figures")
     args = ap.parse_args()
     spec = calibrated_hexagon_spec()
     table = load_table(DEFAULT_TABLE)
     print(f"default table: grid {table.shape}, {DEFAULT_TABLE.stat().st_size / 1e6:.1f} MB")
     with tempfile.TemporaryDirectory() as tmp:
         fmu = str(build_mooring_fmu(Path(tmp) / "mooring.fmu"))
-        step_us, full_us = bench_fmi(fmu)
+        runs = [bench_fmi(fmu) for _ in range(args.repeat)]
+    step_us, full_us = min(r[0] for r in runs), min(r[1] for r in runs)
+    interp_us = min(bench_interp(table) for _ in range(args.repeat))
+    print(f"(best of {args.repeat} medians)")
     print(f"FMI doStep median:                         {step_us:8.1f} us")
     print(f"FMI setReal(12) + doStep + getReal(9):     {full_us:8.1f} us")
-    print(f"interpolation alone, median per call:      {bench_interp(table):8.1f} us")
+    print(f"interpolation alone, median per call:      {interp_us:8.1f} us")
+    if args.step:
+        return
     per_pose = bench_moorpy(spec)
     print(f"MoorPy direct solve, per pose:             {per_pose:8.2f} ms")
     md = bench_moordyn(spec)
