@@ -20,6 +20,7 @@ phases and frequencies jittered randomly inside equal bins (no repetition period
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -47,8 +48,9 @@ def jonswap_shape(w: ArrayLike, wp: float, gamma: float) -> Array:
     return out
 
 
+@functools.lru_cache(maxsize=16)
 def _shape_moments(gamma: float) -> tuple[float, float]:
-    """(m0, m_-1) of the JONSWAP shape with wp = 1 (numerical, on a fine grid)."""
+    """(m0, m_-1) of the JONSWAP shape with wp = 1 (numerical, on a fine grid; cached)."""
     w = np.linspace(0.05, 20.0, 200_001)
     s = jonswap_shape(w, 1.0, gamma)
     return float(np.trapezoid(s, w)), float(np.trapezoid(s / w, w))
