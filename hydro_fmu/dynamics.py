@@ -32,6 +32,7 @@ on the same continuous equations, with enough sub-steps for the end-stop stiffne
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -172,6 +173,9 @@ def frequency_response(
     return np.linalg.solve(z, f)
 
 
+_BASES = itertools.count()
+
+
 @dataclass
 class ModalBasis:
     """Coordinates s in which the linear system X' = A X is block-diagonal: a small real block
@@ -187,6 +191,7 @@ class ModalBasis:
     t11: Array  # (ns, ns) the slow block of A
     rec: Array  # (nx, ns + 2 m)
     proj: Array  # (ns + 2 m, nx)
+    serial: int = field(default_factory=lambda: next(_BASES))  # tells a state's basis
 
 
 def modal_basis(A: Array, slow: float = 1e-6) -> ModalBasis | None:
@@ -476,7 +481,7 @@ class HydroDynamics:
     def get_state(self) -> dict:
         st = {"X": self.X.copy(), "t": self.t, "f_ext": self.f_ext.copy(), "out": dict(self.out)}
         if self._s is not None:
-            st["modal"] = (self._s.copy(), list(self._s_th))
+            st["modal"] = (self._basis.serial, self._s.copy(), list(self._s_th))
         if self.conv is not None:
             st["conv"] = self.conv.get_state()
         # the excitation reused by the next step and the phasors it will be rotated from
@@ -485,16 +490,17 @@ class HydroDynamics:
 
     def set_state(self, st: dict) -> None:
         self.X = np.array(st["X"], dtype=float)
-        if st.get("modal") is not None and isinstance(self._basis, ModalBasis):
-            self._s, self._s_th = st["modal"][0].copy(), list(st["modal"][1])
+        md = st.get("modal")
+        if md is not None and isinstance(self._basis, ModalBasis) and md[0] == self._basis.serial:
+            self._s, self._s_th = md[1].copy(), list(md[2])
         self.t = float(st["t"])
         self.f_ext = np.array(st["f_ext"], dtype=float)
         self.out = dict(st["out"])
         if self.conv is not None:
             self.conv.set_state(st["conv"])
-        if "exc" in st:
-            self._exc_cache, exc = st["exc"]
-            self.exc.set_state(exc)
+        # the excitation state only if it is of these waves (not after set_waves)
+        if "exc" in st and self.exc.set_state(st["exc"][1]):
+            self._exc_cache = st["exc"][0]
 
     # -- forces -----------------------------------------------------------------------------------
     def _const_force(self, f_ext: Array) -> Array:

@@ -21,6 +21,7 @@ phases and frequencies jittered randomly inside equal bins (no repetition period
 from __future__ import annotations
 
 import functools
+import itertools
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -338,6 +339,9 @@ def interpolate_excitation(
     return out
 
 
+_SERIALS = itertools.count()
+
+
 class ExcitationSeries:
     """Fast evaluation of eta(t) and F(t) at a fixed step by rotating phasors (no exp per step).
 
@@ -360,6 +364,7 @@ class ExcitationSeries:
         self._rows = np.ascontiguousarray(np.vstack([self.coeff, self.amp[None, :]]))
         self._miw = -1j * self.omega
         self._phasor: tuple[float, NDArray[np.complex128], int] | None = None  # (t, z, age)
+        self.serial = next(_SERIALS)  # tells a saved state of this series from another's
         self._rot: tuple[float, NDArray[np.complex128]] | None = None  # (h, exp(-i w h))
 
     def _values(self, t: float, z: NDArray[np.complex128]) -> tuple[Array, float]:
@@ -377,12 +382,16 @@ class ExcitationSeries:
         self._phasor = (t, z, 0)
         return self._values(t, z)
 
-    def get_state(self) -> tuple | None:
-        """The phasors :meth:`at_next` would rotate (with their time and age)."""
-        return self._phasor
+    def get_state(self) -> tuple:
+        """(serial, phasors :meth:`at_next` would rotate, with their time and age)."""
+        return (self.serial, self._phasor)
 
-    def set_state(self, state: tuple | None) -> None:
-        self._phasor = state
+    def set_state(self, state: tuple) -> bool:
+        """Restore :meth:`get_state` of this series (False and nothing done for another's)."""
+        if state[0] != self.serial:
+            return False
+        self._phasor = state[1]
+        return True
 
     def at_next(self, t: float, h: float) -> tuple[Array, float]:
         """(F, eta) at t + h: the phasors of the previous call rotated by exp(-i w h) if that
