@@ -621,13 +621,7 @@ class HydroDynamics:
         b = self._mbuf
         fc = self._f_const
         np.add(self._f_base6, f_ext, out=self._f_const6)
-        cache = self._exc_cache
-        if cache is not None and cache[0] == t:
-            f0, e0 = cache[1], cache[2]
-        else:
-            f0, e0 = self.exc.at(t)
-        f1, e1 = self.exc.at_next(t, h)
-        self._exc_cache = (t + h, f1, e1)
+        (f0, f1), (_, e1) = self._excitation(t, h, 1)
         np.add(fc, f0, out=b[ns : ns + N])
         f = b[ns + nf : ns + nf + N]
         np.add(fc, f1, out=f)
@@ -676,13 +670,7 @@ class HydroDynamics:
         v = self._v
         fc = self._f_const
         np.add(self._f_base6, f_ext, out=self._f_const6)
-        cache = self._exc_cache
-        if cache is not None and cache[0] == t:
-            f0, e0 = cache[1], cache[2]
-        else:
-            f0, e0 = self.exc.at(t)
-        f1, e1 = self.exc.at_next(t, h)
-        self._exc_cache = (t + h, f1, e1)
+        (f0, f1), (_, e1) = self._excitation(t, h, 1)
         np.add(fc, f0, out=v[nx : nx + N])
         f = v[nx + nf : nx + nf + N]
         np.add(fc, f1, out=f)

@@ -14,6 +14,7 @@ import json
 import os
 from pathlib import Path
 
+from hexsim_common.cache import cache_dir as shared_cache_dir
 from hydro_fmu.database import HydroDatabase
 
 FORMAT_VERSION = "hexsim-hydro-db-1"
@@ -21,11 +22,7 @@ FORMAT_VERSION = "hexsim-hydro-db-1"
 
 def cache_dir() -> Path:
     """The cache folder (created on demand)."""
-    root = os.environ.get("HEXSIM_CACHE_DIR")
-    base = Path(root) if root else Path.home() / ".cache" / "hexsim"
-    path = base / "hydro"
-    path.mkdir(parents=True, exist_ok=True)
-    return path
+    return shared_cache_dir("hydro")
 
 
 def cache_key(design_toml: str, resolution: str, settings: dict) -> str:

@@ -64,6 +64,8 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
+from hexsim_common.cache import cache_dir
+
 TURBINE = "turbine"
 MOORING_TABLE_PARAMETER = "mooring.table_file"
 # the turbine FMU's defaults of the parameters set here (turbine_fmu/turbine_slave.py _TOWER)
@@ -194,11 +196,7 @@ def design_coupling(
 
 
 def _cache_dir() -> Path:
-    root = os.environ.get("HEXSIM_CACHE_DIR")
-    base = Path(root) if root else Path.home() / ".cache" / "hexsim"
-    path = base / "mooring"
-    path.mkdir(parents=True, exist_ok=True)
-    return path
+    return cache_dir("mooring")
 
 
 def mooring_table_file(
