@@ -17,6 +17,9 @@ Q0 - C q by the exact Q(q) of the statics code (pressure over the wetted surface
 and dq/dt = u by the exact Euler-angle rates. F_ext: the external loads (mooring, aero) — 6-vectors
 in the global frame about the platform reference point — act on u_1..u_6; the PTO torque of flap
 i acts on theta_i alone; optional quadratic drag F_drag,k = -c_k u_k |u_k| per DOF.
+Held flaps (PTO angle mode with ``hold``) are a kinematic constraint: theta_i = theta_set,i,
+no acceleration (M + A_inf inverted over the platform's DOFs only), the PTO torque the reaction
+(M + A_inf) du/dt - F on theta_i that holds the flap.
 
 Radiation memory: a fitted state-space system x_r' = A_r x_r + B_r u, memory force C_r x_r (see
 ``radiation``), plus direct convolution for pairs whose fit is poor (or for all pairs on request).
@@ -27,7 +30,9 @@ e, x_r), with e the integral of the flap angle errors of the angle-hold PTO. Whe
 linear over a step (linear hydrostatics, no drag, flaps inside their end stops) the step is exact:
 X(t + h) = Phi X(t) + G0 f(t) + G1 f(t + h), with the forcing f taken linear over the step
 (first-order hold, from the matrix exponential of an augmented matrix). Otherwise classical RK4
-on the same continuous equations, with enough sub-steps for the end-stop stiffness.
+on the same continuous equations, with enough sub-steps for the end-stop stiffness; with the
+nonlinear hydrostatics the exact Q(q) is evaluated once per sub-step, at its start q_k, and the
+stages use Q(q_k) - C (q - q_k) (``Options.statics_update`` "step"; "stage": exact at each stage).
 """
 
 from __future__ import annotations
@@ -246,10 +251,18 @@ class ModalStep:
 
 
 def modal_step(
-    basis: ModalBasis, P: Array, h: float, a_u: Array, minv: Array, tol: float = 1e-10
+    basis: ModalBasis,
+    P: Array,
+    h: float,
+    a_u: Array,
+    minv: Array,
+    tol: float = 1e-10,
+    extra: tuple[Array, Array] | None = None,
 ) -> ModalStep | None:
     """The :class:`ModalStep` of P = [Phi | G0 | G1] (step h), or None if it does not
-    reproduce P to ``tol`` (relative: Phi on random states, each column of G0, G1)."""
+    reproduce P to ``tol`` (relative: Phi on random states, each column of G0, G1).
+    ``extra`` (r_x, r_f): more outputs r_x X + r_f f1 after the acceleration (held flaps'
+    reaction torques)."""
     b, nx = basis, P.shape[0]
     ns, mm = b.ns, b.lam.size
     phi, g = P[:, :nx], P[:, nx:]
@@ -278,10 +291,14 @@ def modal_step(
     m_ext = np.zeros((n_s + N, m.shape[1]))
     m_ext[:n_s] = m
     m_ext[n_s + np.arange(N), ns + nf + np.arange(N)] = 1.0  # f1 through
-    out = np.zeros((3 * N + 3, n_s + N))
+    ne = 0 if extra is None else extra[0].shape[0]
+    out = np.zeros((3 * N + 3 + ne, n_s + N))
     out[: 2 * N + 3, :n_s] = b.rec[: 2 * N + 3]
-    out[2 * N + 3 :, :n_s] = a_u @ b.rec
-    out[2 * N + 3 :, n_s:] = minv
+    out[2 * N + 3 : 3 * N + 3, :n_s] = a_u @ b.rec
+    out[2 * N + 3 : 3 * N + 3, n_s:] = minv
+    if extra is not None:
+        out[3 * N + 3 :, :n_s] = extra[0] @ b.rec
+        out[3 * N + 3 :, n_s:] = extra[1]
     return ModalStep(b, m_ext, mu, out, n_s)
 
 
@@ -301,6 +318,10 @@ class Options:
     # the exact step in the modal coordinates of the linear system (O(n) per step instead of a
     # dense n x n product; the same step to round-off, ~1e-12 relative); False: dense
     modal: bool = True
+    # nonlinear hydrostatics in RK4: "step" evaluates the exact Q(q) once per sub-step, at its
+    # start q_k, and the stages take Q(q_k) - C (q - q_k) (C the linear restoring at rest);
+    # "stage": the exact Q(q) at every stage (4 evaluations per sub-step instead of 1)
+    statics_update: str = "step"
 
 
 class HydroDynamics:
@@ -325,6 +346,11 @@ class HydroDynamics:
             )
         if self.opt.hydrostatics == "nonlinear" and nonlinear_force is None:
             raise HexsimInputError("hydrostatics", "nonlinear needs the statics code's Q(q)")
+        if self.opt.statics_update not in ("step", "stage"):
+            raise HexsimInputError(
+                "statics_update", f"step or stage, got {self.opt.statics_update!r}"
+            )
+        self._q_last: tuple | None = None  # (q, Q(q) - (Q0 - C q)) of the last evaluation
         if self.opt.radiation not in ("ss", "conv"):
             raise HexsimInputError("radiation", f"ss or conv, got {self.opt.radiation!r}")
         self._warned_substeps = False
@@ -365,6 +391,15 @@ class HydroDynamics:
         self.ie, self.ir = slice(2 * N, 2 * N + 3), slice(2 * N + 3, nx)
         kp, bp = pto_matrices(p)
         _, _, ki = p.linear_matrices()
+        # held flaps (PTO angle mode with hold): locked at their set angles, a kinematic
+        # constraint: no acceleration of theta_i (the mass matrix inverted over the free DOFs
+        # only), q_i = theta_set from the start, the PTO torque the reaction that holds them
+        self._held = p.held
+        minf = m.mass + m.added_mass_inf
+        self.minv = np.linalg.inv(minf)
+        if self._held:
+            self.minv = np.zeros((N, N))
+            self.minv[:6, :6] = np.linalg.inv(minf[:6, :6])
         A = np.zeros((nx, nx))
         A[self.iq, self.iu] = np.eye(N)
         cext = np.zeros((N, N))
@@ -373,14 +408,26 @@ class HydroDynamics:
         A[self.iu, self.iu] = -self.minv @ bp
         A[self.iu, self.ie] = -self.minv[:, FLAPS] * ki[None, :]
         A[self.iu, self.ir] = -self.minv @ self.rad.c
-        A[self.ie, 6:9] = np.eye(3)
+        if not self._held:
+            A[self.ie, 6:9] = np.eye(3)
         A[self.ir, self.ir] = self.rad.a
         A[self.ir, self.iu] = self.rad.b
         # forcing f = (generalised force (9), theta_set (3))
         B = np.zeros((nx, N + 3))
         B[self.iu, :N] = self.minv
-        B[self.ie, N:] = -np.eye(3)
+        if not self._held:
+            B[self.ie, N:] = -np.eye(3)
         self.A, self.B = A, B
+        # held: the reaction torque tau = (M + A_inf) acc - F on the flaps, F = f - C q - C_r x_r
+        # the generalised force besides the PTO: tau = r_x X + r_f f (acc = A[u] X + M^-1 f)
+        self._r_x = self._r_f = None
+        if self._held:
+            r_x = minf[FLAPS] @ A[self.iu]
+            r_x[:, self.iq] += m.stiffness[FLAPS]
+            r_x[:, self.ir] += self.rad.c[FLAPS]
+            r_f = minf[FLAPS] @ self.minv
+            r_f[:, FLAPS] -= np.eye(3)
+            self._r_x, self._r_f = r_x, r_f
         self._a_u = np.ascontiguousarray(A[self.iu])
         self._v = np.zeros(nx + 2 * (N + 3))
         self._v[nx + N : nx + N + 3] = self._theta_set_init(p)
@@ -395,7 +442,8 @@ class HydroDynamics:
         )
         self._set_point = np.r_[np.zeros(6), p.set_point_torque()]
         self._theta_set = p.angle_set.copy() if p.mode == "angle" else np.zeros(3)
-        self._has_stops = bool(np.any(p.stop_stiffness > 0))
+        # a locked flap does not reach its stops (nor would they move it)
+        self._has_stops = bool(np.any(p.stop_stiffness > 0)) and not self._held
         self._nonlinear = self.opt.hydrostatics == "nonlinear" or bool(np.any(self.drag > 0))
         self._disc: dict[float, Array] = {}
         self._steps: dict[float, tuple] = {}  # dt -> (n, h, [Phi | G0 | G1] or None, modal)
@@ -418,7 +466,8 @@ class HydroDynamics:
 
     @staticmethod
     def _theta_set_init(p: PTOSettings) -> Array:
-        return p.angle_set.copy() if p.mode == "angle" else np.zeros(3)
+        """The set angles in the forcing of the PI's integrators (zero when held: no PI)."""
+        return p.angle_set.copy() if p.mode == "angle" and not p.held else np.zeros(3)
 
     def _stable(self) -> bool:
         """Are all modes of the linear model damped? (DOFs without restoring, e.g. surge, get
@@ -428,6 +477,10 @@ class HydroDynamics:
         inert = np.diag(self.model.mass + self.model.added_mass_inf)
         soft = np.diag(np.where(stiff <= 1e-9 * np.max(np.abs(stiff)), 1e-4 * inert, 0.0))
         a[self.iu, self.iq] -= self.minv @ soft
+        if self._held:  # the held flaps' q, u and e only drive the rest: their zeros dropped
+            keep = np.ones(self.nx, dtype=bool)
+            keep[np.r_[6:9, N + 6 : N + 9, 2 * N : 2 * N + 3]] = False
+            a = a[np.ix_(keep, keep)]
         return bool(np.max(np.linalg.eigvals(a).real) < 1e-7)
 
     def _discrete(self, h: float) -> Array:
@@ -466,11 +519,15 @@ class HydroDynamics:
         self._s = None
 
     def reset(self, q0: Array | None = None, u0: Array | None = None, t0: float = 0.0) -> None:
+        """Start from (q0, u0) at t0 (zero by default); held flaps at their set angles, at rest."""
         self.X = np.zeros(self.nx)
         if q0 is not None:
             self.X[self.iq] = q0
         if u0 is not None:
             self.X[self.iu] = u0
+        if self._held:
+            self.X[6:9] = self.pto.angle_set
+            self.X[N + 6 : N + 9] = 0.0
         self.t = float(t0)
         if self.conv is not None:
             self.conv.set_state(np.zeros_like(self.conv.hist))
@@ -512,8 +569,19 @@ class HydroDynamics:
             f -= self.conv.force()
         return f
 
-    def _nonlinear_force(self, X: Array) -> Array:
-        """Generalised force beyond the linear model at state X (drag, stops, exact statics)."""
+    def _statics(self, q: Array) -> Array:
+        """Q(q) - (Q0 - C q): the exact hydrostatics beyond the linear model (the last
+        evaluation reused at the same q: the outputs' end state is the next step's start)."""
+        last = self._q_last
+        if last is not None and np.array_equal(last[0], q):
+            return last[1]
+        dq = self.nonlinear_force(q) - (self.model.static_force - self.model.stiffness @ q)
+        self._q_last = (np.array(q, dtype=float), dq)
+        return dq
+
+    def _nonlinear_force(self, X: Array, statics: Array | None = None) -> Array:
+        """Generalised force beyond the linear model at state X (drag, stops, exact statics;
+        ``statics``: that of the exact statics, if given)."""
         q, u = X[self.iq], X[self.iu]
         f = np.zeros(N)
         if self._has_stops:
@@ -521,11 +589,11 @@ class HydroDynamics:
         if np.any(self.drag):
             f -= self.drag * u * np.abs(u)
         if self.opt.hydrostatics == "nonlinear":
-            f += self.nonlinear_force(q) - (self.model.static_force - self.model.stiffness @ q)
+            f += self._statics(q) if statics is None else statics
         return f
 
-    def _rhs(self, X: Array, fvec: Array) -> Array:
-        d = self.A @ X + self.B[:, :N] @ (fvec[:N] + self._nonlinear_force(X))
+    def _rhs(self, X: Array, fvec: Array, statics: Array | None = None) -> Array:
+        d = self.A @ X + self.B[:, :N] @ (fvec[:N] + self._nonlinear_force(X, statics))
         d[self.ie] -= fvec[N:]
         if self.opt.hydrostatics == "nonlinear":
             q, u = X[self.iq], X[self.iu]
@@ -557,7 +625,8 @@ class HydroDynamics:
             if self._basis is False:
                 self._basis = modal_basis(self.A)
             if self._basis is not None:
-                ms = modal_step(self._basis, P, h, self._a_u, self.minv)
+                extra = None if self._r_x is None else (self._r_x, self._r_f)
+                ms = modal_step(self._basis, P, h, self._a_u, self.minv, extra=extra)
             if ms is not None:
                 ns, nf = ms.basis.ns, N + 3
                 self._mbuf = np.zeros(ns + 2 * nf)
@@ -661,7 +730,8 @@ class HydroDynamics:
         self._s, self._s_th, self._X = s1[:n_s], th, None
         self.t = t + dt
         self.f_ext = f_ext
-        self._finish_outputs(xo, f, th, f1, float(e1), xo[2 * N + 3 :])
+        tau = xo[3 * N + 3 :].tolist() if self._held else None
+        self._finish_outputs(xo, f, th, f1, float(e1), xo[2 * N + 3 : 3 * N + 3], tau)
 
     def _step_exact1(self, t: float, dt: float, h: float, P: Array, f_ext: Array) -> None:
         """One exact sub-step without convolution: the same operations as the general loop of
@@ -698,16 +768,27 @@ class HydroDynamics:
         self._finish_outputs(X1, f, th, f1, float(e1))
 
     def _finish_outputs(
-        self, X: Array, f: Array, th: list, fexc: Array, eta: float, acc: Array | None = None
+        self,
+        X: Array,
+        f: Array,
+        th: list,
+        fexc: Array,
+        eta: float,
+        acc: Array | None = None,
+        tau: list | None = None,
     ) -> None:
-        """Outputs from X (at least q, u, e) and the generalised force f (``acc`` = A[u] X +
-        M^-1 f if known)."""
+        """Outputs from X (at least q, u, e; all of it for held flaps unless ``tau``) and the
+        generalised force f (``acc`` = A[u] X + M^-1 f, ``tau`` the PTO torques, if known)."""
         if acc is None:
             acc = self._a_u @ X + self.minv @ f
         w = X[N + 6 : N + 9].tolist()
-        e = X[self.ie].tolist()
-        sp, kp, bp, ki = self._pto_lin
-        tau = [sp[i] - kp[i] * th[i] - bp[i] * w[i] - ki[i] * e[i] for i in range(3)]
+        if tau is None:
+            if self._held:  # the reaction torque of the lock
+                tau = (self._r_x @ X + self._r_f @ f).tolist()
+            else:
+                e = X[self.ie].tolist()
+                sp, kp, bp, ki = self._pto_lin
+                tau = [sp[i] - kp[i] * th[i] - bp[i] * w[i] - ki[i] * e[i] for i in range(3)]
         self._pub = (X, acc, tau, [-tau[i] * w[i] for i in range(3)], eta, fexc)
         self._out = None
 
@@ -774,10 +855,14 @@ class HydroDynamics:
             fa = (1 - a) * f0 + a * f1
             fb = (1 - b) * f0 + b * f1
             fm = 0.5 * (fa + fb)
-            k1 = self._rhs(X, fa)
-            k2 = self._rhs(X + 0.5 * hs * k1, fm)
-            k3 = self._rhs(X + 0.5 * hs * k2, fm)
-            k4 = self._rhs(X + hs * k3, fb)
+            # Q(q) - (Q0 - C q) frozen at the sub-step's start: Q(q) ~ Q(q_k) - C (q - q_k)
+            st = None
+            if self.opt.hydrostatics == "nonlinear" and self.opt.statics_update == "step":
+                st = self._statics(X[self.iq])
+            k1 = self._rhs(X, fa, st)
+            k2 = self._rhs(X + 0.5 * hs * k1, fm, st)
+            k3 = self._rhs(X + 0.5 * hs * k2, fm, st)
+            k4 = self._rhs(X + hs * k3, fb, st)
             X = X + hs / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
         self.X = X
 

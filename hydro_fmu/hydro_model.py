@@ -133,16 +133,21 @@ def build_dynamics(
     )
     k_hinge = np.maximum(np.diag(model.stiffness)[6:9], 1.0)
     inert = np.diag(model.mass + model.added_mass_inf)[6:9]
-    if pto_mode not in (0, 1):
-        raise HexsimInputError("pto_mode", f"must be 0 or 1, got {pto_mode}")
+    if pto_mode not in (0, 1, 2):
+        raise HexsimInputError("pto_mode", f"must be 0, 1 or 2, got {pto_mode}")
     kw = {}
-    if pto_mode == 1:
+    if pto_mode == 1:  # the flaps locked at their angles (a constraint: exact, no PI transient)
+        kw = dict(mode="angle", angle_set=np.asarray(pto_angle, dtype=float), hold=True)
+    elif pto_mode == 2:
         kp = 20.0 * k_hinge  # stiff: the closed loop is ~4.5x faster than the free flap
         kw = dict(
             mode="angle",
             angle_set=np.asarray(pto_angle, dtype=float),
             kp=kp,
-            ki=0.5 * kp,
+            # the integral's torque lags the angle: a negative damping ki / w^2 at low w, which
+            # with ki = 0.5 kp exceeded the radiation damping of the platform's (flaps-held)
+            # roll/pitch mode (~0.43 rad/s) and made the state-space model unstable
+            ki=0.1 * kp,
             kd=2 * 0.7 * np.sqrt((kp + k_hinge) * inert),
         )
     if end_stops:
@@ -151,8 +156,8 @@ def build_dynamics(
             stop_stiffness=ks, stop_damping=2 * 0.3 * np.sqrt(ks * inert), theta_stop=THETA_STOP
         )
     pto = PTOSettings(damping=damping, stiffness=stiffness, **kw)
-    if hydrostatics not in (0, 1):
-        raise HexsimInputError("hydrostatics", f"must be 0 or 1, got {hydrostatics}")
+    if hydrostatics not in (0, 1, 2):
+        raise HexsimInputError("hydrostatics", f"must be 0, 1 or 2, got {hydrostatics}")
     if radiation not in (0, 1):
         raise HexsimInputError("radiation", f"must be 0 or 1, got {radiation}")
     d_t, d_r, d_f = (
@@ -162,10 +167,13 @@ def build_dynamics(
     opt = Options(
         dt=check_positive("internal_step", internal_step),
         radiation="conv" if radiation == 1 else "ss",
-        hydrostatics="nonlinear" if hydrostatics == 1 else "linear",
+        hydrostatics="nonlinear" if hydrostatics else "linear",
+        # 1: the exact Q(q) once per sub-step (linear C about it for the RK4 stages), 2: at
+        # every RK4 stage
+        statics_update="stage" if hydrostatics == 2 else "step",
         drag=np.r_[np.full(3, d_t), np.full(3, d_r), np.full(3, d_f)],
     )
-    q_fun = nonlinear_statics(db) if hydrostatics == 1 else None
+    q_fun = nonlinear_statics(db) if hydrostatics else None
     return HydroDynamics(model, waves, pto, opt, nonlinear_force=q_fun, radiation_model=rad)
 
 

@@ -96,11 +96,11 @@ class HexsimHydro(HexsimSlave):
             "parameter",
             0,
             "",
-            "0 linear damper, 1 hold pto_angle_i (stiff PI)",
+            "0 linear damper, 1 flaps locked at pto_angle_i, 2 stiff PI toward pto_angle_i",
             kind="integer",
         )
         for i in (1, 2, 3):
-            d(f"pto_angle_{i}", "parameter", 0.0, "rad", f"set angle of flap {i} (pto_mode 1)")
+            d(f"pto_angle_{i}", "parameter", 0.0, "rad", f"set angle of flap {i} (pto_mode 1, 2)")
         d("end_stops", "parameter", True, "", "mechanical end stops at +-60 deg", kind="boolean")
         d(
             "database_file",
@@ -115,7 +115,8 @@ class HexsimHydro(HexsimSlave):
             "parameter",
             0,
             "",
-            "0 linear (C q), 1 nonlinear (exact Q(q))",
+            "0 linear (C q), 1 nonlinear (exact Q(q) once per internal step, linear about it "
+            "within), 2 nonlinear (exact Q(q) at every RK4 stage)",
             kind="integer",
         )
         d(

@@ -5,6 +5,8 @@ On flap i (coordinate theta_i, rate w_i = dtheta_i/dt) the PTO torque is
     damper mode:  tau_i = -B_i w_i - K_i theta_i
     angle mode:   tau_i = -kp_i (theta_i - theta_set,i) - ki_i int(theta_i - theta_set,i) dt
                           - kd_i w_i                       (a stiff PI(D) holding a set angle)
+    held (angle mode with ``hold``): flap i locked at theta_set,i, a kinematic constraint (its
+                  DOF removed from the dynamics); tau_i is the reaction torque that holds it
 
 and the absorbed power P_i = -tau_i w_i (positive when the PTO takes energy). The mechanical end
 stops at +-theta_stop (60 deg) are a stiff one-sided spring-damper that only pushes back:
@@ -44,6 +46,8 @@ class PTOSettings:
     theta_stop: float = THETA_STOP  # rad
     stop_stiffness: Array = field(default_factory=lambda: np.zeros(3))  # N m/rad
     stop_damping: Array = field(default_factory=lambda: np.zeros(3))  # N m s/rad
+    # angle mode: True locks the flaps at angle_set (constraint; kp, ki, kd unused), False: PI
+    hold: bool = False
 
     def __post_init__(self):
         for name in (
@@ -67,13 +71,20 @@ class PTOSettings:
 
     def linear_matrices(self) -> tuple[Array, Array, Array]:
         """(K, B, Ki) diagonal 3-vectors of the linear PTO torque -K theta - B w - Ki int e."""
+        if self.held:
+            return np.zeros(3), np.zeros(3), np.zeros(3)
         if self.mode == "angle":
             return self.kp.copy(), self.kd.copy(), self.ki.copy()
         return self.stiffness.copy(), self.damping.copy(), np.zeros(3)
 
     def set_point_torque(self) -> Array:
-        """Constant part of the torque in angle mode: kp theta_set."""
-        return self.kp * self.angle_set if self.mode == "angle" else np.zeros(3)
+        """Constant part of the torque in angle mode: kp theta_set (none when held)."""
+        return self.kp * self.angle_set if self.mode == "angle" and not self.held else np.zeros(3)
+
+    @property
+    def held(self) -> bool:
+        """Are the flaps locked at angle_set (angle mode with ``hold``)?"""
+        return self.mode == "angle" and bool(self.hold)
 
 
 def stop_torque(theta: Array, rate: Array, s: PTOSettings) -> Array:

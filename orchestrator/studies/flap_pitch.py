@@ -26,9 +26,10 @@ from orchestrator.studies.engine import Case
 
 STUDY = "flap-pitch"
 PITCH_VAR = "hydro.pitch"
-# hydro FMU parameters (issue 4's hydro_slave): pto_mode 1 holds every flap at its pto_angle_i
-# (flap 1 at theta1, flaps 2 and 3 upright); hydrostatics 1 is the exact nonlinear Q(q), needed
-# at flap angles up to 55 deg
+# hydro FMU parameters (issue 4's hydro_slave): pto_mode 1 locks every flap at its pto_angle_i
+# (flap 1 at theta1, flaps 2 and 3 upright: a constraint, so the fitted state-space radiation is
+# kept); hydrostatics 1 is the exact nonlinear Q(q) (once per 0.02-s step, the linear restoring
+# about it within the RK4 stages; 2: exact at every stage), needed at flap angles up to 55 deg
 HOLD_MODE = "hydro.pto_mode"
 HOLD_ANGLE = "hydro.pto_angle_1"
 NONLINEAR = "hydro.hydrostatics"
