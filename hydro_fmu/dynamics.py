@@ -351,6 +351,8 @@ class HydroDynamics:
                 "statics_update", f"step or stage, got {self.opt.statics_update!r}"
             )
         self._q_last: tuple | None = None  # (q, Q(q) - (Q0 - C q)) of the last evaluation
+        # (q at the end of the last RK4 sub-step, its h, Q(q) - (Q0 - C q) at its start)
+        self._st_chain: tuple | None = None
         if self.opt.radiation not in ("ss", "conv"):
             raise HexsimInputError("radiation", f"ss or conv, got {self.opt.radiation!r}")
         self._warned_substeps = False
@@ -528,6 +530,7 @@ class HydroDynamics:
         if self._held:
             self.X[6:9] = self.pto.angle_set
             self.X[N + 6 : N + 9] = 0.0
+        self._st_chain = None
         self.t = float(t0)
         if self.conv is not None:
             self.conv.set_state(np.zeros_like(self.conv.hist))
@@ -543,6 +546,7 @@ class HydroDynamics:
             st["conv"] = self.conv.get_state()
         # the excitation reused by the next step and the phasors it will be rotated from
         st["exc"] = (self._exc_cache, self.exc.get_state())
+        st["statics"] = self._st_chain
         return st
 
     def set_state(self, st: dict) -> None:
@@ -555,6 +559,7 @@ class HydroDynamics:
         self.out = dict(st["out"])
         if self.conv is not None:
             self.conv.set_state(st["conv"])
+        self._st_chain = st.get("statics")
         # the excitation state only if it is of these waves (not after set_waves)
         if "exc" in st and self.exc.set_state(st["exc"][1]):
             self._exc_cache = st["exc"][0]
@@ -855,15 +860,23 @@ class HydroDynamics:
             fa = (1 - a) * f0 + a * f1
             fb = (1 - b) * f0 + b * f1
             fm = 0.5 * (fa + fb)
-            # Q(q) - (Q0 - C q) frozen at the sub-step's start: Q(q) ~ Q(q_k) - C (q - q_k)
-            st = None
+            # the exact statics once, at the sub-step's start: d = Q(q) - (Q0 - C q) at q_k,
+            # continued over the stages linearly in time from the previous sub-step's start
+            # (when this one follows it), else held: Q(q) ~ Q(q_k) - C (q - q_k) + d' (t - t_k)
+            s1 = s2 = s4 = None
             if self.opt.hydrostatics == "nonlinear" and self.opt.statics_update == "step":
-                st = self._statics(X[self.iq])
-            k1 = self._rhs(X, fa, st)
-            k2 = self._rhs(X + 0.5 * hs * k1, fm, st)
-            k3 = self._rhs(X + 0.5 * hs * k2, fm, st)
-            k4 = self._rhs(X + hs * k3, fb, st)
+                s1 = s2 = s4 = self._statics(X[self.iq])
+                ch = self._st_chain
+                if ch is not None and ch[1] == hs and np.array_equal(ch[0], X[self.iq]):
+                    dd = s1 - ch[2]
+                    s2, s4 = s1 + 0.5 * dd, s1 + dd
+            k1 = self._rhs(X, fa, s1)
+            k2 = self._rhs(X + 0.5 * hs * k1, fm, s2)
+            k3 = self._rhs(X + 0.5 * hs * k2, fm, s2)
+            k4 = self._rhs(X + hs * k3, fb, s4)
             X = X + hs / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+            if s1 is not None:
+                self._st_chain = (X[self.iq].copy(), hs, s1)
         self.X = X
 
     def _update_outputs(self, f_ext: Array, fexc: Array | None = None, eta: float = 0.0) -> None:

@@ -105,8 +105,9 @@ def test_baseline_held_flaps_keep_the_state_space_radiation(baseline):
 
 def test_statics_once_per_step_follows_the_exact_rk4(baseline):
     """Nonlinear statics, flap 1 held at 40 deg from rest (a large transient): Q(q) once per
-    step with the linear C about it within the RK4 stages against the exact Q(q) at every stage:
-    the pitch histories agree to < 1 % of the pitch."""
+    step (the linear C about it within the RK4 stages, the remainder continued linearly in time)
+    against the exact Q(q) at every stage: the pitch histories agree to < 0.1 % of the pitch
+    (7e-5 over 60 s; 6e-5 at 55 deg); a saved state resumes the same run to the bit."""
     model, rad, q_fun = baseline
     f = [0, 0, -model.static_force[2], 0, 0, 0]
     runs = {}
@@ -121,4 +122,16 @@ def test_statics_once_per_step_follows_the_exact_rk4(baseline):
         runs[upd] = dyn.run(10.0, 0.02, f)["q"]
     a, b = runs["step"][:, 4], runs["stage"][:, 4]
     assert np.abs(b).max() > np.radians(0.2)
-    assert np.abs(a - b).max() < 0.01 * np.abs(b).max()
+    assert np.abs(a - b).max() < 1e-3 * np.abs(b).max()
+    step = HydroDynamics(
+        model,
+        pto=_held(40.0),
+        options=Options(hydrostatics="nonlinear"),
+        nonlinear_force=q_fun,
+        radiation_model=rad,
+    )
+    step.run(2.0, 0.02, f)
+    st = step.get_state()
+    x1 = step.run(3.0, 0.02, f)["q"]
+    step.set_state(st)
+    np.testing.assert_array_equal(step.run(3.0, 0.02, f)["q"], x1)
