@@ -15,6 +15,7 @@ left unconnected.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -158,13 +159,15 @@ def write_system(fmus_dir: str | Path, names: Sequence[str] = NAMES) -> Path:
     return write_ssp(desc, fmus_dir / SSP_NAME, {f"resources/{n}.fmu": p for n, p in fmus.items()})
 
 
-def build_all(
-    fmus_dir: str | Path | None = None, only: Sequence[str] | None = None
-) -> Path | None:
+def build_all(fmus_dir: str | Path | None = None, only: Sequence[str] | None = None) -> Path | None:
     """Build the FMUs (all, or ``only``) into ``fmus_dir`` and write the SSP once all three are
     there. Returns the SSP path, or None when ``only`` left some FMU missing (nothing to couple)."""
     fmus_dir = Path(fmus_dir or default_fmus_dir())
-    fmus_dir.mkdir(parents=True, exist_ok=True)
+    with build_lock(fmus_dir):
+        return _build_all(fmus_dir, only)
+
+
+def _build_all(fmus_dir: Path, only: Sequence[str] | None) -> Path | None:
     for name in only or NAMES:
         build_one(name, (fmus_dir / f"{name}.fmu").resolve())
     missing = [n for n in NAMES if not (fmus_dir / f"{n}.fmu").is_file()]
@@ -174,14 +177,36 @@ def build_all(
     return write_system(fmus_dir)
 
 
+@contextlib.contextmanager
+def build_lock(fmus_dir: str | Path):
+    """Exclusive lock on ``fmus_dir`` while FMUs or the SSP are rebuilt in it: two processes
+    (``hexsim run`` beside a study) would otherwise write the same files at once."""
+    import fcntl
+
+    fmus_dir = Path(fmus_dir)
+    fmus_dir.mkdir(parents=True, exist_ok=True)
+    with open(fmus_dir / ".build.lock", "w") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
 def ensure_built(fmus_dir: str | Path | None = None) -> Path:
-    """Build what is missing or older than its sources; return the SSP path."""
+    """Build what is missing or older than its sources; return the SSP path.
+
+    Safe to call from several processes at once: the first rebuilds under :func:`build_lock`,
+    the others wait and then find the files fresh."""
     fmus_dir = Path(fmus_dir or default_fmus_dir())
-    stale = is_stale(fmus_dir)
-    fmu_stale = [n for n in stale if n != "ssp"]
-    if fmu_stale:
-        log.info("building FMUs (missing or older than their sources): %s", ", ".join(fmu_stale))
-        return build_all(fmus_dir, only=fmu_stale)
-    if stale:
-        return write_system(fmus_dir)
-    return fmus_dir / SSP_NAME
+    if not is_stale(fmus_dir):
+        return fmus_dir / SSP_NAME
+    with build_lock(fmus_dir):
+        stale = is_stale(fmus_dir)  # again: another process may have rebuilt meanwhile
+        fmu_stale = [n for n in stale if n != "ssp"]
+        if fmu_stale:
+            log.info("building FMUs (missing or older than sources): %s", ", ".join(fmu_stale))
+            return _build_all(fmus_dir, fmu_stale)
+        if stale:
+            return write_system(fmus_dir)
+        return fmus_dir / SSP_NAME

@@ -141,7 +141,8 @@ def main() -> None:
             f"median {np.median(times) * 1e6:.1f} us, p90 {np.percentile(times, 90) * 1e6:.1f} "
             f"us"
         )
-    # nonlinear hydrostatics: the exact Q(q) of the baseline design, 4 calls per RK4 step
+    # nonlinear hydrostatics: the exact Q(q) of the baseline design, one call per step by
+    # default (hydrostatics 1), one per RK4 stage with hydrostatics 2
     from hydro_fmu.design import load_design
     from hydro_fmu.hydrostatics import HydrostaticModel
 
@@ -155,8 +156,8 @@ def main() -> None:
     dt_q = (time.perf_counter() - t0) / n
     print(
         f"nonlinear hydrostatics: Q(q) of the baseline design {dt_q * 1e3:.2f} ms per call, "
-        f"so ~{4 * dt_q * 1e3:.1f} ms per RK4 step (x{int(600 / 0.02)} steps: "
-        f"{4 * dt_q * 30000:.0f} s per 600 s)"
+        f"so ~{dt_q * 30000:.0f} s per 600 s at h = 0.02 s with one call per step "
+        f"(hydrostatics 1), ~{5 * dt_q * 30000:.0f} s with every RK4 stage (hydrostatics 2)"
     )
 
 

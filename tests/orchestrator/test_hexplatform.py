@@ -128,3 +128,28 @@ def test_fmpy_ssp_master_with_real_turbine_and_mooring(fmus_dir, tmp_path):
         coupling = np.abs(np.interp(t, fine.index, fine[col]) - mine).max()
         diff = np.abs(np.interp(t, theirs.index, theirs[col]) - mine).max()
         assert diff <= 2 * coupling + 1e-3 * np.abs(mine).max(), (col, diff, coupling)
+
+
+_TRY_LOCK = """
+import fcntl, sys
+with open(sys.argv[1], "w") as fh:
+    try:
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        sys.exit(3)
+"""
+
+
+def test_build_lock_excludes_other_processes(tmp_path):
+    import subprocess
+    import sys
+
+    lock = tmp_path / ".build.lock"
+
+    def other_gets_lock() -> bool:
+        p = subprocess.run([sys.executable, "-c", _TRY_LOCK, str(lock)], timeout=60)
+        return p.returncode == 0
+
+    with hx.build_lock(tmp_path):
+        assert not other_gets_lock()
+    assert other_gets_lock()
