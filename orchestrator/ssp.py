@@ -10,6 +10,7 @@ refused with a message rather than ignored.
 
 from __future__ import annotations
 
+import os
 import xml.etree.ElementTree as ET
 import zipfile
 from dataclasses import dataclass, field
@@ -325,7 +326,7 @@ def write_ssp(desc: SystemDescription, path: str | Path, fmus: dict[str, str | P
     """Write ``desc`` as an ``.ssp`` archive with the FMU files ``fmus`` (source -> file)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp = path.with_suffix(f"{path.suffix}.{os.getpid()}.tmp")  # one writer per temporary file
     with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
         zf.writestr("SystemStructure.ssd", ssd_xml(desc))
         for source, file in fmus.items():
