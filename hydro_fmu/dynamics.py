@@ -687,18 +687,25 @@ class HydroDynamics:
         self.f_ext = f_ext
         self._update_outputs(f_ext, fexc[-1], float(eta[-1]))
 
+    def _forcing_into(
+        self, t: float, h: float, f_ext: Array, at_t: Array, at_t1: Array
+    ) -> tuple[Array, Array, float]:
+        """Constant + excitation force at t into ``at_t`` and at t + h into ``at_t1`` (views of
+        the step's input vector); returns (``at_t1``, F_exc(t + h), eta(t + h))."""
+        fc = self._f_const
+        np.add(self._f_base6, f_ext, out=self._f_const6)
+        (f0, f1), (_, e1) = self._excitation(t, h, 1)
+        np.add(fc, f0, out=at_t)
+        np.add(fc, f1, out=at_t1)
+        return at_t1, f1, e1
+
     def _step_modal1(self, t: float, dt: float, h: float, ms: ModalStep, f_ext: Array) -> None:
         """One exact sub-step without convolution in the modal coordinates s (see
         :class:`ModalStep`); the same forcing, end-stop fallback and outputs as
         :meth:`_step_exact1`."""
         nf, ns = N + 3, ms.basis.ns
         b = self._mbuf
-        fc = self._f_const
-        np.add(self._f_base6, f_ext, out=self._f_const6)
-        (f0, f1), (_, e1) = self._excitation(t, h, 1)
-        np.add(fc, f0, out=b[ns : ns + N])
-        f = b[ns + nf : ns + nf + N]
-        np.add(fc, f1, out=f)
+        f, f1, e1 = self._forcing_into(t, h, f_ext, b[ns : ns + N], b[ns + nf : ns + nf + N])
         s0, X0 = self._s, None
         if s0 is None:
             X0 = self._X
@@ -743,12 +750,7 @@ class HydroDynamics:
         :meth:`step` and :meth:`_update_outputs` (same values to the bit), fewer numpy calls."""
         nx, nf = self.nx, N + 3
         v = self._v
-        fc = self._f_const
-        np.add(self._f_base6, f_ext, out=self._f_const6)
-        (f0, f1), (_, e1) = self._excitation(t, h, 1)
-        np.add(fc, f0, out=v[nx : nx + N])
-        f = v[nx + nf : nx + nf + N]
-        np.add(fc, f1, out=f)
+        f, f1, e1 = self._forcing_into(t, h, f_ext, v[nx : nx + N], v[nx + nf : nx + nf + N])
         X0 = self.X
         v[:nx] = X0
         X1 = P @ v
