@@ -1,4 +1,5 @@
-"""Lean 6-D multilinear interpolation of a mooring table, for one pose per call.
+"""Mooring loads at one pose per call: lean 6-D multilinear interpolation of a pose table, and the
+line-table evaluation (:class:`LineTableInterpolator`); :func:`table_interpolator` picks one.
 
 scipy's RegularGridInterpolator costs ~100 µs per single-point call; here each call locates the
 cell with ``bisect`` per axis (pure Python), builds the 64 corner weights with one gather and
@@ -11,10 +12,12 @@ from __future__ import annotations
 
 from bisect import bisect_right
 from collections.abc import Sequence
+from math import cos, sin, sqrt
 
 import numpy as np
 from numpy.typing import NDArray
 
+from mooring_fmu.line_table import LineTable
 from mooring_fmu.table import MooringTable
 
 
@@ -73,3 +76,92 @@ class TableInterpolator:
         w = np.multiply.reduce(np.array(tw).take(self._widx), axis=0)  # corner weights (64,)
         rows = self._values.take(self._offsets + base, axis=0)
         return w @ rows, clamped
+
+    def range_text(self) -> str:
+        """The table's bounds, for messages."""
+        lo, hi = self.table.bounds()
+        return f"bounds {lo.tolist()} .. {hi.tolist()}"
+
+
+class LineTableInterpolator:
+    """Loads and tensions at one pose from a :class:`~mooring_fmu.line_table.LineTable`.
+
+    Pure-Python scalar arithmetic (cheaper than numpy calls for 3 lines): R = Rz Ry Rx, each
+    fairlead's arm r = R f and position p = pose + r, its span and height from the anchor,
+    bilinear interpolation of the pulls (hf towards the anchor, vf down), the pull vector F, and
+    the sums of F and r x F. A fairlead outside the table's (span, height) range is clamped to
+    its edge (the call reports it).
+    """
+
+    def __init__(self, table: LineTable):
+        self.table = table
+        self._s0, self._h0 = float(table.span[0]), float(table.height[0])
+        self._inv_ds = 1.0 / float(table.span[1] - table.span[0])
+        self._inv_dh = 1.0 / float(table.height[1] - table.height[0])
+        self._ns, self._nh = table.hf.shape
+        self._hf = table.hf.ravel().tolist()
+        self._vf = table.vf.ravel().tolist()
+        self._lines = [(*f, *a) for f, a in zip(table.fairleads.tolist(), table.anchors.tolist(),
+                                                strict=True)]  # fmt: skip
+
+    def range_text(self) -> str:
+        """The table's range, for messages."""
+        t = self.table
+        return (f"line table: span {t.span[0]:.2f} .. {t.span[-1]:.2f} m, height above the "
+                f"anchor {t.height[0]:.2f} .. {t.height[-1]:.2f} m")  # fmt: skip
+
+    def __call__(self, pose: Sequence[float]) -> tuple[NDArray[np.float64], bool]:
+        """(values, clamped): values = (Fx Fy Fz Mx My Mz, tension1..n) at ``pose``."""
+        x, y, z, roll, pitch, yaw = pose
+        cr, sr, cp, sp, cy, sy = cos(roll), sin(roll), cos(pitch), sin(pitch), cos(yaw), sin(yaw)
+        r00, r01, r02 = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
+        r10, r11, r12 = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
+        r20, r21, r22 = -sp, cp * sr, cp * cr
+        s0, h0, inv_ds, inv_dh = self._s0, self._h0, self._inv_ds, self._inv_dh
+        ns, nh, hft, vft = self._ns, self._nh, self._hf, self._vf
+        fx = fy = fz = mx = my = mz = 0.0
+        clamped = False
+        out = [0.0] * 6
+        for lx, ly, lz, ax, ay, az in self._lines:
+            rx = r00 * lx + r01 * ly + r02 * lz
+            ry = r10 * lx + r11 * ly + r12 * lz
+            rz = r20 * lx + r21 * ly + r22 * lz
+            dx = ax - x - rx
+            dy = ay - y - ry
+            span = sqrt(dx * dx + dy * dy)
+            u = (span - s0) * inv_ds
+            v = (z + rz - az - h0) * inv_dh
+            i = int(u)
+            j = int(v)
+            if u < 0.0 or v < 0.0 or i >= ns - 1 or j >= nh - 1:
+                clamped = True
+                u = min(max(u, 0.0), ns - 1.0)
+                v = min(max(v, 0.0), nh - 1.0)
+                i = min(int(u), ns - 2)
+                j = min(int(v), nh - 2)
+            u -= i
+            v -= j
+            k = i * nh + j
+            a, b, c, d = (1.0 - u) * (1.0 - v), (1.0 - u) * v, u * (1.0 - v), u * v
+            hf = a * hft[k] + b * hft[k + 1] + c * hft[k + nh] + d * hft[k + nh + 1]
+            vf = a * vft[k] + b * vft[k + 1] + c * vft[k + nh] + d * vft[k + nh + 1]
+            gx = hf * dx / span
+            gy = hf * dy / span
+            fx += gx
+            fy += gy
+            fz -= vf
+            mx -= ry * vf + rz * gy
+            my += rz * gx + rx * vf
+            mz += rx * gy - ry * gx
+            out.append(sqrt(hf * hf + vf * vf))
+        out[:6] = fx, fy, fz, mx, my, mz
+        return np.array(out), clamped
+
+
+def table_interpolator(
+    table: MooringTable | LineTable,
+) -> TableInterpolator | LineTableInterpolator:
+    """The interpolator of a 6-D pose table (multilinear) or of a line table."""
+    if isinstance(table, LineTable):
+        return LineTableInterpolator(table)
+    return TableInterpolator(table)

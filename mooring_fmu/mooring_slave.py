@@ -1,12 +1,13 @@
-"""Mooring FMU slave: quasi-static catenary loads from a 6-D look-up table.
+"""Mooring FMU slave: quasi-static catenary loads from a look-up table (line or 6-D pose table).
 
 Inputs: pose ``x y z roll pitch yaw`` and velocity ``vx vy vz wx wy wz`` of the platform reference
 point (global frame). Outputs: ``Fx Fy Fz Mx My Mz`` on the platform, global frame, about the
 reference point at its current position; ``tension1..3`` at the fairleads; ``out_of_table`` = 1 when
-the pose was outside the table in this step (each coordinate is then clamped to the table's edge;
-one warning is logged per run). Parameter ``table_file``: a hexsim HDF5 or WEC-Sim/MOST ``.mat``
-table, empty for the shipped default. Optional linear damping F -= C (vx … wz) with C the table's
-``/damping`` matrix plus the diagonal parameters ``damping_x … damping_yaw``.
+the pose was outside the table in this step (a pose table clamps each coordinate to its edge, a
+line table each fairlead's span and height; one warning is logged per run). Parameter
+``table_file``: a hexsim HDF5 or WEC-Sim/MOST ``.mat`` table, empty for the shipped default.
+Optional linear damping F -= C (vx … wz) with C the table's ``/damping`` matrix plus the diagonal
+parameters ``damping_x … damping_yaw``.
 """
 
 import math
@@ -19,7 +20,7 @@ from pythonfmu.enums import Fmi2Status
 from hexsim_common.errors import HexsimInputError, check_finite, check_positive
 from hexsim_common.fmi_slave import HexsimSlave
 from mooring_fmu.interface import POSE, VEL, declare_mooring_io
-from mooring_fmu.interp import TableInterpolator
+from mooring_fmu.interp import table_interpolator
 from mooring_fmu.table import load_table, shipped_table
 
 DAMP = ("damping_x", "damping_y", "damping_z", "damping_roll", "damping_pitch", "damping_yaw")
@@ -56,7 +57,7 @@ class HexsimMooring(HexsimSlave):
     def initialize(self) -> None:
         damp = np.diag([check_positive(n, getattr(self, n), allow_zero=True) for n in DAMP])
         table = load_table(self._table_path())
-        self._interp = TableInterpolator(table)
+        self._interp = table_interpolator(table)
         self._damping = damp + (table.damping if table.damping is not None else 0.0)
         self._damped = bool(np.any(self._damping))
         self._update()
@@ -80,11 +81,10 @@ class HexsimMooring(HexsimSlave):
         self.out_of_table = 1.0 if clamped else 0.0
         if clamped and not self._warned:
             self._warned = True
-            lo, hi = self._interp.table.bounds()
             self.log(
-                f"pose {pose} is outside the mooring table (bounds {lo.tolist()} .. "
-                f"{hi.tolist()}): clamped to the table edge; out_of_table = 1 while it lasts "
-                "(this warning is given once)",
+                f"pose {pose} is outside the mooring table ({self._interp.range_text()}): "
+                "clamped to the table edge; out_of_table = 1 while it lasts (this warning is "
+                "given once)",
                 Fmi2Status.warning,
             )
 

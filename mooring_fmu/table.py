@@ -1,8 +1,15 @@
-"""The 6-D mooring look-up table: generation with MoorPy in parallel, HDF5 and WEC-Sim/MOST files.
+"""Mooring tables: the 6-D pose table (MoorPy in parallel, HDF5, WEC-Sim/MOST files) and loading.
 
-A table maps the platform pose (surge x, sway y, heave z, roll, pitch, yaw) on a rectilinear grid
-to the mooring load on the platform — (Fx, Fy, Fz, Mx, My, Mz) in the global frame, about the
-platform reference point at its current position — and to the three fairlead tensions.
+The mooring FMU reads either table kind with :func:`load_table`: the shipped default is a
+*line table* (:mod:`mooring_fmu.line_table`: one catenary line over span and height, exact
+kinematics, ~0.01 % of the load range); a 6-D *pose table* (this module; the layout MOST uses)
+is interpolated multilinearly, so its accuracy is that of its grid. :func:`pose_table` samples a
+line table on a pose grid (for a MOST ``.mat`` file).
+
+A pose table maps the platform pose (surge x, sway y, heave z, roll, pitch, yaw) on a
+rectilinear grid to the mooring load on the platform — (Fx, Fy, Fz, Mx, My, Mz) in the global
+frame, about the platform reference point at its current position — and to the three fairlead
+tensions.
 
 hexsim HDF5 layout (``format = "hexsim-mooring-table"``, ``version = 1``)::
 
@@ -33,6 +40,13 @@ from numpy.typing import NDArray
 
 from hexsim_common.errors import HexsimInputError, check_positive
 from hexsim_common.logs import get_logger
+from mooring_fmu.line_table import (
+    LINE_FORMAT,
+    LineTable,
+    generate_line_table,
+    read_line_table,
+    save_line_table,
+)
 from mooring_fmu.lines import LineSystemSpec, MooringSystem, calibrated_hexagon_spec
 
 log = get_logger("mooring.table")
@@ -143,6 +157,12 @@ class MooringTable:
         """Largest moment magnitude |(Mx, My, Mz)| in the table [N·m]."""
         return float(np.linalg.norm(self.loads[..., 3:], axis=-1).max())
 
+    def scaled(self, k: float) -> MooringTable:
+        """The same table with loads and tensions times ``k``."""
+        tens = None if self.tensions is None else self.tensions * k
+        return MooringTable(self.breakpoints, self.loads * k, tens, self.damping,
+                            self.description, dict(self.line_system))  # fmt: skip
+
 
 def shipped_table(resources: str | None) -> Path:
     """The default table of this FMU instance.
@@ -235,16 +255,35 @@ def generate_table(
     return MooringTable(bps, loads, tens, damping, desc, spec.describe())
 
 
-def default_table(workers: int | None = None) -> MooringTable:
-    """The shipped default: calibrated baseline hexagon, default grid."""
-    return generate_table(calibrated_hexagon_spec(), GridSpec(), workers)
+def default_table() -> LineTable:
+    """The shipped default: the line table of the calibrated baseline hexagon."""
+    return generate_line_table(calibrated_hexagon_spec())
+
+
+def pose_table(table: LineTable, grid: GridSpec | None = None) -> MooringTable:
+    """``table`` evaluated at every pose of ``grid`` (default grid): a 6-D pose table."""
+    from mooring_fmu.interp import LineTableInterpolator
+
+    grid = GridSpec() if grid is None else grid
+    bps = grid.breakpoints()
+    interp = LineTableInterpolator(table)
+    values = np.array([interp(p)[0] for p in grid_poses(bps).tolist()])
+    n = table.n_lines
+    desc = (f"{table.description} Sampled on a {'x'.join(map(str, grid.counts))} grid of "
+            "(x, y, z, roll, pitch, yaw).")  # fmt: skip
+    return MooringTable(bps, values[:, :6].reshape(*grid.counts, 6),
+                        values[:, 6:].reshape(*grid.counts, n), table.damping, desc,
+                        dict(table.line_system))  # fmt: skip
 
 
 # -- hexsim HDF5 ----------------------------------------------------------------------------------
-def save_table(table: MooringTable, path: str | Path, dtype: str = "float32") -> Path:
-    """Write ``table`` in the hexsim HDF5 layout (gzip-compressed, ``dtype`` storage)."""
+def save_table(table: MooringTable | LineTable, path: str | Path, dtype: str = "float32") -> Path:
+    """Write ``table`` in its hexsim HDF5 layout (gzip-compressed; a pose table in ``dtype``, a
+    line table in float64)."""
     import h5py
 
+    if isinstance(table, LineTable):
+        return save_line_table(table, path)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     comp = dict(compression="gzip", compression_opts=6, shuffle=True)
@@ -272,8 +311,9 @@ def save_table(table: MooringTable, path: str | Path, dtype: str = "float32") ->
     return path
 
 
-def load_table(path: str | Path) -> MooringTable:
-    """Read a hexsim HDF5 (``.h5``) or WEC-Sim/MOST ``.mat`` table; bad files: HexsimInputError."""
+def load_table(path: str | Path) -> MooringTable | LineTable:
+    """Read a hexsim HDF5 (``.h5``: line or pose table) or WEC-Sim/MOST ``.mat`` table; bad
+    files: HexsimInputError."""
     path = Path(path)
     if not path.is_file():
         raise HexsimInputError("table_file", f"no such file: {path}")
@@ -283,8 +323,12 @@ def load_table(path: str | Path) -> MooringTable:
 
     try:
         with h5py.File(path, "r") as f:
+            if f.attrs.get("format") == LINE_FORMAT:
+                return read_line_table(f)
             if f.attrs.get("format") != FORMAT:
-                raise HexsimInputError("table_file", f"{path} is not a {FORMAT} file")
+                raise HexsimInputError(
+                    "table_file", f"{path} is not a {FORMAT} or {LINE_FORMAT} file"
+                )
             bps = [f["breakpoints"][name][()] for name in AXES]
             loads = f["loads"][()]
             tens = f["tensions"][()] if "tensions" in f else None

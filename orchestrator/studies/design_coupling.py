@@ -204,9 +204,9 @@ def mooring_table_file(
 ) -> Path | None:
     """The mooring table of a :func:`mooring_setting` (None: the shipped one), cached on disk.
 
-    ``grid`` (``mooring_fmu.table.GridSpec``) defaults to the shipped table's grid (tests use a
-    small one for new tables); ``workers``: MoorPy processes of a new table (1 on a study
-    worker).
+    A new table is a line table (``mooring_fmu.line_table``, ~20 s of MoorPy) unless ``grid``
+    (``mooring_fmu.table.GridSpec``) asks for a 6-D pose table on that grid (tests use a small
+    one); ``workers``: MoorPy processes of a pose table (1 on a study worker).
     """
     if setting is None:
         return None
@@ -217,7 +217,7 @@ def mooring_table_file(
     grid_desc = None if grid is None else [list(grid.half_range), list(grid.counts),
                                            grid.horizontal_power]  # fmt: skip
     shipped = hashlib.sha256(DEFAULT_TABLE.read_bytes()).hexdigest()[:16]
-    key_data = {"v": 1, "setting": setting, "grid": grid_desc, "shipped": shipped}
+    key_data = {"v": 2, "setting": setting, "grid": grid_desc, "shipped": shipped}
     if setting["table"] == "scaled":
         key_data.pop("grid")
     key = hashlib.sha256(json.dumps(key_data, sort_keys=True).encode()).hexdigest()[:24]
@@ -226,17 +226,14 @@ def mooring_table_file(
         return path
     k = float(setting["target_ratio"])
     if setting["table"] == "scaled":
-        t = load_table(DEFAULT_TABLE)
-        t.loads = t.loads * k
-        if t.tensions is not None:
-            t.tensions = t.tensions * k
+        t = load_table(DEFAULT_TABLE).scaled(k)
         t.description += f" Loads and tensions scaled by {k:.9g} (pretension target of a design)."
         ls = dict(t.line_system)
         if "diameter_scale" in ls:
             ls["diameter_scale"] = ls["diameter_scale"] * math.sqrt(k)
         t.line_system = ls
     elif setting["table"] == "new":
-        from mooring_fmu.table import GridSpec
+        from mooring_fmu.line_table import generate_line_table
 
         target = line_data()["hexagon"]["mooring_target_N"] * k
         spec = calibrated_hexagon_spec(target, **setting["geometry"])
@@ -245,7 +242,7 @@ def mooring_table_file(
             or abs(spec.fairlead_z - setting["fairlead_z_m"]) > 1e-9
         ):
             raise AssertionError("fairleads of the line spec differ from the setting's")
-        t = generate_table(spec, grid or GridSpec(), workers)
+        t = generate_line_table(spec) if grid is None else generate_table(spec, grid, workers)
     else:
         raise ValueError(f"unknown mooring table kind {setting['table']!r}")
     tmp = path.with_suffix(f".tmp{os.getpid()}.h5")

@@ -1,4 +1,5 @@
-"""The look-up table: generation, files, and interpolation against direct MoorPy solves."""
+"""The 6-D pose table: generation, files, and interpolation against direct MoorPy solves (the
+shipped line table: test_line_table.py)."""
 
 import numpy as np
 import pytest
@@ -8,7 +9,6 @@ from hexsim_common.errors import HexsimInputError
 from mooring_fmu.interp import TableInterpolator
 from mooring_fmu.lines import MooringSystem, line_data
 from mooring_fmu.table import (
-    DEFAULT_TABLE,
     GridSpec,
     MooringTable,
     export_most,
@@ -38,14 +38,6 @@ def _accuracy(table, spec, n=200, seed=0):
 
 def test_interpolation_vs_direct_moorpy_small_grid(small_table, hex_spec):
     ef, em = _accuracy(small_table, hex_spec)
-    assert ef <= 0.02 and em <= 0.02, (ef, em)
-
-
-def test_interpolation_vs_direct_moorpy_default_table(hex_spec):
-    """The shipped default table (fast: the table is package data; measured 1.1 % / 0.8 %)."""
-    table = load_table(DEFAULT_TABLE)
-    assert table.line_system["diameter_scale"] == pytest.approx(hex_spec.diameter_scale, 1e-6)
-    ef, em = _accuracy(table, hex_spec)
     assert ef <= 0.02 and em <= 0.02, (ef, em)
 
 

@@ -123,6 +123,7 @@ def test_mooring_follows_buoyancy_and_fairleads():
 
 def test_scaled_mooring_table_is_the_moorpy_solution(tmp_path):
     """Only the target changes: the shipped table scaled by k equals MoorPy with s·sqrt(k)."""
+    from mooring_fmu.interp import table_interpolator
     from mooring_fmu.lines import MooringSystem, calibrated_hexagon_spec
     from mooring_fmu.table import DEFAULT_TABLE, load_table
 
@@ -132,15 +133,19 @@ def test_scaled_mooring_table_is_the_moorpy_solution(tmp_path):
     assert mooring_table_file(setting, tmp_path) == path  # cached
     t, t0 = load_table(path), load_table(DEFAULT_TABLE)
     k = setting["target_ratio"]
-    np.testing.assert_allclose(t.loads, t0.loads * k, rtol=1e-12)
+    np.testing.assert_allclose(t.hf, t0.hf * k, rtol=1e-12)
+    np.testing.assert_allclose(t.vf, t0.vf * k, rtol=1e-12)
     spec0 = calibrated_hexagon_spec()
     spec = spec0.with_scale(spec0.diameter_scale * math.sqrt(k))
-    pose = np.array([t.breakpoints[i][j] for i, j in enumerate((8, 5, 2, 4, 2, 3))])
-    f_table = t.loads[8, 5, 2, 4, 2, 3]
-    f_moorpy, _ = MooringSystem(spec).solve(pose)
-    # the shipped table is stored in float32
-    np.testing.assert_allclose(f_table, f_moorpy, rtol=1e-5, atol=1e-6 * np.abs(f_moorpy).max())
-    assert -MooringSystem(spec).solve(np.zeros(6))[0][2] == pytest.approx(1.05e6 * k, rel=1e-4)
+    ms = MooringSystem(spec)
+    interp = table_interpolator(t)
+    pose = np.array([8.0, -3.0, 1.0, 0.05, -0.03, 0.1])
+    got, want = interp(pose)[0][:6], ms.solve(pose)[0]
+    # the line table interpolates: within 0.1 % of the largest force / moment
+    np.testing.assert_allclose(got[:3], want[:3], atol=1e-3 * np.abs(want[:3]).max())
+    np.testing.assert_allclose(got[3:], want[3:], atol=1e-3 * np.abs(want[3:]).max())
+    assert -interp(np.zeros(6))[0][2] == pytest.approx(1.05e6 * k, rel=1e-6)
+    assert -ms.solve(np.zeros(6))[0][2] == pytest.approx(1.05e6 * k, rel=1e-4)
 
 
 def test_new_mooring_table_for_moved_fairleads(tmp_path):
