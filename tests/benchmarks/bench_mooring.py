@@ -1,11 +1,13 @@
-"""Mooring benchmarks: FMI step cost, interpolation cost, MoorPy cost per pose, table generation.
+"""Mooring benchmarks: FMI step cost, interpolation cost, accuracy, MoorPy cost, table generation.
 
-    python tests/benchmarks/bench_mooring.py            # quick (generation timed on 9/169 grid)
-    python tests/benchmarks/bench_mooring.py --full     # also time the full default table
+    python tests/benchmarks/bench_mooring.py            # quick (pose table timed on 9/169 grid)
+    python tests/benchmarks/bench_mooring.py --full     # also time the full 6-D pose table
     python tests/benchmarks/bench_mooring.py --step     # FMI step and interpolation only
+    python tests/benchmarks/bench_mooring.py --accuracy [--table FILE]  # vs MoorPy, envelope
 
-Prints figures; asserts nothing (targets: step <= 30 us median, default table <= 10 min on 2
-cores).
+Prints figures; asserts nothing (targets: step <= 30 us median, interpolation <= 10 us, table
+loads within 2 % of the load range of MoorPy in the operating envelope). ``--table`` replaces
+the shipped table (e.g. a former 6-D one) for --step and --accuracy.
 """
 
 from __future__ import annotations
@@ -18,13 +20,14 @@ from pathlib import Path
 
 import numpy as np
 
+from mooring_fmu.accuracy import ENVELOPE, OUTPUTS, envelope_poses, errors_vs_moorpy
 from mooring_fmu.build import build_mooring_fmu
-from mooring_fmu.interp import TableInterpolator
+from mooring_fmu.interp import table_interpolator
+from mooring_fmu.line_table import LineTable, generate_line_table
 from mooring_fmu.lines import MooringSystem, calibrated_hexagon_spec
-from mooring_fmu.table import DEFAULT_TABLE, GridSpec, generate_table, load_table
+from mooring_fmu.table import DEFAULT_TABLE, GridSpec, generate_table, load_table, pose_table
 
 INPUTS = ("x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "wx", "wy", "wz")
-OUTPUTS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "tension1", "tension2", "tension3")
 
 
 def bench_fmi(fmu_path: str, n: int = 5000) -> tuple[float, float]:
@@ -67,10 +70,10 @@ def bench_fmi(fmu_path: str, n: int = 5000) -> tuple[float, float]:
 
 
 def bench_interp(table, n: int = 20000) -> float:
-    """Median cost of one interpolation call [us]."""
-    interp = TableInterpolator(table)
-    lo, hi = table.bounds()
-    poses = np.random.default_rng(1).uniform(lo, hi, (n, 6)).tolist()
+    """Median cost of one interpolation call at poses in the operating envelope [us]."""
+    interp = table_interpolator(table)
+    h = np.array(ENVELOPE)
+    poses = np.random.default_rng(1).uniform(-h, h, (n, 6)).tolist()
     ns = []
     for p in poses:
         t0 = time.perf_counter_ns()
@@ -108,18 +111,37 @@ def bench_moordyn(spec, n: int = 250) -> float | None:
     return cost
 
 
+def print_accuracy(table, spec) -> None:
+    """Max and RMS error per output against MoorPy at 200 envelope poses [% of range]."""
+    worst, rms, clamped = errors_vs_moorpy(table_interpolator(table), spec, envelope_poses())
+    print("error vs MoorPy at 200 random envelope poses, % of MoorPy's range per output")
+    print("          " + " ".join(f"{n:>9s}" for n in OUTPUTS))
+    print("max  %    " + " ".join(f"{100 * e:9.3f}" for e in worst))
+    print("rms  %    " + " ".join(f"{100 * e:9.3f}" for e in rms))
+    print(f"poses clamped by the table: {clamped}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--full", action="store_true", help="time the full default table (minutes)")
+    ap.add_argument("--full", action="store_true", help="time the full 6-D pose table (minutes)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--step", action="store_true", help="FMI step and interpolation only")
+    ap.add_argument("--accuracy", action="store_true", help="table vs MoorPy only")
+    ap.add_argument("--table", default=str(DEFAULT_TABLE), help="table file (default: shipped)")
     ap.add_argument("--repeat", type=int, default=3, help="best of N for the step figures")
     args = ap.parse_args()
     spec = calibrated_hexagon_spec()
-    table = load_table(DEFAULT_TABLE)
-    print(f"default table: grid {table.shape}, {DEFAULT_TABLE.stat().st_size / 1e6:.1f} MB")
+    path = Path(args.table)
+    table = load_table(path)
+    is_lines = isinstance(table, LineTable)
+    kind = f"line table {table.hf.shape}" if is_lines else f"6-D pose table {table.shape}"
+    print(f"table {path.name}: {kind}, {path.stat().st_size / 1e6:.2f} MB")
+    if args.accuracy:
+        print_accuracy(table, spec)
+        return
     with tempfile.TemporaryDirectory() as tmp:
-        fmu = str(build_mooring_fmu(Path(tmp) / "mooring.fmu"))
+        given = None if path == DEFAULT_TABLE else path
+        fmu = str(build_mooring_fmu(Path(tmp) / "mooring.fmu", given))
         runs = [bench_fmi(fmu) for _ in range(args.repeat)]
     step_us, full_us = min(r[0] for r in runs), min(r[1] for r in runs)
     interp_us = min(bench_interp(table) for _ in range(args.repeat))
@@ -127,6 +149,10 @@ def main() -> None:
     print(f"FMI doStep median:                         {step_us:8.1f} us")
     print(f"FMI setReal(12) + doStep + getReal(9):     {full_us:8.1f} us")
     print(f"interpolation alone, median per call:      {interp_us:8.1f} us")
+    if is_lines:  # the same loads as a 6-D pose table on the former default grid
+        pose_us = min(bench_interp(pose_table(table)) for _ in range(args.repeat))
+        print(f"  6-D multilinear, {GridSpec().size} poses:     {pose_us:8.1f} us"
+              f"  (line table / 6-D: {interp_us / pose_us:.2f})")  # fmt: skip
     if args.step:
         return
     per_pose = bench_moorpy(spec)
@@ -134,6 +160,9 @@ def main() -> None:
     md = bench_moordyn(spec)
     if md is not None:
         print(f"MoorDyn step (h = 0.02 s, dtM = 0.5 ms):     {md:8.0f} us")
+    t0 = time.perf_counter()
+    lines = generate_line_table(spec)
+    print(f"line table generation: {time.perf_counter() - t0:.1f} s for {lines.hf.size} solves")
     grid = GridSpec()
     if args.full:
         sub = grid
@@ -144,8 +173,8 @@ def main() -> None:
     dt = time.perf_counter() - t0
     full_est = dt * grid.size / sub.size
     what = "measured" if args.full else f"estimated from {sub.size} poses"
-    print(f"table generation, {args.workers} workers: {dt:.1f} s for {sub.size} poses")
-    print(f"default table ({grid.size} poses), {what}: {full_est / 60:.1f} min")
+    print(f"pose table generation, {args.workers} workers: {dt:.1f} s for {sub.size} poses")
+    print(f"6-D pose table ({grid.size} poses), {what}: {full_est / 60:.1f} min")
 
 
 if __name__ == "__main__":

@@ -1,11 +1,10 @@
 """The shipped line table against MoorPy solved directly, its files, clamping and bad input."""
 
-import math
-
 import numpy as np
 import pytest
 
 from hexsim_common.errors import HexsimInputError
+from mooring_fmu.accuracy import ENVELOPE, envelope_poses, errors_vs_moorpy
 from mooring_fmu.interp import LineTableInterpolator, table_interpolator
 from mooring_fmu.line_table import LineTable
 from mooring_fmu.lines import MooringSystem, line_data
@@ -18,10 +17,6 @@ from mooring_fmu.table import (
     save_table,
 )
 
-# the operating envelope of issue 14: |surge|, |sway| <= 20 m, |heave| <= 5 m, |roll|, |pitch|
-# <= 10 deg, |yaw| <= 15 deg
-ENVELOPE = np.array([20.0, 20.0, 5.0, math.radians(10), math.radians(10), math.radians(15)])
-
 
 @pytest.fixture(scope="module")
 def shipped():
@@ -33,20 +28,6 @@ def moorpy(hex_spec):
     return MooringSystem(hex_spec)
 
 
-def envelope_errors(interp, ms, n=200, seed=14):
-    """Errors of ``interp`` against MoorPy's full solve at ``n`` random envelope poses, per
-    output (6 loads, 3 tensions), as fractions of the range of MoorPy's values: (max, rms)."""
-    poses = np.random.default_rng(seed).uniform(-ENVELOPE, ENVELOPE, (n, 6))
-    ref = np.array([np.concatenate(ms.solve(p)) for p in poses])
-    got = []
-    for p in poses:
-        values, clamped = interp(p)
-        assert not clamped, p
-        got.append(values)
-    err = np.abs(np.array(got) - ref) / np.ptp(ref, axis=0)
-    return err.max(axis=0), np.sqrt((err**2).mean(axis=0))
-
-
 def test_shipped_table_is_the_calibrated_hexagon(shipped, hex_spec):
     assert isinstance(shipped, LineTable)
     assert shipped.line_system["diameter_scale"] == pytest.approx(hex_spec.diameter_scale, 1e-9)
@@ -54,10 +35,11 @@ def test_shipped_table_is_the_calibrated_hexagon(shipped, hex_spec):
     np.testing.assert_allclose(shipped.anchors, hex_spec.anchors(), atol=1e-12)
 
 
-def test_200_random_envelope_poses_within_2_percent_of_moorpy(shipped, moorpy):
+def test_200_random_envelope_poses_within_2_percent_of_moorpy(shipped, hex_spec):
     """Measured: max 0.03 % (Fz), RMS 0.01 % of the range; the former 13x13x5x7x7x7 pose
     table erred 1.0-4.0 % (max) there."""
-    worst, rms = envelope_errors(table_interpolator(shipped), moorpy)
+    worst, rms, clamped = errors_vs_moorpy(table_interpolator(shipped), hex_spec, envelope_poses())
+    assert clamped == 0
     assert worst.max() <= 0.02, worst
     assert rms.max() <= 0.005, rms
 
