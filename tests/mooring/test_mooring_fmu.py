@@ -115,3 +115,20 @@ def test_default_table_fmu_runs_twice_in_one_process(tmp_path):
         r, messages = _run(fmu, _inputs(np.array([0.0, 1.0])), stop=1.0)
         assert r["time"][-1] == pytest.approx(1.0), messages
         assert r["Fz"][0] == pytest.approx(-1.05e6, rel=0.01)
+
+
+def test_default_line_table_fmu_follows_moorpy_and_clamps_once(tmp_path, hex_spec):
+    """The shipped line table inside the FMU: MoorPy's loads in the envelope; a fairlead beyond
+    the table is clamped, flagged and warned about once."""
+    fmu = str(build_mooring_fmu(tmp_path / "mooring.fmu"))
+    t = np.array([0.0, 1.0, 2.0, 3.0])
+    inp = _inputs(t, x=[0.0, 12.0, 300.0, 300.0], pitch=[0.0, 0.1, 0.1, 0.1])
+    r, messages = _run(fmu, inp, stop=3.0)
+    ms = MooringSystem(hex_spec)
+    row = r[np.isclose(r["time"], 0.6)][0]  # the load at the pose set at t = 0.5
+    want, _ = ms.solve([6.0, 0, 0, 0, 0.05, 0])
+    got = np.array([row[n] for n in ("Fx", "Fy", "Fz", "Mx", "My", "Mz")])
+    np.testing.assert_allclose(got[:3], want[:3], atol=1e-3 * np.abs(want[:3]).max())
+    np.testing.assert_allclose(got[3:], want[3:], atol=1e-3 * np.abs(want[3:]).max())
+    assert r["out_of_table"][-1] == 1 and not r["out_of_table"][:8].any()
+    assert sum("outside the mooring table" in m for m in messages) == 1
