@@ -124,7 +124,8 @@ def generate_line_table(
     box: tuple[float, ...] = POSE_BOX,
 ) -> LineTable:
     """Solve one line of ``spec`` with MoorPy over the (span, height) its fairlead reaches in
-    ``box``, every ``spacing`` metres (each solve starts from its neighbour's)."""
+    ``box``, every ``spacing`` metres (each solve starts from its neighbour's). The lines of a
+    :class:`LineSystemSpec` share chain, length and anchor depth, so one table serves all."""
     check_positive("spacing", spacing)
     (s0, s1), (h0, h1) = span_height_range(spec, box)
     anchor, fair = spec.anchors()[0], spec.fairleads()[0]
@@ -148,7 +149,12 @@ def generate_line_table(
                 line.staticSolve()
             except Exception:  # noqa: BLE001 - MoorPy's catenary guess can fail: restart it once
                 line.HF = line.VF = 0.0
-                line.staticSolve()
+                try:
+                    line.staticSolve()
+                except Exception as exc:
+                    raise RuntimeError(
+                        f"MoorPy failed at span {s:.3f} m, height {height[j]:.3f} m: {exc}"
+                    ) from exc
             fb = np.asarray(line.fB, dtype=float)
             hf[i, j] = float(np.hypot(fb[0], fb[1]))
             vf[i, j] = -float(fb[2])
