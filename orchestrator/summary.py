@@ -33,13 +33,23 @@ def _f(x) -> float | None:
     return None if x is None or not math.isfinite(x) else float(x)
 
 
+def ramp_time(df) -> float:
+    """The wave ramp of a run [s] (``hydro.ramp_time`` of its start values, 0 if none)."""
+    meta = df.attrs.get("meta", {})
+    return float(meta.get("start_values", {}).get("hydro", {}).get("ramp_time", 0.0) or 0.0)
+
+
 def summarize(path: str | Path) -> dict[str, Any]:
     """The summary keys of a result file (SI units, degrees for angles)."""
     from orchestrator.results import load_results
 
-    df = load_results(path)
-    meta = df.attrs["meta"]
-    ramp = float(meta.get("start_values", {}).get("hydro", {}).get("ramp_time", 0.0))
+    return summarize_frame(load_results(path))
+
+
+def summarize_frame(df) -> dict[str, Any]:
+    """The summary keys of a run's DataFrame (the form of ``load_results``)."""
+    meta = df.attrs.get("meta", {})
+    ramp = ramp_time(df)
     t = df.index.to_numpy()
     after = df[t >= t[0] + ramp] if len(t) and t[-1] > t[0] + ramp else df
 
