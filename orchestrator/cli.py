@@ -22,6 +22,7 @@ COMMAND_MODULES = (
     "hydro_fmu.commands",  # design, stability, hydro-db
     "orchestrator.commands",  # run, summary
     "orchestrator.study_commands",  # study, report
+    "orchestrator.view_commands",  # plot, compare, export
 )
 
 
@@ -32,6 +33,13 @@ def build_parser() -> argparse.ArgumentParser:
         description="Hybrid hexagonal wind-wave platform as FMI co-simulation components.",
     )
     parser.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING, ERROR")
+    parser.add_argument(
+        "--version",
+        nargs="?",
+        const="",
+        metavar="RESULT",
+        help="hexsim's version; with a result file, the software and FMUs it was made with",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)
@@ -43,6 +51,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     setup_logging(args.log_level)
+    if args.version is not None:
+        from orchestrator.version import print_version
+
+        args.func = print_version
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
