@@ -2,9 +2,10 @@
 
 Every run is compared with the first. Rows are the one-screen summary's figures
 (:func:`orchestrator.summary.summarize_frame`) and, for every channel all runs have, its mean, std
-and max |x| after each run's ramp, and the largest |b(t) - a(t)| over the common time span (b
-interpolated on a's times). A row is flagged when a difference exceeds ``rtol`` times its scale:
-the larger |value| for a summary figure, the first run's range of the channel for a channel row.
+and max |x| after the longest wave ramp of the runs (one window for all, times within 1 us
+alike), and the largest |b(t) - a(t)| over the common time span (b interpolated on a's times).
+A row is flagged when a difference exceeds ``rtol`` times its scale: the larger |value| for a
+summary figure, the first run's range of the channel for a channel row.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hexsim_common.errors import HexsimInputError
-from orchestrator.summary import ramp_time, summarize_frame
+from orchestrator.summary import TIME_TOL, ramp_time, summarize_frame
 
 SUMMARY_KEYS = (
     ("flap 1 power [W]", lambda s: s["flap_power_W"][0]),
@@ -40,10 +41,9 @@ class Row:
     changed: bool = False
 
 
-def _after_ramp(df):
+def _after_ramp(df, ramp: float):
     t = df.index.to_numpy()
-    ramp = ramp_time(df)
-    return df[t >= t[0] + ramp] if len(t) and t[-1] > t[0] + ramp else df
+    return df[t >= t[0] + ramp - TIME_TOL] if len(t) and t[-1] > t[0] + ramp else df
 
 
 def _flag(values: list[float | None], scale: float, rtol: float) -> tuple[list, bool]:
@@ -64,7 +64,8 @@ def compare_frames(dfs: Sequence, rtol: float = 1e-3) -> list[Row]:
     if len(dfs) < 2:
         raise HexsimInputError("runs", "compare needs at least two runs")
     rows: list[Row] = []
-    summaries = [summarize_frame(df) for df in dfs]
+    ramp = max(ramp_time(df) for df in dfs)  # one window for all (an import has no ramp)
+    summaries = [summarize_frame(df, ramp) for df in dfs]
     for label, get in SUMMARY_KEYS:
         values = [get(s) for s in summaries]
         if all(v is None for v in values):
@@ -75,7 +76,7 @@ def compare_frames(dfs: Sequence, rtol: float = 1e-3) -> list[Row]:
     a = dfs[0]
     units = a.attrs.get("units", {})
     common = [c for c in a.columns if all(c in df.columns for df in dfs[1:])]
-    afters = [_after_ramp(df) for df in dfs]
+    afters = [_after_ramp(df, ramp) for df in dfs]
     ta = a.index.to_numpy()
     for c in common:
         xa = a[c].to_numpy(dtype=float)

@@ -20,6 +20,7 @@ WEC_POWER = "hydro.wec_power"
 TURBINE_POWER = "turbine.power_elec"
 PITCH, ROLL = "hydro.pitch", "hydro.roll"
 STRESS = "turbine.tower_base_stress"
+TIME_TOL = 1e-6  # s: times this close are one (a file format may round them)
 PAPER_CASE = {"baseline-0deg": "time_domain_0deg", "baseline-60deg": "time_domain_60deg"}
 
 
@@ -46,12 +47,13 @@ def summarize(path: str | Path) -> dict[str, Any]:
     return summarize_frame(load_results(path))
 
 
-def summarize_frame(df) -> dict[str, Any]:
-    """The summary keys of a run's DataFrame (the form of ``load_results``)."""
+def summarize_frame(df, ramp: float | None = None) -> dict[str, Any]:
+    """The summary keys of a run's DataFrame (the form of ``load_results``); means and maxima
+    after ``ramp`` [s] (default: the run's own wave ramp)."""
     meta = df.attrs.get("meta", {})
-    ramp = ramp_time(df)
+    ramp = ramp_time(df) if ramp is None else float(ramp)
     t = df.index.to_numpy()
-    after = df[t >= t[0] + ramp] if len(t) and t[-1] > t[0] + ramp else df
+    after = df[t >= t[0] + ramp - TIME_TOL] if len(t) and t[-1] > t[0] + ramp else df
 
     def mean(col):
         return _f(after[col].mean()) if col in df else None
