@@ -11,10 +11,15 @@ from __future__ import annotations
 import argparse
 import html
 import json
+import logging
 import os
+import sys
 from collections.abc import Sequence
+from html.parser import HTMLParser
 from pathlib import Path
 from typing import Any
+
+log = logging.getLogger(__name__)
 
 # (what, published key in [paper.<section>], our key in study.json, unit)
 COMPARISONS: dict[str, tuple[str, list[tuple[str, str, str, str]]]] = {
@@ -71,6 +76,17 @@ COMPARISONS: dict[str, tuple[str, list[tuple[str, str, str, str]]]] = {
     ]),
 }  # fmt: skip
 SKIP_SETTINGS = {"func", "no_progress", "study_args"}
+STYLE = (
+    "body{font-family:sans-serif;max-width:1100px;margin:auto}"
+    "table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:2px 6px}"
+    "img{max-width:100%;border:1px solid #ddd}figure{margin:0.5em 0}"
+    "figcaption{font-size:0.8em;color:#555}.fail{color:#b00}"
+    # print: A4 pages, one study per page, figures and tables not split, links plain
+    "@media print{@page{size:A4;margin:15mm}body{max-width:none;margin:0;font-size:10pt}"
+    "h2{break-before:page}h1+p+h2{break-before:auto}"
+    "figure,table,tr,img{break-inside:avoid}img{max-height:120mm;border:none}"
+    "a{color:inherit;text-decoration:none}code{white-space:pre-wrap}}"
+)
 
 
 def _get(d: dict[str, Any], dotted: str) -> Any:
@@ -142,6 +158,38 @@ def _tables(rec: dict[str, Any]) -> list[str]:
     return [p.relative_to(rec["folder"]).as_posix() for p in sorted(rec["folder"].glob("*.csv"))]
 
 
+def missing_figures(results: str | Path) -> list[str]:
+    """``study: figure`` for every figure a study under ``results`` names that does not exist."""
+    return [
+        f"{rec['study']}: {fig}"
+        for rec in find_studies(Path(results))
+        for fig in _figures(rec)
+        if not (rec["folder"] / fig).is_file()
+    ]
+
+
+class _References(HTMLParser):
+    """The local files a page refers to (img src, a href), relative to the page."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.refs: list[str] = []
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        key = {"img": "src", "a": "href"}.get(tag)
+        for k, v in attrs:
+            if k == key and v and "://" not in v and not v.startswith(("#", "mailto:")):
+                self.refs.append(v)
+
+
+def broken_references(html_path: str | Path) -> list[str]:
+    """The images and links of a report page whose files do not exist."""
+    page = Path(html_path)
+    parser = _References()
+    parser.feed(page.read_text())
+    return [r for r in parser.refs if not (page.parent / r).is_file()]
+
+
 def build_report(results: str | Path, out: str | Path) -> tuple[Path, Path]:
     """Write ``<out>/report.html`` and ``<out>/report.md``; return both paths."""
     from orchestrator.studies.figures import PUBLISHED, published
@@ -158,10 +206,8 @@ def build_report(results: str | Path, out: str | Path) -> tuple[Path, Path]:
         "",
     ]
     h = [
-        "<!doctype html><html><head><meta charset='utf-8'><title>hexsim studies</title>",
-        "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
-        "table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:2px 6px}"
-        "img{max-width:100%;border:1px solid #ddd}.fail{color:#b00}</style></head><body>",
+        "<!doctype html><html lang='en'><head><meta charset='utf-8'><title>hexsim studies</title>",
+        f"<style>{STYLE}</style></head><body>",
         "<h1>hexsim studies report</h1>",
         f"<p>Results folder <code>{html.escape(str(results))}</code>. "
         "Paper's figures from <code>published.toml</code> (the paper's tables and text).</p>",
@@ -235,8 +281,20 @@ def build_report(results: str | Path, out: str | Path) -> tuple[Path, Path]:
             h.append("</table>")
         for fig in _figures(rec):
             src = (rel / fig).as_posix()
+            if not (folder / fig).is_file():
+                log.warning("report: %s names figure %s, which does not exist", name, fig)
+                md += [f"**Missing figure**: `{fig}` (named by the study, not found)", ""]
+                h.append(
+                    f"<p class='fail'>Missing figure: <code>{html.escape(fig)}</code> "
+                    "(named by the study, not found)</p>"
+                )
+                continue
             md += [f"![{name}: {fig}]({src})", ""]
-            h.append(f"<p><img src='{html.escape(src)}' alt='{html.escape(fig)}'></p>")
+            cap = html.escape(f"{name}: {fig}")
+            h.append(
+                f"<figure><img src='{html.escape(src)}' alt='{html.escape(fig)}'>"
+                f"<figcaption>{cap}</figcaption></figure>"
+            )
         tables = _tables(rec)
         if tables:
             md += ["Tables: " + ", ".join(f"[{t}]({(rel / t).as_posix()})" for t in tables), ""]
@@ -272,4 +330,8 @@ def report_command(args: argparse.Namespace) -> int:
         raise HexsimInputError("--results", f"folder {results} not found")
     html_path, md_path = build_report(results, args.out)
     print(f"report: {html_path} and {md_path}")
-    return 0
+    problems = [f"missing figure {m}" for m in missing_figures(results)]
+    problems += [f"broken reference {r}" for r in broken_references(html_path)]
+    for p in problems:
+        print(f"hexsim report: {p}", file=sys.stderr)
+    return 1 if problems else 0
