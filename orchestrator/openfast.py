@@ -81,10 +81,13 @@ def openfast_table(df) -> tuple[list[str], list[str], np.ndarray]:
 
 def _description(df) -> str:
     meta = df.attrs.get("meta", {})
-    return (
-        f"hexsim result {meta.get('scenario_name', '')} ({meta.get('algorithm', '')}, "
-        f"h = {meta.get('step', '')} s), exported {datetime.now(UTC):%Y-%m-%d %H:%M} UTC"
+    how = ", ".join(
+        x
+        for x in (meta.get("algorithm", ""), f"h = {meta['step']} s" if meta.get("step") else "")
+        if x
     )
+    what = " ".join(x for x in (meta.get("scenario_name", ""), f"({how})" if how else "") if x)
+    return f"hexsim result {what}, exported {datetime.now(UTC):%Y-%m-%d %H:%M} UTC"
 
 
 def write_openfast(df, path: str | Path) -> Path:
