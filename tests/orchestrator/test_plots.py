@@ -115,7 +115,9 @@ def test_cli_plot_png_and_html(baseline_like, tmp_path, capsys):
     assert (tmp_path / "a.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert main(["plot", str(baseline_like), "--psd", "--out", str(tmp_path / "a.html")]) == 0
     html = (tmp_path / "a.html").read_text()
-    assert "<svg" in html and "hydro.pitch" in html
+    assert "<svg" in html and "hydro.pitch" in html  # text kept as text in the SVG
+    html5lib = pytest.importorskip("html5lib")
+    html5lib.HTMLParser(strict=True).parse(html)  # well formed (raises on a parse error)
 
 
 def test_cli_plot_bad_input_names_it(baseline_like, tmp_path, capsys):
