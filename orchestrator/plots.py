@@ -173,9 +173,9 @@ def plot_result(
             ax2 = axes[row, 1]
             for n in p.variables:
                 f, s = psd(t[after], df[n].to_numpy()[after] * p.factor)
-                keep = f <= f_max
+                keep = (f <= f_max) & (s > 0)  # a constant signal has no spectrum to show
                 ax2.semilogy(f[keep], s[keep], lw=0.8, label=n)
-            top = max((ln.get_ydata().max() for ln in ax2.get_lines()), default=0.0)
+            top = max((ln.get_ydata().max(initial=0.0) for ln in ax2.get_lines()), default=0.0)
             if top > 0:
                 ax2.set_ylim(top * 1e-8, top * 3)  # eight decades below the highest peak
             ax2.set_ylabel(f"PSD [{p.unit}^2/Hz]" if p.unit else "PSD [1/Hz]")

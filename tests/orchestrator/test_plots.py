@@ -127,3 +127,22 @@ def test_cli_plot_bad_input_names_it(baseline_like, tmp_path, capsys):
     assert "missing.h5: no such result file" in capsys.readouterr().err
     assert main(["plot", str(baseline_like), "--out", str(tmp_path / "a.jpg")]) == 2
     assert "a.jpg: output must end in" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_default_panels_of_a_real_coupled_baseline_run(tmp_path):
+    """The three FMUs coupled (baseline-0deg, 60 s): the names and units the FMUs declare fill
+    every default panel."""
+    from orchestrator import hexplatform as hx
+    from orchestrator.runner import run_scenario
+    from orchestrator.scenarios import load_scenario
+
+    try:
+        system = hx.build_all(tmp_path / "fmus")
+    except Exception as exc:  # noqa: BLE001 - an FMU that cannot be built is another issue's
+        pytest.skip(f"the three FMUs cannot be built: {exc}")
+    out = tmp_path / "baseline.h5"
+    assert run_scenario(load_scenario("baseline-0deg", duration=60.0), out, system=system).complete
+    fig = plot_result(load_results(out))
+    axes = [ax for ax in fig.axes if ax.get_ylabel()]
+    assert {ax.get_ylabel(): [ln.get_label() for ln in ax.get_lines()] for ax in axes} == EXPECTED
