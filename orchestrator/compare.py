@@ -104,12 +104,26 @@ def compare_frames(dfs: Sequence, rtol: float = 1e-3) -> list[Row]:
     return rows
 
 
+def channels_not_in_all(dfs: Sequence) -> list[str]:
+    """Channels some runs have and others do not (first-seen order)."""
+    seen: list[str] = []
+    for df in dfs:
+        seen += [c for c in df.columns if c not in seen]
+    return [c for c in seen if not all(c in df.columns for df in dfs)]
+
+
 def _g(x: float | None) -> str:
     return "-" if x is None else f"{x:.6g}"
 
 
-def format_comparison(rows: Sequence[Row], labels: Sequence[str], all_rows: bool = False) -> str:
-    """The table: every summary row, the flagged channel rows (all with ``all_rows``)."""
+def format_comparison(
+    rows: Sequence[Row],
+    labels: Sequence[str],
+    all_rows: bool = False,
+    only_some: Sequence[str] = (),
+) -> str:
+    """The table: every summary row, the flagged channel rows (all with ``all_rows``), and the
+    channels ``only_some`` runs have."""
     n_sum = len([r for r in rows if not _is_channel(r)])
     chan = [r for r in rows if _is_channel(r)]
     flagged = sum(r.changed for r in chan)
@@ -127,6 +141,8 @@ def format_comparison(rows: Sequence[Row], labels: Sequence[str], all_rows: bool
         f"{sum(r.changed for r in rows[:n_sum])} of {n_sum} summary figures and "
         f"{flagged} of {len(chan)} channel statistics changed"
     )
+    if only_some:
+        lines.append(f"not compared (not in every run): {', '.join(only_some)}")
     return "\n".join(lines)
 
 

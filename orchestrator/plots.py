@@ -184,8 +184,11 @@ def plot_result(
     if with_psd:
         axes[-1, 1].set_xlabel("frequency [Hz]")
         axes[0, 1].set_title(f"after the {ramp_time(df):g} s ramp", fontsize=8)
-    name = df.attrs.get("meta", {}).get("scenario_name", "")
-    fig.suptitle(title or name or "hexsim result", fontsize=10)
+    meta = df.attrs.get("meta", {})
+    head = title or meta.get("scenario_name", "") or "hexsim result"
+    if meta.get("complete") is False:  # a partial result is plotted, and said to be
+        head += f" (INCOMPLETE: {meta.get('stop_reason', '')})"
+    fig.suptitle(head, fontsize=10)
     fig.tight_layout()
     return fig
 

@@ -24,7 +24,12 @@ def _plot(args: argparse.Namespace) -> int:
 def _compare(args: argparse.Namespace) -> int:
     import json
 
-    from orchestrator.compare import compare_frames, format_comparison, plot_comparison
+    from orchestrator.compare import (
+        channels_not_in_all,
+        compare_frames,
+        format_comparison,
+        plot_comparison,
+    )
     from orchestrator.openfast import load_run
     from orchestrator.plots import save_figure
 
@@ -36,7 +41,7 @@ def _compare(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps([r.__dict__ for r in rows], indent=1))
     else:
-        print(format_comparison(rows, labels, all_rows=args.all))
+        print(format_comparison(rows, labels, args.all, channels_not_in_all(dfs)))
     if args.out:
         fig = plot_comparison(dfs, labels, args.var or ())
         save_figure(fig, args.out, title=" vs ".join(labels))

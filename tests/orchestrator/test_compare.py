@@ -56,3 +56,15 @@ def test_a_changed_run_is_flagged_by_its_size(runs, capsys, tmp_path):
 def test_compare_needs_two_runs(runs, capsys):
     assert main(["compare", str(runs["a"])]) == 2
     assert "runs: compare needs at least two runs" in capsys.readouterr().err
+
+
+def test_channels_not_in_every_run_are_listed(runs):
+    from orchestrator.compare import channels_not_in_all
+
+    a = load_results(runs["a"])
+    b = a.drop(columns=["hydro.yaw"])
+    assert channels_not_in_all([a, b]) == ["hydro.yaw"]
+    rows = compare_frames([a, b])
+    assert not any(r.label.startswith("hydro.yaw") for r in rows)
+    text = format_comparison(rows, ["a", "b"], only_some=channels_not_in_all([a, b]))
+    assert text.endswith("not compared (not in every run): hydro.yaw")

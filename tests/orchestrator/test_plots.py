@@ -146,3 +146,16 @@ def test_default_panels_of_a_real_coupled_baseline_run(tmp_path):
     fig = plot_result(load_results(out))
     axes = [ax for ax in fig.axes if ax.get_ylabel()]
     assert {ax.get_ylabel(): [ln.get_label() for ln in ax.get_lines()] for ax in axes} == EXPECTED
+
+
+def test_a_partial_result_is_plotted_and_said_to_be(tmp_path):
+    w = ResultWriter(tmp_path / "p.h5", ["hydro.pitch"], {"hydro.pitch": "rad"}, {}, {})
+    for k in range(50):
+        w.append([0.1 * k, 0.01 * k])
+    w.close(False, "hydro: diverging")
+    fig = plot_result(load_results(tmp_path / "p.h5"))
+    assert "INCOMPLETE: hydro: diverging" in fig._suptitle.get_text()
+    assert (
+        fig.axes[0].get_ylabel() == "platform rotation [deg]"
+        and len(fig.axes[0].get_lines()[0].get_xdata()) == 50
+    )
