@@ -105,6 +105,17 @@ def _write(group, name: str, data, description: str, units: str) -> None:
     ds.attrs["units"] = units
 
 
+def body_names(db: HydroDatabase) -> list[str]:
+    """The database's body names: ``attrs["body_names"]`` (JSON list) if given, else the
+    platform's four names for 24 DOFs, else body1..bodyN."""
+    nbody = db.n_dof // N_DOF_BODY
+    if "body_names" in db.attrs:
+        names = json.loads(db.attrs["body_names"])
+        if len(names) == nbody:
+            return [str(x) for x in names]
+    return list(BODIES) if nbody == len(BODIES) else [f"body{i + 1}" for i in range(nbody)]
+
+
 def write_bemio_h5(db: HydroDatabase, path: str | Path) -> Path:
     """Write ``db`` as a WEC-Sim BEMIO-layout HDF5 file (normalised, exp(+i omega t))."""
     import h5py
@@ -114,7 +125,7 @@ def write_bemio_h5(db: HydroDatabase, path: str | Path) -> Path:
     rho, g, w = db.rho, db.g, db.omega
     n = db.n_dof
     nbody = n // N_DOF_BODY
-    names = list(BODIES) if nbody == len(BODIES) else [f"body{i + 1}" for i in range(nbody)]
+    names = body_names(db)
     cgs = db.centers_of_gravity()
     with h5py.File(path, "w") as f:
         f.create_group("bem_data")["code"] = "CAPYTAINE"
