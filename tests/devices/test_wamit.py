@@ -122,3 +122,59 @@ def test_bad_files_are_refused(tmp_path):
     cut.write_text("\n".join(RM3.read_text().splitlines()[:340]))
     with pytest.raises(HexsimInputError, match="Wave period"):
         read_wamit_out(cut)
+
+
+def test_haskind_heave_damping_of_the_axisymmetric_float(db):
+    """Deep-water Haskind relation for an axisymmetric body: B33 = w^3 |X3|^2 / (2 rho g^3).
+
+    Ties the reader's normalisations of B (rho w) and X (rho g) together; WAMIT's phases and
+    moduli are printed to 7 digits, the two BEM outputs agree to the panel method's accuracy.
+    """
+    for period in (12.0, 8.0, 6.0, 5.0):
+        i = int(np.argmin(np.abs(2 * np.pi / db.omega - period)))
+        w = db.omega[i]
+        haskind = w**3 * abs(db.excitation[i, 0, 2]) ** 2 / (2 * RHO * G**3)
+        assert haskind == pytest.approx(db.radiation_damping[i, 2, 2], rel=0.02), period
+
+
+def test_capytaine_resolve_of_the_float_stl(db):
+    """capytaine on the shipped float.stl (516 panels as shipped, body frame shifted to its cg)
+    against WAMIT's float coefficients at three frequencies (see the tolerance notes)."""
+    from hydro_fmu.device_bem import solve_meshes
+
+    omegas = [0.5, 0.8, 1.2]
+    ds = solve_meshes(
+        [("float", DEVICES_DIR / "rm3" / "float.stl", (0, 0, -0.72), (0, 0, -0.72))], omegas
+    )
+    rows = []
+    for w in omegas:
+        i = int(np.argmin(np.abs(db.omega - w)))
+        assert abs(db.omega[i] - w) < 1e-6
+        for k, dof in ((2, "Heave"), (0, "Surge"), (4, "Pitch")):
+            sel = dict(omega=w, radiating_dof=dof, influenced_dof=dof)
+            a = float(ds["added_mass"].sel(**sel))
+            b = float(ds["radiation_damping"].sel(**sel))
+            x = complex(
+                (ds["diffraction_force"] + ds["Froude_Krylov_force"]).sel(
+                    omega=w, wave_direction=0.0, influenced_dof=dof
+                )
+            )
+            rows.append(
+                (
+                    w,
+                    dof,
+                    a / db.added_mass[i, k, k],
+                    b / db.radiation_damping[i, k, k],
+                    abs(x) / abs(db.excitation[i, 0, k]),
+                    np.degrees(np.angle(x / db.excitation[i, 0, k])),
+                )
+            )
+    for w, dof, ra, rb, rx, dph in rows:
+        print(f"w {w}: {dof:5s} A {ra:.3f} B {rb:.3f} |X| {rx:.3f} phase {dph:+.1f} deg")
+        # the float alone, 516 panels, vs WAMIT's 1728-panel float beside the spar: heave and
+        # pitch within 16 %, surge (where the spar's presence matters most) within 25 %
+        tol = 0.25 if dof == "Surge" else 0.16
+        assert abs(ra - 1) < tol and abs(rx - 1) < tol, (w, dof)
+        assert abs(dph) < 5.0, (w, dof)
+        if dof != "Pitch":
+            assert abs(rb - 1) < tol, (w, dof)

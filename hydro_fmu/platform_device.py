@@ -1,0 +1,103 @@
+"""Our platform as a device: its device file generated from the design's hydro database.
+
+Four bodies over the database's four (platform, flap1..3): the platform on a free joint to the
+ground at the origin (coordinates ``platform_motion_surge`` .. ``_yaw`` = today's x .. yaw), each
+flap on a revolute joint to the platform through its hinge midpoint along its hinge axis
+(``hinge1_angle`` .. = theta1..3); masses, centres of gravity and inertias from the database's
+mass matrices (which the design's mass model made). The joint tree gives today's 24 -> 9 map
+(``kinematics.body_jacobian`` at q = 0). A load point ``platform`` at the origin is where the
+turbine and mooring loads enter.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from hydro_fmu.database import BODIES, HydroDatabase
+from hydro_fmu.device import Device, device_from_dict
+
+FREE_JOINT = "platform_motion"
+HINGES = ("hinge1", "hinge2", "hinge3")
+
+
+def _vec(v) -> str:
+    return "[" + ", ".join(repr(float(x)) for x in np.ravel(v)) + "]"
+
+
+def _mat(m) -> str:
+    return "[" + ", ".join(_vec(r) for r in np.asarray(m)) + "]"
+
+
+def body_properties(m6: np.ndarray, ref: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """(mass, cog, inertia about the cog) of a 6x6 rigid-body mass matrix about ``ref``."""
+    m = float(m6[0, 0])
+    s = m6[3:6, 0:3] / m  # skew(cog - ref)
+    d = np.array([s[2, 1], s[0, 2], s[1, 0]])
+    inertia = m6[3:6, 3:6] - m * (d @ d * np.eye(3) - np.outer(d, d))
+    return m, ref + d, 0.5 * (inertia + inertia.T)
+
+
+def platform_device_toml(db: HydroDatabase, database_file: str | Path) -> str:
+    """The device file (TOML text) of the platform whose hydro database is ``db``
+    (stored at ``database_file``, our BEMIO h5)."""
+    lines = [
+        "# Generated from the design's hydro database (hydro_fmu.platform_device).",
+        'name = "platform"',
+        'description = "hexagonal platform with three hinged flaps"',
+        "",
+        "[database]",
+        f'file = "{Path(database_file).as_posix()}"',
+        'format = "bemio"',
+    ]
+    for b, name in enumerate(BODIES):
+        m, cog, inertia = body_properties(db.mass_matrices[b], db.reference_points[b])
+        lines += [
+            "",
+            "[[bodies]]",
+            f'name = "{name}"',
+            f'database_body = "{name}"',
+            f"mass = {m!r}",
+            f"inertia = {_mat(inertia)}",
+            f"cog = {_vec(cog)}",
+            f"reference_point = {_vec(db.reference_points[b])}",
+        ]
+    lines += [
+        "",
+        "[[joints]]",
+        f'name = "{FREE_JOINT}"',
+        'type = "free"',
+        'parent = "ground"',
+        'child = "platform"',
+        f"point = {_vec(db.reference_points[0])}",
+    ]
+    for i, hinge in enumerate(HINGES):
+        lines += [
+            "",
+            "[[joints]]",
+            f'name = "{hinge}"',
+            'type = "revolute"',
+            'parent = "platform"',
+            f'child = "{BODIES[i + 1]}"',
+            f"point = {_vec(db.reference_points[i + 1])}",
+            f"axis = {_vec(db.hinge_axes[i])}",
+        ]
+    lines += [
+        "",
+        "[[load_points]]",
+        'name = "platform"',
+        'body = "platform"',
+        f"point = {_vec(db.reference_points[0])}",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def platform_device(db: HydroDatabase, database_file: str | Path) -> Device:
+    """The platform's Device (parsed from its generated TOML)."""
+    import tomllib
+
+    path = Path(database_file)
+    data = tomllib.loads(platform_device_toml(db, path.name))
+    return device_from_dict(data, path.parent, source="generated platform device")
