@@ -165,6 +165,45 @@ class DeviceModel:
             out.append(2 * np.pi / w if w > 0 else np.inf)
         return np.array(out)[::-1]
 
+    def damped_modes(self, iterations: int = 100) -> tuple[Array, Array]:
+        """(periods [s], damping ratios) of the oscillating modes with radiation and PTO damping:
+        the eigenvalues s = -zeta |s| + i w_d of the first-order system of
+        (M + A(w)) x'' + (B(w) + B_pto) x' + (C + K_pto) x = 0, A and B at each mode's own w_d
+        (iterated from the undamped w_n)."""
+        k = self.C + self.K_pto
+        n = self.n_q
+        w_lo, w_hi = self.db.omega[0], self.db.omega[-1]
+
+        def eig(w: float) -> NDArray[np.complex128]:
+            wc = float(np.clip(w, w_lo, w_hi))
+            minv = np.linalg.inv(self.M + self.added_mass(wc))
+            a = np.zeros((2 * n, 2 * n))
+            a[:n, n:] = np.eye(n)
+            a[n:, :n] = -minv @ k
+            a[n:, n:] = -minv @ (self.damping(wc) + self.B_pto)
+            return np.linalg.eigvals(a)
+
+        periods, zetas = [], []
+        for t_n in self.natural_periods():
+            if not np.isfinite(t_n):
+                continue
+            w = 2 * np.pi / t_n
+            lam = None
+            for _ in range(iterations):
+                ev = eig(w)
+                ev = ev[ev.imag > 0]
+                if len(ev) == 0:
+                    break
+                lam = ev[np.argmin(np.abs(ev.imag - w))]
+                done = abs(lam.imag - w) < 1e-10 * w
+                w = float(lam.imag)
+                if done:
+                    break
+            if lam is not None:
+                periods.append(2 * np.pi / lam.imag)
+                zetas.append(-lam.real / abs(lam))
+        return np.array(periods), np.array(zetas)
+
 
 def _db_index(device: Device, names: list[str], c: list) -> list[int | None]:
     out: list[int | None] = []

@@ -1,0 +1,118 @@
+"""Device time-domain model against the device's own frequency-domain solution (independent
+code: a linear solve per frequency) in regular waves, and free decays against eigen-analysis."""
+
+import numpy as np
+import pytest
+
+from hydro_fmu.device_dynamics import DeviceDynamics
+from hydro_fmu.device_model import build_device_model
+from hydro_fmu.waves import regular_waves
+
+DT, H, RAMP, END = 0.1, 2.5, 100.0, 400.0  # WEC-Sim's step, wave height and ramp
+
+
+@pytest.fixture(scope="module")
+def rm3():
+    model = build_device_model("rm3")
+    return model, DeviceDynamics(model, internal_step=DT).rad
+
+
+@pytest.fixture(scope="module")
+def oswec():
+    model = build_device_model("oswec")
+    return model, DeviceDynamics(model, internal_step=DT).rad
+
+
+def run(model, rad, period=None, x0=None, end=END):
+    """(t, q (n+1, n_q), absorbed PTO power (n+1, n_pto)) from rest or from x0."""
+    waves = regular_waves(H, period, 0.0, RAMP) if period else None
+    dyn = DeviceDynamics(model, waves, internal_step=DT, radiation=rad)
+    if x0 is not None:
+        dyn.X[: model.n_q] = x0
+    n = int(round(end / DT))
+    q = np.zeros((n + 1, model.n_q))
+    p = np.zeros((n + 1, len(dyn.ptos)))
+    q[0] = dyn.q
+    for k in range(n):
+        dyn.step(k * DT, DT)
+        q[k + 1], p[k + 1] = dyn.q, dyn.pto_power()
+    return DT * np.arange(n + 1), q, p
+
+
+def steady_amplitude(t, y, period, cycles):
+    """Complex amplitude Y of y = Re(Y exp(-i w t)) over the last whole ``cycles``."""
+    w = 2 * np.pi / period
+    sel = t >= t[-1] - cycles * period - 1e-9
+    tt, yy = t[sel], y[sel]
+    return 2 * np.trapezoid(yy * np.exp(1j * w * tt)[:, None], tt, axis=0) / (tt[-1] - tt[0])
+
+
+def crossing_period(t, y):
+    z = np.where((y[:-1] > 0) & (y[1:] <= 0))[0]
+    tz = t[z] + (t[1] - t[0]) * y[z] / (y[z] - y[z + 1])
+    return float(np.mean(np.diff(tz)[1:4]))
+
+
+def _check(name, td, fd, rows):
+    ratio, dphase = abs(td) / abs(fd), np.degrees(np.angle(td / fd))
+    rows.append(
+        f"{name:14s} FD {abs(fd):.4f} TD {abs(td):.4f} ({ratio - 1:+.2%}, {dphase:+.2f} deg)"
+    )
+    assert abs(ratio - 1) < 0.03 and abs(dphase) < 5.0, rows[-1]
+
+
+@pytest.mark.parametrize("period", [6.0, 8.0, 10.0])
+def test_rm3_regular_waves_match_the_frequency_domain(rm3, period):
+    model, rad = rm3
+    t, q, p = run(model, rad, period)
+    a = H / 2
+    td = steady_amplitude(t, q, period, int(100 / period)) / a
+    fd = model.response(2 * np.pi / period)
+    heave, rel = model.coordinate("spar_floating_heave"), model.coordinate("pto_position")
+    rows = [f"RM3 T = {period} s (per metre of wave amplitude)"]
+    _check("float heave", td[heave] + td[rel], fd[heave] + fd[rel], rows)
+    _check("spar heave", td[heave], fd[heave], rows)
+    _check("relative heave", td[rel], fd[rel], rows)
+    # prismatic PTO: mean absorbed power = damping x mean square relative velocity, and the
+    # frequency-domain 1/2 B w^2 |X_rel|^2 a^2
+    w = 2 * np.pi / period
+    sel = t >= t[-1] - int(100 / period) * period
+    u_rel = np.gradient(q[:, rel], t)
+    b = model.B_pto[rel, rel]
+    assert np.mean(p[sel, 0]) == pytest.approx(b * np.mean(u_rel[sel] ** 2), rel=0.01)
+    assert np.mean(p[sel, 0]) == pytest.approx(0.5 * b * w**2 * abs(fd[rel] * a) ** 2, rel=0.03)
+    print("\n".join(rows))
+
+
+@pytest.mark.parametrize("period", [6.0, 8.0, 10.0, 12.0])
+def test_oswec_regular_waves_match_the_frequency_domain(oswec, period):
+    model, rad = oswec
+    t, q, _ = run(model, rad, period)
+    td = steady_amplitude(t, q, period, int(100 / period)) / (H / 2)
+    fd = model.response(2 * np.pi / period)
+    rows = [f"OSWEC T = {period} s (rad per metre of wave amplitude)"]
+    _check("flap pitch", td[0], fd[0], rows)
+    print("\n".join(rows))
+
+
+def test_free_decay_periods_match_the_eigen_analysis(rm3, oswec):
+    model, rad = oswec
+    t, q, _ = run(model, rad, x0=[0.1], end=200.0)
+    t_n = model.natural_periods()[0]
+    t_d = model.damped_modes()[0][0]
+    assert crossing_period(t, q[:, 0]) == pytest.approx(t_n, rel=0.01)  # zeta 0.02
+    assert crossing_period(t, q[:, 0]) == pytest.approx(t_d, rel=0.002)
+    model, rad = rm3
+    pitch, heave = model.coordinate("spar_floating_pitch"), model.coordinate("spar_floating_heave")
+    x0 = np.zeros(model.n_q)
+    x0[pitch] = 0.05
+    t, q, _ = run(model, rad, x0=x0, end=100.0)
+    assert crossing_period(t, q[:, pitch]) == pytest.approx(15.585, rel=0.01)
+    assert 15.585 == pytest.approx(model.natural_periods()[1], rel=1e-3)
+    x0[:] = 0
+    x0[heave] = 0.5
+    t, q, _ = run(model, rad, x0=x0, end=150.0)
+    periods, zetas = model.damped_modes()
+    k = int(np.argmax(periods))  # the heave of both bodies together, zeta 0.37
+    assert zetas[k] > 0.3
+    assert crossing_period(t, q[:, heave]) == pytest.approx(periods[k], rel=0.01)
