@@ -1,0 +1,142 @@
+"""Build a device FMU (``hexsim device build``) and run a device scenario (``hexsim device run``).
+
+The FMU's resources: ``device.toml`` (the device file with its database path made local), the
+database file, any hull meshes it names, and ``device_radiation.npz`` (the radiation fit, keyed
+by the device and database bytes, so the FMU initialises without refitting). A device scenario
+(``data/devices/scenarios.toml`` or a TOML file of the same keys) is simulated with FMPy alone.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import re
+import tempfile
+import tomllib
+from pathlib import Path
+
+from hexsim_common.errors import HexsimInputError, HexsimInputErrors, check_positive
+from hydro_fmu.device import DEVICES_DIR, load_device
+
+REQUIREMENTS = ["numpy", "scipy", "h5py", "xarray"]
+SCENARIOS_FILE = DEVICES_DIR / "scenarios.toml"
+SCENARIO_KEYS = {
+    "device",
+    "description",
+    "wave_height",
+    "wave_period",
+    "wave_heading",
+    "ramp",
+    "duration",
+    "step",
+}
+
+
+def radiation_key(database: Path) -> str:
+    """Key of a device's shipped radiation fit: the database file's SHA-1."""
+    return hashlib.sha1(Path(database).read_bytes()).hexdigest()
+
+
+def _local_device_text(path: Path, db_name: str) -> str:
+    text = path.read_text()
+    pattern = r"(\[database\][^\[]*?\bfile\s*=\s*)(\"[^\"]*\"|'[^']*')"
+    new, n = re.subn(pattern, lambda m: f'{m.group(1)}"{db_name}"', text, count=1, flags=re.S)
+    if n != 1:
+        raise HexsimInputError(f"device file {path}", 'no [database] file = "..." line')
+    return new
+
+
+def build_device_fmu(device: str | Path, dest: str | Path | None = None) -> Path:
+    """Build the FMU of ``device`` (a device file or a shipped name) at ``dest``
+    (default ``fmus/<name>.fmu``)."""
+    from hydro_fmu.device_dynamics import DeviceDynamics
+    from hydro_fmu.device_model import build_device_model
+    from hydro_fmu.device_slave import DEVICE_FILE, RADIATION_FILE
+    from orchestrator.fmu_build import build_fmu
+
+    dev = load_device(device)
+    dest = Path(dest) if dest is not None else Path("fmus") / f"{dev.name}.fmu"
+    src = Path(dev.source)
+    with tempfile.TemporaryDirectory(prefix="hexsim_device_") as tmp:
+        tmp = Path(tmp)
+        text = _local_device_text(src, dev.database_file.name)
+        for b in dev.bodies:  # hull meshes: local names too
+            if b.hydrostatics_mesh is not None:
+                text = text.replace(
+                    str(b.hydrostatics_mesh.relative_to(src.parent)), b.hydrostatics_mesh.name
+                )
+        (tmp / DEVICE_FILE).write_text(text)
+        resources = {DEVICE_FILE: tmp / DEVICE_FILE, dev.database_file.name: dev.database_file}
+        for b in dev.bodies:
+            if b.hydrostatics_mesh is not None:
+                resources[b.hydrostatics_mesh.name] = b.hydrostatics_mesh
+        model = build_device_model(dev)
+        rad = DeviceDynamics(model).rad
+        rad.save(tmp / RADIATION_FILE, key=radiation_key(dev.database_file))
+        resources[RADIATION_FILE] = tmp / RADIATION_FILE
+        return build_fmu(
+            "hydro_fmu", "device_slave", dest, requirements=REQUIREMENTS, resources=resources
+        )
+
+
+def load_device_scenario(name_or_path: str) -> dict:
+    """A device scenario: a built-in name (``rm3-regular``) or a TOML file; checked."""
+    p = Path(name_or_path)
+    if p.suffix == ".toml" and p.exists():
+        data, source = tomllib.loads(p.read_text()), str(p)
+    else:
+        builtin = tomllib.loads(SCENARIOS_FILE.read_text())
+        if name_or_path not in builtin:
+            raise HexsimInputError(
+                "device scenario", f"{name_or_path!r}: not a file, nor one of {sorted(builtin)}"
+            )
+        data, source = builtin[name_or_path], f"built-in {name_or_path}"
+    errors = [
+        HexsimInputError(f"{source}.{k}", "unknown key") for k in data if k not in SCENARIO_KEYS
+    ]
+    for k in ("device", "wave_height", "wave_period", "duration", "step"):
+        if k not in data:
+            errors.append(HexsimInputError(f"{source}.{k}", "missing"))
+    for k in ("wave_period", "duration", "step"):
+        if k in data:
+            try:
+                check_positive(f"{source}.{k}", data[k])
+            except HexsimInputError as e:
+                errors.append(e)
+    if errors:
+        raise HexsimInputErrors(errors, context=f"device scenario {source}")
+    return dict(data, name=p.stem if source == str(p) else name_or_path)
+
+
+def run_device_scenario(scenario: dict, fmu: str | Path, out: str | Path | None = None):
+    """Simulate ``fmu`` (the scenario's device) with FMPy; the result (numpy structured array)
+    and, if ``out`` is given, a CSV of every output."""
+    import math
+
+    import numpy as np
+    from fmpy import simulate_fmu
+
+    start = {
+        "wave_kind": 1,
+        "wave_height": float(scenario["wave_height"]),
+        "wave_period": float(scenario["wave_period"]),
+        "wave_heading": math.radians(float(scenario.get("wave_heading", 0.0))),
+        "ramp_time": float(scenario.get("ramp", 0.0)),
+        "internal_step": float(scenario["step"]),
+    }
+    res = simulate_fmu(
+        str(fmu),
+        stop_time=float(scenario["duration"]),
+        output_interval=float(scenario["step"]),
+        start_values=start,
+    )
+    if out is not None:
+        out = Path(out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        np.savetxt(
+            out,
+            np.column_stack([res[n] for n in res.dtype.names]),
+            delimiter=",",
+            header=",".join(res.dtype.names),
+            comments="",
+        )
+    return res

@@ -1,0 +1,69 @@
+"""``hexsim device build|run|info``: device FMUs from device files (docs/devices.md)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def _build(args: argparse.Namespace) -> int:
+    from hydro_fmu.device_build import build_device_fmu
+
+    print(f"built {build_device_fmu(args.device, args.out)}")
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from hydro_fmu.device_build import build_device_fmu, load_device_scenario, run_device_scenario
+
+    scen = load_device_scenario(args.scenario)
+    fmu = Path(args.fmu) if args.fmu else Path(args.fmus) / f"{scen['device']}.fmu"
+    if not fmu.exists():
+        fmu = build_device_fmu(scen["device"], fmu)
+    out = Path(args.out) if args.out else Path("results") / f"{scen['name']}.csv"
+    res = run_device_scenario(scen, fmu, out)
+    t = res["time"]
+    last = t >= t[-1] - 5 * float(scen["wave_period"])
+    print(f"{scen['name']}: {len(t)} rows -> {out}")
+    for name in res.dtype.names[1:]:
+        y = res[name][last]
+        if np.ptp(y) > 0:
+            print(f"  {name:28s} last 5 periods: amplitude {0.5 * np.ptp(y):.4g}")
+    return 0
+
+
+def _info(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from hydro_fmu.device_model import build_device_model
+
+    m = build_device_model(args.device)
+    print(f"device {m.device.name}: coordinates {', '.join(m.coordinate_names)}")
+    print("natural periods [s]: " + ", ".join(f"{p:.3f}" for p in m.natural_periods()))
+    print(f"{'T [s]':>6} " + " ".join(f"{c:>22}" for c in m.coordinate_names))
+    for period in args.periods:
+        x = m.response(2 * np.pi / period)
+        cells = " ".join(f"{abs(v):10.4f} {np.degrees(np.angle(v)):+7.1f} deg" for v in x)
+        print(f"{period:6.2f} {cells}")
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("device", help="device FMUs from device files (RM3, OSWEC, yours)")
+    dsub = p.add_subparsers(dest="device_command", metavar="ACTION", required=True)
+    b = dsub.add_parser("build", help="build a device FMU")
+    b.add_argument("device", help="device file, or a shipped device: rm3, oswec")
+    b.add_argument("--out", default=None, help="FMU path (default fmus/<name>.fmu)")
+    b.set_defaults(func=_build)
+    r = dsub.add_parser("run", help="run a device scenario (rm3-regular, oswec-regular, file)")
+    r.add_argument("scenario")
+    r.add_argument("--fmu", default=None, help="device FMU (default: fmus/<device>.fmu, built)")
+    r.add_argument("--fmus", default="fmus", help="folder of the FMUs (default fmus)")
+    r.add_argument("--out", default=None, help="CSV of the outputs (default results/NAME.csv)")
+    r.set_defaults(func=_run)
+    i = dsub.add_parser("info", help="coordinates, natural periods, frequency-domain RAOs")
+    i.add_argument("device")
+    i.add_argument("--periods", type=float, nargs="+", default=[5, 6, 8, 10, 12, 14])
+    i.set_defaults(func=_info)

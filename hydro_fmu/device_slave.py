@@ -1,0 +1,170 @@
+"""The device FMU: any device file's bodies, joints and PTOs in waves (hydro_fmu.device_dynamics).
+
+The device file and its database ship in the FMU's resources (``device.toml`` and the file it
+names; ``device_radiation.npz``: the radiation fit made at build time). Variable names come from
+the device: per generalized coordinate ``<coordinate>`` and ``<coordinate>_rate`` (e.g.
+``pto_position``), its start value ``<coordinate>_start``; per body its small displacement
+``<body>_x, _y, _z, _roll, _pitch, _yaw`` (reference point; rotation vector); per PTO joint
+``<joint>_force`` and ``<joint>_power`` (absorbed), parameters ``<joint>_damping`` and
+``<joint>_stiffness`` (default: the file's); per load point the inputs ``<point>_Fx .. _Mz``
+(global, about the point) and the outputs ``<point>_x .. _yaw`` and ``<point>_vx .. _wz``.
+Waves: ``wave_kind`` 0 none / 1 regular, ``wave_height``, ``wave_period``, ``wave_heading``
+[rad], ``ramp_time``; ``internal_step``.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from hexsim_common.errors import HexsimInputError, check_positive
+from hexsim_common.fmi_slave import HexsimSlave
+
+LOADS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+POSE = ("x", "y", "z", "roll", "pitch", "yaw")
+VEL = ("vx", "vy", "vz", "wx", "wy", "wz")
+UNITS_POSE = ("m", "m", "m", "rad", "rad", "rad")
+UNITS_VEL = ("m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s")
+UNITS_LOAD = ("N", "N", "N", "N.m", "N.m", "N.m")
+DEVICE_FILE = "device.toml"
+RADIATION_FILE = "device_radiation.npz"
+
+
+def resource_dir(resources: str | None) -> Path:
+    """The folder holding ``device.toml`` (the FMU's resources; at build time its staging)."""
+    base = Path(resources or ".")
+    return base if (base / DEVICE_FILE).exists() else base / "extra"
+
+
+class HexsimDevice(HexsimSlave):
+    description = "A WEC or floating device from a device file: bodies, joints, PTOs in waves"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        from hydro_fmu.device import load_device
+        from hydro_fmu.device_kinematics import device_kinematics
+
+        self._dir = resource_dir(self.resources)
+        self._device = dev = load_device(self._dir / DEVICE_FILE)
+        kin = device_kinematics(dev, np.zeros((len(dev.bodies), 3)))  # names only
+        d = self.declare
+        d("wave_kind", "parameter", 0, "", "0 none, 1 regular", kind="integer")
+        d("wave_height", "parameter", 0.0, "m", "regular wave height H")
+        d("wave_period", "parameter", 0.0, "s", "regular wave period T")
+        d("wave_heading", "parameter", 0.0, "rad", "direction the waves travel to, from +x ccw")
+        d("ramp_time", "parameter", 20.0, "s", "cosine ramp of the waves")
+        d("internal_step", "parameter", 0.1, "s", "fixed internal integration step")
+        self._coords = kin.coordinate_names
+        for c in self._coords:
+            d(f"{c}_start", "parameter", 0.0, "", f"initial value of {c}")
+        self._ptos = [j for j in dev.joints if j.pto is not None and not j.pto.held]
+        for j in self._ptos:
+            unit = "N.s/m" if j.type == "prismatic" else "N.m.s/rad"
+            d(
+                f"{j.name}_damping",
+                "parameter",
+                -1.0,
+                unit,
+                f"PTO damping of {j.name}; < 0: the device file's",
+            )
+            d(
+                f"{j.name}_stiffness",
+                "parameter",
+                j.pto.stiffness,
+                unit.replace(".s", ""),
+                f"PTO stiffness of {j.name}",
+            )
+        self._inputs = [f"{lp.name}_{n}" for lp in dev.load_points for n in LOADS]
+        for lp in dev.load_points:
+            for n, u in zip(LOADS, UNITS_LOAD, strict=True):
+                d(f"{lp.name}_{n}", "input", 0.0, u, f"load {n} at {lp.name}, global")
+        self._outputs: list[str] = []
+
+        def out(name: str, unit: str, what: str) -> None:
+            d(name, "output", 0.0, unit, what)
+            self._outputs.append(name)
+
+        for c in self._coords:
+            out(c, "", f"generalized coordinate {c}")
+        for c in self._coords:
+            out(f"{c}_rate", "", f"rate of {c}")
+        for b in dev.bodies:
+            for n, u in zip(POSE, UNITS_POSE, strict=True):
+                out(f"{b.name}_{n}", u, f"{b.name} displacement {n} (reference point)")
+        for j in self._ptos:
+            out(f"{j.name}_force", "", f"PTO force/torque of {j.name} on its coordinate")
+            out(f"{j.name}_power", "W", f"absorbed PTO power of {j.name}")
+        for lp in dev.load_points:
+            for n, u in zip(POSE, UNITS_POSE, strict=True):
+                out(f"{lp.name}_{n}", u, f"{lp.name} displacement {n}")
+            for n, u in zip(VEL, UNITS_VEL, strict=True):
+                out(f"{lp.name}_{n}", u, f"{lp.name} velocity {n}")
+        out("wave_elevation", "m", "incident wave elevation at the origin")
+        self._dyn = None
+
+    def initialize(self) -> None:
+        from hydro_fmu.device_build import radiation_key
+        from hydro_fmu.device_dynamics import DeviceDynamics
+        from hydro_fmu.device_model import build_device_model
+        from hydro_fmu.radiation import RadiationModel
+        from hydro_fmu.waves import none_waves, regular_waves
+
+        check_positive("internal_step", self.internal_step)
+        dev = self._device
+        for j in self._ptos:
+            damping = getattr(self, f"{j.name}_damping")
+            if damping >= 0:
+                j.pto.damping = float(damping)
+            j.pto.stiffness = float(getattr(self, f"{j.name}_stiffness"))
+        model = build_device_model(dev)
+        kind = int(self.wave_kind)
+        if kind == 0:
+            waves = none_waves()
+        elif kind == 1:
+            waves = regular_waves(
+                self.wave_height, self.wave_period, self.wave_heading, self.ramp_time
+            )
+        else:
+            raise HexsimInputError("wave_kind", f"0 (none) or 1 (regular), got {kind}")
+        rad = None
+        cache = self._dir / RADIATION_FILE
+        if cache.exists():  # the fit made at build time (None if for another device)
+            rad = RadiationModel.load(cache, key=radiation_key(dev.database_file))
+        self._dyn = DeviceDynamics(model, waves, self.internal_step, radiation=rad)
+        self._dyn.X[: model.n_q] = [getattr(self, f"{c}_start") for c in self._coords]
+        self._model = model
+        self._lp_maps = list(self._dyn.load_maps.values())
+        self._publish()
+
+    def step(self, t: float, dt: float) -> None:
+        loads = {}
+        for lp in self._device.load_points:
+            w = [getattr(self, f"{lp.name}_{n}") for n in LOADS]
+            if not all(math.isfinite(v) for v in w):
+                raise HexsimInputError(f"{lp.name} load", f"must be finite, got {w}")
+            loads[lp.name] = np.array(w)
+        self._dyn.step(t, dt, loads)
+        self._publish()
+
+    def _publish(self) -> None:
+        dyn = self._dyn
+        q, u = dyn.q, dyn.u
+        vals = [*q, *u, *dyn.body_motion().ravel()]
+        force, power = dyn.pto_force(), dyn.pto_power()
+        for k in range(len(self._ptos)):
+            vals += [force[k], power[k]]
+        for m in self._lp_maps:
+            vals += [*(m @ q), *(m @ u)]
+        vals.append(dyn.waves.elevation(dyn.t) if dyn.waves.omega.size else 0.0)
+        for name, v in zip(self._outputs, vals, strict=True):
+            setattr(self, name, float(v))
+
+    def get_state(self):
+        return {} if self._dyn is None else self._dyn.get_state()
+
+    def set_state(self, state):
+        if state and self._dyn is not None:
+            self._dyn.set_state(state)
+            self._publish()

@@ -1,0 +1,111 @@
+"""The device FMU (built from the shipped device files) in FMPy against the device's own
+frequency-domain solution; variable names from the device file; bad input as FMI error."""
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+
+from hexsim_common.errors import HexsimInputErrors
+from hydro_fmu.device_build import build_device_fmu, load_device_scenario
+from hydro_fmu.device_model import build_device_model
+
+H, DT, RAMP, END = 2.5, 0.1, 100.0, 300.0
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory):
+    d = tmp_path_factory.mktemp("device_fmus")
+    return {name: build_device_fmu(name, d / f"{name}.fmu") for name in ("rm3", "oswec")}
+
+
+def steady(res, name, period, cycles=20):
+    t, y = res["time"], res[name]
+    w = 2 * np.pi / period
+    sel = t >= t[-1] - cycles * period - 1e-9
+    tt, yy = t[sel], y[sel]
+    return 2 * np.trapezoid(yy * np.exp(1j * w * tt), tt) / (tt[-1] - tt[0])
+
+
+def simulate(fmu, period, **start):
+    start = {
+        "wave_kind": 1,
+        "wave_height": H,
+        "wave_period": period,
+        "ramp_time": RAMP,
+        "internal_step": DT,
+        **start,
+    }
+    return simulate_fmu(str(fmu), stop_time=END, output_interval=DT, start_values=start)
+
+
+def _close(td, fd, what):
+    ratio, dphase = abs(td) / abs(fd), np.degrees(np.angle(td / fd))
+    assert abs(ratio - 1) < 0.03 and abs(dphase) < 5, (what, ratio, dphase)
+
+
+@pytest.mark.parametrize("period", [8.0])
+def test_rm3_fmu_follows_the_frequency_domain(fmus, period):
+    model = build_device_model("rm3")
+    fd = model.response(2 * np.pi / period) * H / 2
+    heave, rel = model.coordinate("spar_floating_heave"), model.coordinate("pto_position")
+    res = simulate(fmus["rm3"], period)
+    _close(steady(res, "float_z", period), fd[heave] + fd[rel], "float heave")
+    _close(steady(res, "spar_z", period), fd[heave], "spar heave")
+    _close(steady(res, "pto_position", period), fd[rel], "relative heave")
+    # the PTO's outputs: force = -B v, power = B v^2
+    v = res["pto_position_rate"]
+    np.testing.assert_allclose(res["pto_force"], -1.2e6 * v, rtol=1e-12, atol=1e-6)
+    np.testing.assert_allclose(res["pto_power"], 1.2e6 * v**2, rtol=1e-12, atol=1e-6)
+
+
+@pytest.mark.parametrize("period", [8.0, 12.0])
+def test_oswec_fmu_follows_the_frequency_domain(fmus, period):
+    model = build_device_model("oswec")
+    fd = model.response(2 * np.pi / period) * H / 2
+    res = simulate(fmus["oswec"], period)
+    _close(steady(res, "pto_angle", period), fd[0], "flap pitch")
+    _close(steady(res, "flap_pitch", period), fd[0], "flap body pitch")
+
+
+def test_oswec_fmu_pto_damping_parameter_and_bad_input(fmus):
+    model = build_device_model("oswec")
+    model.B_pto[0, 0] = 5e5
+    fd = model.response(2 * np.pi / 8.0) * H / 2
+    res = simulate(fmus["oswec"], 8.0, pto_damping=5e5)
+    _close(steady(res, "pto_angle", 8.0), fd[0], "flap pitch, B = 5e5")
+    messages = []
+    try:
+        r = simulate_fmu(
+            str(fmus["oswec"]),
+            stop_time=2.0,
+            output_interval=DT,
+            start_values={"wave_kind": 7},
+            logger=lambda *a: messages.append(a[-1].decode()),
+            debug_logging=True,
+        )
+        assert r["time"][-1] < 2.0
+    except Exception:  # noqa: BLE001 - fmpy may raise when initialisation fails
+        pass
+    assert any("wave_kind" in m and "got 7" in m for m in messages), messages[-3:]
+
+
+def test_builtin_device_scenarios():
+    s = load_device_scenario("rm3-regular")
+    assert (s["wave_height"], s["wave_period"], s["ramp"], s["duration"], s["step"]) == (
+        2.5,
+        8.0,
+        100.0,
+        200.0,
+        0.1,
+    )
+    assert load_device_scenario("oswec-regular")["device"] == "oswec"
+
+
+def test_bad_device_scenario(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text('device = "rm3"\nwave_period = -1\nstep = 0.1\nsea = 1\n')
+    with pytest.raises(HexsimInputErrors) as e:
+        load_device_scenario(str(p))
+    text = str(e.value)
+    for k in ("sea: unknown key", "wave_height: missing", "duration: missing", "wave_period"):
+        assert k in text
