@@ -1,9 +1,10 @@
 """Time-domain model of any device: the Cummins equation in the device's generalized coordinates.
 
-    (M_q + A_inf,q) du/dt + C_r x_r = -(C_q + K_pto) q - B_pto u + F_exc(t) + Q_ext + Q_stop
+    (M_q + A_inf,q) du/dt + C_r x_r = Q0 - (C_q + K_pto) q - B_pto u + F_exc(t) + Q_ext + Q_stop
     dx_r/dt = A_r x_r + B_r u,   dq/dt = u
 
-with M_q, C_q, K_pto, B_pto of ``device_model`` (linear, about rest; small motions), the
+with M_q, C_q, K_pto, B_pto, Q0 (buoyancy + weight at rest; zero for a device in equilibrium,
+else the load its moorings or foundations balance) of ``device_model`` (linear, about rest), the
 radiation memory fitted as a state-space system to the reduced K(t) = J^T K_b(t) J
 (``radiation.fit_radiation``, the fit today's hydro model uses; the pairs it cannot fit are
 convolved directly with the tabulated K(t) = (2/pi) int B cos(wt) dw, as WEC-Sim does, the
@@ -119,6 +120,7 @@ class DeviceDynamics:
             for lp in dev.load_points
         }
         self.body_maps = model.kin.body_map()
+        self.q0 = np.zeros(n) if model.static_force is None else model.static_force
         self.X = np.zeros(self.nx)
         self.t = 0.0
         self.set_waves(waves or none_waves())
@@ -198,7 +200,7 @@ class DeviceDynamics:
         h = dt / k
         d = self._discrete(h)
         nx, n = self.nx, self.n
-        f_ext = self.external_force(loads)
+        f_ext = self.external_force(loads) + self.q0
         conv = self._convolution(h)
         f0, _ = self.exc.at(t)
         for i in range(k):

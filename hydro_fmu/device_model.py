@@ -97,6 +97,7 @@ class DeviceModel:
     C: Array  # restoring (without PTO)
     K_pto: Array
     B_pto: Array
+    static_force: Array | None = None  # (n_q,) Q0 = J^T (buoyancy at cb + weight at cog)
 
     @property
     def n_q(self) -> int:
@@ -314,8 +315,26 @@ def build_device_model(device: Device | str, db: HydroDatabase | None = None) ->
     if gen.shape == C.shape and np.any(gen != 0):  # our platform's exact hydrostatics
         C = gen.copy()
     model = DeviceModel(dev, db, kin, idx, masses, J, M, C, np.zeros_like(M), np.zeros_like(M))
+    model.static_force = _static_force(dev, db, idx, J_dev, refs, masses, vols)
     _apply_pto(model)
     return model
+
+
+def _static_force(dev, db, idx, J_dev, refs, masses, vols) -> Array:
+    """Q0 = J^T sum_b (buoyancy rho g V_b at its centre of buoyancy + weight at its cog), about
+    each body's reference point (the database's cb; the reference point when it has none)."""
+    from hexsim_common.frames import force_at_point
+
+    f = np.zeros(J_dev.shape[0])
+    cbs = np.asarray(db.centers_of_buoyancy, dtype=float)
+    for i, b in enumerate(dev.bodies):
+        k = idx[i]
+        w = force_at_point(np.array([0.0, 0.0, -masses[i] * db.g]), b.cog, refs[i])
+        if k is not None and vols[i] > 0:
+            cb = cbs[k] if len(cbs) > k and np.any(cbs[k] != 0) else refs[i]
+            w = w + force_at_point(np.array([0.0, 0.0, db.rho * db.g * vols[i]]), cb, refs[i])
+        f[6 * i : 6 * i + 6] = w
+    return J_dev.T @ f
 
 
 def geometric_stiffness(kin: DeviceKinematics, net_up: Array, h: float = 1e-4) -> Array:

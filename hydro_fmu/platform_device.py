@@ -11,6 +11,7 @@ turbine and mooring loads enter.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -39,9 +40,12 @@ def body_properties(m6: np.ndarray, ref: np.ndarray) -> tuple[float, np.ndarray,
     return m, ref + d, 0.5 * (inertia + inertia.T)
 
 
-def platform_device_toml(db: HydroDatabase, database_file: str | Path) -> str:
+def platform_device_toml(
+    db: HydroDatabase, database_file: str | Path, pto_damping: Sequence[float] | None = None
+) -> str:
     """The device file (TOML text) of the platform whose hydro database is ``db``
-    (stored at ``database_file``, our BEMIO h5)."""
+    (stored at ``database_file``, our BEMIO h5); ``pto_damping`` [N m s/rad] per flap adds a
+    damper PTO on each hinge."""
     lines = [
         "# Generated from the design's hydro database (hydro_fmu.platform_device).",
         'name = "platform"',
@@ -83,6 +87,8 @@ def platform_device_toml(db: HydroDatabase, database_file: str | Path) -> str:
             f"point = {_vec(db.reference_points[i + 1])}",
             f"axis = {_vec(db.hinge_axes[i])}",
         ]
+        if pto_damping is not None:
+            lines += ["", "[joints.pto]", f"damping = {float(pto_damping[i])!r}"]
     lines += [
         "",
         "[[load_points]]",
@@ -94,10 +100,12 @@ def platform_device_toml(db: HydroDatabase, database_file: str | Path) -> str:
     return "\n".join(lines)
 
 
-def platform_device(db: HydroDatabase, database_file: str | Path) -> Device:
+def platform_device(
+    db: HydroDatabase, database_file: str | Path, pto_damping: Sequence[float] | None = None
+) -> Device:
     """The platform's Device (parsed from its generated TOML)."""
     import tomllib
 
     path = Path(database_file)
-    data = tomllib.loads(platform_device_toml(db, path.name))
+    data = tomllib.loads(platform_device_toml(db, path.name, pto_damping))
     return device_from_dict(data, path.parent, source="generated platform device")
