@@ -1,0 +1,114 @@
+"""Benchmark of device models: cost per communication step (0.1 s) of the device time-domain
+model (RM3, OSWEC, our platform through its generated device file) against today's platform
+model (hydro_fmu.dynamics), and of the device FMUs' fmi2DoStep in FMPy.
+
+    OPENBLAS_NUM_THREADS=1 python tests/benchmarks/bench_device.py
+
+Prints the figures (ratios within one run); asserts nothing.
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+DT, N = 0.1, 2000
+
+
+def per_step(step, n=N) -> float:
+    step(0.0)  # the first step makes the step's matrices: not timed
+    t0 = time.perf_counter()
+    for k in range(1, n + 1):
+        step(k * DT)
+    return (time.perf_counter() - t0) / n
+
+
+def bench_models() -> dict[str, float]:
+    from hydro_fmu.bemio import BASELINE_FILE, load_baseline
+    from hydro_fmu.device_dynamics import DeviceDynamics
+    from hydro_fmu.device_model import build_device_model
+    from hydro_fmu.hydro_model import build_dynamics
+    from hydro_fmu.platform_device import platform_device
+    from hydro_fmu.waves import regular_waves
+
+    out = {}
+    for name in ("rm3", "oswec"):
+        m = build_device_model(name)
+        d = DeviceDynamics(m, regular_waves(2.5, 8.0, 0.0, 100.0), internal_step=DT)
+        out[
+            f"{name} device model (n_q {m.n_q}, {d.rad.n_states} radiation states"
+            f"{', K(t) convolution' if d.rad.has_convolution else ''})"
+        ] = per_step(lambda t, d=d: d.step(t, DT))
+    db = load_baseline()
+    damping = [2e7, 2e7, 2e7]
+    for h in (0.1, 0.02):
+        today = build_dynamics(
+            db,
+            wave_kind=1,
+            wave_height=2.0,
+            wave_period=10.0,
+            pto_damping=damping,
+            end_stops=False,
+            internal_step=h,
+        )
+        f = -today.model.static_force[:6]
+        m = build_device_model(platform_device(db, BASELINE_FILE, damping), db)
+        dev = DeviceDynamics(
+            m, regular_waves(2.0, 10.0, 0.0, 20.0), internal_step=h, radiation=today.rad
+        )
+        out[f"platform today (9 DOF, {today.rad.n_states} states), internal step {h}"] = per_step(
+            lambda t, d=today: d.step(t, DT, f), 500
+        )
+        out[f"platform as a device, internal step {h}"] = per_step(
+            lambda t, d=dev: d.step(t, DT, {"platform": f}), 500
+        )
+    return out
+
+
+def bench_fmu(fmu: Path, n: int = N) -> float:
+    from fmpy import extract, instantiate_fmu, read_model_description
+
+    md = read_model_description(str(fmu))
+    refs = {v.name: v.valueReference for v in md.modelVariables}
+    outs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    inst = instantiate_fmu(extract(str(fmu)), md)
+    inst.setupExperiment(startTime=0.0)
+    inst.enterInitializationMode()
+    inst.setInteger([refs["wave_kind"]], [1])
+    inst.setReal([refs["wave_height"], refs["wave_period"]], [2.5, 8.0])
+    inst.exitInitializationMode()
+    t0 = time.perf_counter()
+    for k in range(n):
+        inst.doStep(k * DT, DT)
+        inst.getReal(outs)
+    cost = (time.perf_counter() - t0) / n
+    inst.terminate()
+    inst.freeInstance()
+    return cost
+
+
+def main() -> None:
+    from hydro_fmu.device_build import build_device_fmu
+
+    models = bench_models()
+    ref = next(v for k, v in models.items() if k.startswith("platform today") and "0.1" in k)
+    print("per 0.1-s communication step (ratio to today's platform model at internal step 0.1):")
+    for k, v in models.items():
+        print(f"  {k:70s} {v * 1e6:9.1f} us  {v / ref:6.2f}x")
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in ("rm3", "oswec"):
+            fmu = build_device_fmu(name, Path(tmp) / f"{name}.fmu")
+            c = bench_fmu(fmu)
+            print(
+                f"  {name}.fmu doStep + getReal(all outputs) in FMPy {'':28s} {c * 1e6:9.1f} us"
+                f"  {c / ref:6.2f}x"
+            )
+
+
+if __name__ == "__main__":
+    main()
