@@ -62,10 +62,10 @@ def bench_models() -> dict[str, float]:
             m, regular_waves(2.0, 10.0, 0.0, 20.0), internal_step=h, radiation=today.rad
         )
         out[f"platform today (9 DOF, {today.rad.n_states} states), internal step {h}"] = per_step(
-            lambda t, d=today: d.step(t, DT, f), 500
+            lambda t, d=today, f=f: d.step(t, DT, f), 500
         )
         out[f"platform as a device, internal step {h}"] = per_step(
-            lambda t, d=dev: d.step(t, DT, {"platform": f}), 500
+            lambda t, d=dev, f=f: d.step(t, DT, {"platform": f}), 500
         )
     return out
 
