@@ -13,12 +13,8 @@ from turbine_fmu.tables import DATA, DEFAULT_TABLES, RotorTables, read_tables
 REF = tomllib.loads((DATA / "nrel5mw_reference.toml").read_text())
 
 
-def _rosco_table() -> Path:
-    rosco = pytest.importorskip("rosco")
-    p = Path(rosco.__file__).parent.parent / "Examples/Test_Cases/NREL-5MW/Cp_Ct_Cq.NREL5MW.txt"
-    if not p.is_file():
-        pytest.skip("ROSCO's NREL 5 MW tables not installed")
-    return p
+# ROSCO's CCBlade table of the NREL 5 MW, shipped as test data (Apache-2.0, see its README.md)
+ROSCO_TABLE = Path(__file__).resolve().parents[1] / "data/rosco_nrel5mw/Cp_Ct_Cq.NREL5MW.txt"
 
 
 def test_reads_aerodyn_rotor():
@@ -40,7 +36,7 @@ def test_cp_max_against_report_and_rosco():
 
 
 def test_tables_close_to_rosco_ccblade():
-    ref = read_tables(_rosco_table())
+    ref = read_tables(ROSCO_TABLE)
     ours = RotorTables.from_file()
     diff_cp, diff_ct = [], []
     for i, lam in enumerate(ref.tsr):

@@ -1,4 +1,5 @@
-"""ROSCO's compiled DISCON via avrSWAP against the built-in controller (skipped without rosco)."""
+"""ROSCO's compiled DISCON via avrSWAP against the built-in controller (needs ``rosco``'s
+libdiscon.so: ``pip install --no-deps rosco``; skipped without it)."""
 
 import math
 from pathlib import Path
@@ -17,12 +18,8 @@ OM_RATED = 12.1 * math.pi / 30
 
 
 def _infile() -> Path:
-    import rosco
-
-    p = Path(rosco.__file__).parent.parent / "Examples/Test_Cases/NREL-5MW/DISCON.IN"
-    if not p.is_file():
-        pytest.skip("ROSCO's NREL 5 MW DISCON.IN not installed")
-    return p
+    """ROSCO's NREL 5 MW DISCON.IN, shipped as test data (Apache-2.0, see its README.md)."""
+    return Path(__file__).resolve().parents[1] / "data/rosco_nrel5mw/DISCON.IN"
 
 
 def _run(tables, controller, steps, duration):
