@@ -82,11 +82,28 @@ def test_floating_feedback_damps_platform_pitch(tables):
     assert (c3 - c0) / abs(c0) > 0.15
 
 
+# the loops configured here, not taken from the defaults (tuned elsewhere): the paper's values
+LOOPS = dict(omega_vs=0.12, zeta_vs=1.5, omega_pc=0.33, zeta_pc=5.1, kp_float=0.0)
+# NREL 5 MW (TP-500-38060 Table 1-1 / 5-1): generator efficiency, rated generator speed 1173.7 rpm
+ETA_GEN, GEN_RATED = 0.944, 1173.7 * math.pi / 30
+
+
+@pytest.mark.independent
 def test_torque_rate_and_saturation_limits(tables):
-    r = _run_step(tables)
+    """Both limits made active in the 10 -> 14 m/s step (which with ROSCO's 40 kN m/s and
+    47.4 kN m peaks at 15.4 kN m/s and 43.1 kN m): 4 kN m/s and 41 kN m, under the rated 43.09."""
+    t_max, rate_max = 41000.0, 4000.0
+    r = _run_step(tables, ControllerParams(**LOOPS, max_torque=t_max, max_torque_rate=rate_max))
     rate = np.abs(np.diff(r[:, 4])) / DT
-    assert rate.max() <= ControllerParams().max_torque_rate * (1 + 1e-9)
-    assert r[:, 4].max() <= ControllerParams().max_torque
+    # the rate limit binds (for >= 0.5 s) and is never exceeded
+    assert rate.max() == pytest.approx(rate_max, rel=1e-9)
+    assert np.count_nonzero(rate > 0.999 * rate_max) >= 25
+    # the torque saturates and stays at its maximum once above rated
+    assert r[:, 4].max() == pytest.approx(t_max, rel=1e-12)
+    np.testing.assert_allclose(r[r[:, 0] > 150.0, 4], t_max, rtol=1e-9)
+    # with the torque held below rated the pitch loop holds the rated generator speed, so the
+    # power is eta T_max w_g = 4.757 MW, not 5 MW
+    assert r[-1, 3] == pytest.approx(ETA_GEN * t_max * GEN_RATED, rel=2e-3)
 
 
 def test_peak_shaving_caps_thrust(tables):
