@@ -25,8 +25,10 @@ Study (a) with water ballast: 2.6e6 kg of sea water does not fit inside the base
 Against the paper (baseline, 2.5 deg grid): (a) slurry stable within +-47.5 deg (paper 40), water
 +-42.5 (paper 30); (b) unstable below -50 deg (paper -55) and above 36 deg (paper 40); (c) mean
 GM > 0 from -50 to +38 deg (paper "about +-37"). In (a), flaps 2 and 3 are wholly submerged
-beyond 40.9 deg (hinge 16.62 m deep, 22 m tall flaps) and flap 1 at 60 deg already is: the
-waterplane is then the column's alone and GM = z_B - z_G + 0.006 m, a fraction of a metre either
+beyond 48.6 deg (hinge 16.62 m deep; the top corner of a 22 m tall, 5.5 m thick flap:
+22 cos a + 2.75 sin a < 16.62 m; a thin flap would be at 40.9 deg, the paper's +-40) and flap 1
+at 60 deg already is: the waterplane is then the column's alone and GM = z_B - z_G + 0.004 m
+(I / V = 44.9 m4 / 10,171 m3), a fraction of a metre either
 way and set by details the paper does not give (wall thickness, tower mass, where water ballast
 goes). With a 1 m margin (GM > 1 m) the ranges are +-42.5 (slurry) and +-37.5 (water).
 """

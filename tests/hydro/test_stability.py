@@ -8,6 +8,7 @@ import pytest
 from hexsim_common.errors import HexsimInputError
 from hydro_fmu import stability as st
 from hydro_fmu.design import baseline
+from hydro_fmu.hydrostatics import HydrostaticModel
 
 # shared/reference/published-figures.toml [paper.stability]
 PAPER_PITCH_BELOW, PAPER_PITCH_ABOVE = -55.0, 40.0
@@ -28,17 +29,69 @@ def test_study_b_pitch_limits_within_5_deg_of_the_paper(tmp_path):
     assert data["gm_long"][data["pitch_deg"] == 50.0][0] < 0
 
 
-def test_study_a_slurry_more_stable_than_water(tmp_path):
-    s = st.study_a(baseline(), tmp_path, step_deg=5.0)
+@pytest.fixture(scope="module")
+def study_a(tmp_path_factory):
+    out = tmp_path_factory.mktemp("study_a")
+    s = st.study_a(baseline(), out, step_deg=5.0)
+    maps = {}
+    for kind in ("slurry", "water"):
+        d = np.genfromtxt(out / f"study_a_{kind}.csv", delimiter=",", names=True)
+        n = int(round(np.sqrt(d.size)))
+        maps[kind] = {k: d[k].reshape(n, n) for k in ("flap2_deg", "flap3_deg", "gm_min")}
+    return s, maps, out
+
+
+@pytest.mark.independent
+def test_study_a_slurry_more_stable_than_water(study_a):
+    s, maps, out = study_a
     slurry, water = s["cases"]["slurry"], s["cases"]["water"]
-    # the paper: slurry +-40 deg, water +-30 deg; ours (see the note): 45-47.5 and 40-42.5
-    assert water["stable_flap_range_deg"] < slurry["stable_flap_range_deg"]
-    assert 35.0 <= slurry["stable_flap_range_deg"] <= 50.0
-    assert 25.0 <= water["stable_flap_range_deg"] <= 45.0
-    assert slurry["gm_min_m"] < 0  # some extreme flap pairs are unstable
     assert "platform keeps slurry" in water["ballast"]
+    gs, gw = maps["slurry"]["gm_min"], maps["water"]["gm_min"]
+    # the same mass of water fills the flaps higher than slurry: same hull, higher CoG, so a
+    # smaller GM at every flap configuration, hence a narrower stable range
+    assert np.all(gw < gs)
+    assert water["stable_flap_range_deg"] < slurry["stable_flap_range_deg"]
+    # flaps 2 (300 deg) and 3 (60 deg) are mirror images about the x axis, as is flap 1 (180 deg):
+    # swapping their angles mirrors the system, which leaves GM about the weakest axis unchanged
+    np.testing.assert_allclose(gs, gs.T, rtol=1e-6, atol=1e-9)
+    assert np.all(maps["slurry"]["flap2_deg"] == maps["slurry"]["flap3_deg"].T)
+    # beyond 48.6 deg a flap is wholly submerged (its top corner: 22 cos a + 2.75 sin a < 16.62 m),
+    # so with flap 1 at 60 deg and flaps 2, 3 beyond it only the column pierces the water and
+    # GM = z_B - z_G + 0.004 m: the stable range cannot reach further than GM allows there
+    assert slurry["gm_min_m"] < 0  # some extreme flap pairs are unstable
     for f in ("study_a_slurry.csv", "study_a_water.csv", "study_a.png", "study_a_summary.json"):
-        assert (tmp_path / f).exists()
+        assert (out / f).exists()
+
+
+@pytest.mark.independent
+def test_flaps_past_their_top_corner_leave_only_the_column_in_the_waterplane():
+    """Flap 1 at 60 deg, flaps 2 and 3 at +-50 deg (> 48.6 deg): the waterplane is the 5.5 m
+    column's alone: pi d^2 / 4 = 23.76 m2, I = pi d^4 / 64 = 44.9 m4 about both axes, centred."""
+    q = np.zeros(9)
+    q[6:] = np.radians([60.0, 50.0, -50.0])
+    s = HydrostaticModel(baseline()).state(q)
+    assert s["area"] == pytest.approx(np.pi / 4 * 5.5**2, rel=1e-3)
+    assert s["I_xx"] == pytest.approx(np.pi / 64 * 5.5**4, rel=5e-3)
+    assert s["I_yy"] == pytest.approx(np.pi / 64 * 5.5**4, rel=5e-3)
+    assert np.abs(s["wp_centre"]).max() < 1e-6
+    # at 48 deg flap 2's top corner (22 cos 48 + 2.75 sin 48 = 16.76 m above the hinge) is still
+    # out of the water, 16.62 m above it
+    q[6:] = np.radians([60.0, 48.0, -48.0])
+    assert HydrostaticModel(baseline()).state(q)["area"] > 1.2 * np.pi / 4 * 5.5**2
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="the paper's slurry +-40 deg is where a thin 22 m flap would be wholly submerged "
+    "(acos(16.62 / 22) = 40.9 deg); our 5.5 m thick flaps keep a waterplane to 48.6 deg, and "
+    "past it GM = z_B - z_G is a fraction of a metre set by masses the paper does not give: "
+    "ours is +-45 (slurry) and +-40 (water) on this 5 deg grid",
+)
+def test_study_a_ranges_of_the_paper(study_a):
+    s = study_a[0]
+    # the paper: slurry +-40 deg, water +-30 deg (within half a grid step)
+    assert s["cases"]["slurry"]["stable_flap_range_deg"] == pytest.approx(40.0, abs=2.5)
+    assert s["cases"]["water"]["stable_flap_range_deg"] == pytest.approx(30.0, abs=2.5)
 
 
 def test_study_c_reduced_grid(tmp_path):
