@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from hexsim_common.errors import HexsimInputError
 from hexsim_common.frames import rotation_matrix
@@ -18,10 +19,45 @@ from mooring_fmu.lines import (
 REF = line_data()["oc4_semi"]
 
 
-def test_oc4_vertical_pull_at_rest_in_published_range():
-    lo, hi = REF["vertical_pull_range_N"]
+def _elastic_catenary_pull(span: float, height: float) -> float:
+    """Vertical pull of one line at its fairlead, written apart from MoorPy: an elastic catenary
+    resting on the seabed (Irvine's equations), seabed friction cb = 1 on the part on the bottom.
+    Unknowns: horizontal tension H and suspended length L_s, V = w L_s."""
+    line = line_data()["line"]
+    L, EA = line["unstretched_length_m"], line["axial_stiffness_N"]
+    w = (line["mass_per_length_kg_m"] - 1025.0 * np.pi / 4 * line["diameter_m"] ** 2) * 9.81
+
+    def span_of(H: float) -> tuple[float, float]:
+        def rise(ls):
+            return H / w * (np.sqrt(1 + (w * ls / H) ** 2) - 1) + w * ls**2 / (2 * EA) - height
+
+        ls = brentq(rise, 1e-6, L)
+        lb = L - ls  # on the seabed: tension falls from H by friction w per metre (cb = 1)
+        x_bed = lb + (H**2 / (2 * EA * w) if w * lb >= H else (H * lb - w * lb**2 / 2) / EA)
+        return H / w * np.arcsinh(w * ls / H) + H * ls / EA + x_bed, w * ls
+
+    H = brentq(lambda H: span_of(H)[0] - span, 1e3, 1e6)
+    return span_of(H)[1]
+
+
+def test_oc4_vertical_pull_at_rest_against_an_elastic_catenary():
+    site = line_data()["site"]
+    span = site["anchor_radius_m"] - REF["fairlead_radius_m"]
+    height = -site["anchor_z_m"] + REF["fairlead_z_m"]
     pull = vertical_pull_at_rest(oc4_semi_spec())
-    assert lo <= pull <= hi, pull  # 1.894e6 N measured
+    assert pull == pytest.approx(3 * _elastic_catenary_pull(span, height), rel=2e-3)  # 1.894e6
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="MoorPy and a hand-written elastic catenary agree on 1.894e6 N on the published OC4 "
+    "geometry, 3.0 % above the published 1.839e6 N (MAP in OpenFAST's model): the pull changes by "
+    "40 kN per metre of anchor-to-fairlead span, so a 1.4 m (0.17 %) shorter modelled span would "
+    "give it; the published figure's model geometry is not given more precisely",
+)
+def test_oc4_vertical_pull_at_rest_is_the_published_figure():
+    pull = vertical_pull_at_rest(oc4_semi_spec())
+    assert pull == pytest.approx(REF["vertical_pull_at_rest_N"], rel=0.01)
 
 
 def test_oc4_surge_stiffness_matches_published_within_5_percent():
