@@ -2,11 +2,13 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from hexsim_common.errors import HexsimInputError
 from hydro_fmu.design import Design, baseline, design_to_toml, load_design, save_design
 from hydro_fmu.geometry import build_geometry
+from hydro_fmu.hydrostatics import HydrostaticModel
 
 
 def test_baseline_reading_of_the_paper():
@@ -55,6 +57,7 @@ def test_invalid_designs_name_the_field(tmp_path, text, field):
     assert e.value.field == field
 
 
+@pytest.mark.independent
 def test_geometry_directions_and_hinges():
     g = build_geometry(baseline())
     az = [math.degrees(math.atan2(n[1], n[0])) % 360 for n in g.flap_normals]
@@ -63,10 +66,13 @@ def test_geometry_directions_and_hinges():
         assert h[2] == pytest.approx(-16.618, abs=1e-3)
         assert h[:2] == pytest.approx(24.88 * n[:2], abs=0.01)
         assert abs(e @ n) < 1e-12 and abs(e[2]) < 1e-12
-    # submerged volume at rest: flaps 3 x 25 x 5.5 x 16.62 + pontoons, spokes, column
-    v_flaps = 3 * 25 * 5.5 * 16.618
+    # hinges on the side's apothem: l_s cos 30 deg = 28.73 x 0.8660 = 24.88 m
+    assert np.linalg.norm(g.hinge_points[0][:2]) == pytest.approx(28.73 * math.cos(math.pi / 6))
+    # each flap a 25 x 5.5 x 22 m box; upright, its hinge 16.618 m deep, it displaces the part
+    # below the waterline, 25 x 5.5 x 16.618 = 2285 m3 (as the hydrostatics clip it)
     assert sum(g.body_volume(b) for b in (1, 2, 3)) == pytest.approx(3 * 25 * 5.5 * 22)
-    assert v_flaps == pytest.approx(6855, rel=1e-3)
+    wet = HydrostaticModel(baseline()).state(np.zeros(9))["volume"]
+    np.testing.assert_allclose(wet[1:], 25 * 5.5 * 16.618, rtol=1e-4)
 
 
 def test_flaps_may_overhang_the_side_as_in_the_papers_sensitivity_study():
