@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from hydro_fmu.design import baseline
-from hydro_fmu.geometry import box_prism, cylinder_prism
+from hydro_fmu.geometry import box_prism, build_geometry, cylinder_prism
 from hydro_fmu.hydrostatics import HydrostaticModel, RigidBody
 
 RHO, G = 1025.0, 9.81
@@ -108,12 +108,39 @@ def test_still_water_equilibrium_all_coordinates(model):
     assert np.all(np.abs(Q) < 1e-6 * rgV)  # forces [N] and moments [N m per m of arm]
 
 
+def _prisms_cob_z(design) -> tuple[float, float]:
+    """(V, z_B) at rest by hand: every wetted part is a vertical prism, so each contributes its
+    plan area x wetted height, with its centroid at mid-height of the wetted part."""
+    g = build_geometry(design)
+    v = zv = 0.0
+    for prisms in g.bodies:
+        for p in prisms:
+            top = min(p.z1, 0.0)
+            if top > p.z0:
+                v += p.plan_area * (top - p.z0)
+                zv += p.plan_area * (top - p.z0) * (p.z0 + top) / 2
+    return v, zv / v
+
+
+@pytest.mark.independent
 def test_baseline_hydrostatics(model):
     s = model.state(np.zeros(9))
     assert s["area"] == pytest.approx(3 * 25 * 5.5 + np.pi / 4 * 5.5**2, rel=1e-3)  # 436 m2
-    assert s["I_yy"] == pytest.approx(1.39e5, rel=0.01)  # baseline.md, both axes
-    assert s["I_xx"] == pytest.approx(s["I_yy"], rel=1e-9)
-    assert s["cob_total"][2] == pytest.approx(-9.3, abs=0.1)
+    # waterplane inertia by hand: three 25 x 5.5 m flap sections centred on the apothem
+    # a = 24.88 m at azimuths phi = 180, 300, 60 deg (5.5 m along the normal), and the column:
+    # I_yy = sum [25 5.5^3/12 cos^2 phi + 5.5 25^3/12 sin^2 phi + 137.5 (a cos phi)^2] + pi d^4/64
+    #      = 1.5 (346.6 + 7161.5 + 137.5 x 619.1) + 44.9 = 1.390e5 m4 (baseline.md: 1.39e5)
+    a, phi = baseline().apothem, np.radians([180.0, 300.0, 60.0])
+    c2, s2 = np.cos(phi) ** 2, np.sin(phi) ** 2
+    i_yy = np.sum(25 * 5.5**3 / 12 * c2 + 5.5 * 25**3 / 12 * s2 + 25 * 5.5 * a**2 * c2)
+    i_yy += np.pi * 5.5**4 / 64
+    assert s["I_yy"] == pytest.approx(i_yy, rel=1e-4) and i_yy == pytest.approx(1.39e5, rel=1e-3)
+    assert s["I_xx"] == pytest.approx(s["I_yy"], rel=1e-9)  # three-fold symmetry
+    # centre of buoyancy: flaps 3 x 2285 m3 at -8.31 m, pontoon layer at -19.5 m, column: -9.31 m
+    v, z_b = _prisms_cob_z(baseline())
+    assert s["V"] == pytest.approx(v, rel=1e-6)
+    assert s["cob_total"][2] == pytest.approx(z_b, abs=1e-4)
+    assert z_b == pytest.approx(-9.31, abs=0.01)
     assert s["gm_long"] > 0 and s["gm_trans"] > 0
     assert s["gm_long"] == pytest.approx(18.0, abs=1.0)  # baseline.md: about 18 m
 

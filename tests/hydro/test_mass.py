@@ -24,7 +24,15 @@ def test_flowchart_figures(mp):
     plat = mp.mass[0] - mp.tower_mass - mp.rna_mass
     assert plat == pytest.approx(0.4 * rest, rel=1e-12)
     assert mp.mass[1:] == pytest.approx([0.2 * rest] * 3, rel=1e-12)
-    assert mp.mass[1] == pytest.approx(1.49e6, rel=0.01)  # baseline.md step 5
+    # by hand (baseline.md step 5): V = 7970.7 m3 of vertical prisms (tests/hydro/
+    # test_hydrostatics.py), M = rho V (1 - 1.839e6 / 1.3994e8) = 8.062e6 kg; less the tower
+    # (as allocated) and the 350 t RNA, a fifth each: 0.2 (8.062e6 - 0.237e6 - 0.35e6) = 1.495e6 kg
+    v_prisms = 7970.68
+    m_total = d.rho_water * v_prisms * (1 - d.mooring_reference_pull / d.mooring_reference_buoyancy)
+    assert mp.displaced_volume == pytest.approx(v_prisms, rel=1e-5)
+    assert mp.total_mass == pytest.approx(m_total, rel=1e-5)
+    assert mp.mass[1] == pytest.approx(0.2 * (m_total - mp.tower_mass - 350e3), rel=1e-5)
+    assert mp.mass[1] == pytest.approx(1.49e6, rel=0.01)
     # shell + ballast = allotted mass, ballast fits and fills from the bottom
     assert np.all(mp.ballast_volume < mp.inside_volume)
     assert mp.fill_level[0] < d.z_dr + d.w_z  # slurry stays in the pontoon layer
