@@ -161,3 +161,59 @@ def test_hydro_db_command_writes_files_the_readers_read(db, tmp_path, capsys):
     a = ds["added_mass"].sel(omega=0.8, influenced_dof="flap1__Pitch", radiating_dof="flap1__Pitch")
     np.testing.assert_allclose(float(a), db.added_mass[1, 10, 10], rtol=1e-10)
     assert png.stat().st_size > 10_000
+
+
+def _footprint_integral(polygon: np.ndarray, kx: float, ky: float) -> complex:
+    """int exp(i (kx x + ky y)) dA over a convex polygon: fan triangles, 10 x 10 Gauss points."""
+    x, w = np.polynomial.legendre.leggauss(10)
+    u, v = np.meshgrid((x + 1) / 2, (x + 1) / 2, indexing="ij")
+    weight = np.outer(w, w) / 4 * (1 - u)  # Duffy map of the unit square onto the triangle
+    total = 0j
+    for i in range(1, len(polygon) - 1):
+        p0, e1, e2 = polygon[0], polygon[i] - polygon[0], polygon[i + 1] - polygon[0]
+        pts = p0 + np.multiply.outer(u, e1) + np.multiply.outer(v * (1 - u), e2)
+        area2 = abs(e1[0] * e2[1] - e1[1] * e2[0])
+        total += area2 * np.sum(weight * np.exp(1j * (kx * pts[..., 0] + ky * pts[..., 1])))
+    return total
+
+
+@pytest.mark.independent
+def test_froude_krylov_heave_of_the_prisms_in_closed_form(db):
+    """Heave Froude-Krylov force of each body written apart from capytaine: the incident wave's
+    pressure rho g cosh k(z+h)/cosh kh exp(i k (x cos b + y sin b)) (capytaine's convention; deep
+    water where the solver takes it) on the horizontal faces of the vertical prisms: up on each
+    bottom, down on each submerged top (the pontoon layer's), nothing on the vertical walls.
+    The phases between the bodies pin the heading convention."""
+    from hydro_fmu.design import baseline
+    from hydro_fmu.geometry import build_geometry
+
+    geo = build_geometry(baseline())
+    rho_g = db.rho * db.g
+    for iw, w in enumerate(db.omega):
+        h = bem.effective_depth(w, SETTINGS)
+        k = bem.wavenumber(w, h, db.g)[0]
+
+        def depth_factor(z, k=k, h=h):
+            return np.exp(k * z) if np.isinf(h) else np.cosh(k * (z + h)) / np.cosh(k * h)
+
+        for ih in (0, 12, 30):  # headings 0, 60, 150 deg
+            beta = db.headings[ih]
+            kx, ky = k * np.cos(beta), k * np.sin(beta)
+            ours = np.zeros(4, complex)
+            for b, prisms in enumerate(geo.bodies):
+                for p in prisms:
+                    if p.z0 >= 0.0:
+                        continue
+                    f = _footprint_integral(p.polygon, kx, ky)
+                    if p.bottom_exterior:
+                        ours[b] += rho_g * depth_factor(p.z0) * f
+                    if p.top_exterior and p.z1 < 0.0:
+                        ours[b] -= rho_g * depth_factor(p.z1) * f
+            ref = db.froude_krylov[iw, ih, [2, 8, 14, 20]]
+            # coarse mesh (4 m panels): within 1 % of the largest body's force, phases included
+            assert np.abs(ours - ref).max() <= 0.01 * np.abs(ref).max(), (w, ih, ours, ref)
+        # heading 0: flap 1 (x = -24.88 m) meets the crest k (24.88 + 12.44) m after flap 3 (x =
+        # +12.44 m): exp(-i k dx) with F ~ exp(+i k x)
+        f1, f3 = db.froude_krylov[iw, 0, 8], db.froude_krylov[iw, 0, 20]
+        dx = geo.hinge_points[0][0] - geo.hinge_points[2][0]
+        assert np.angle(f1 / f3) == pytest.approx(np.angle(np.exp(1j * k * dx)), abs=0.02)
