@@ -65,20 +65,38 @@ def test_standalone_steady_run(fmu):
     assert r["Fx"][-1] == pytest.approx(r["thrust"][-1] * np.cos(np.radians(5)), rel=1e-9)
 
 
+def _hub_series(field, times, hub_z):
+    return np.array([field.sample(*field.frame_weights(t), 0.0, hub_z) for t in times])
+
+
+@pytest.mark.regression
 def test_standalone_turbulent_run(fmu):
+    """The FMU's hub wind is the generated field's (seed 1, 1200 s, the slave's defaults) at the
+    hub, 90.0 m up; sampled along the blades the rotor-effective wind is smoother."""
+    from turbine_fmu.spec import TurbineSpec
+    from turbine_fmu.wind import generate_turbulence
+
     r, _ = _run(fmu, 60.0, {"wind_kind": 1, "wind_speed": 11.4, "turbulence_intensity": 0.1})
     assert r["time"][-1] == pytest.approx(60.0)
+    hub_z = TurbineSpec().hub_body[2]
+    field = generate_turbulence(11.4, 0.1, hub_z, 1, duration=1200.0)
+    np.testing.assert_allclose(r["wind_hub"], _hub_series(field, r["time"], hub_z), atol=1e-9)
     assert r["wind_hub"].std() > 0.3
+    assert r["wind_rotor_effective"].std() < 0.8 * r["wind_hub"].std()
     assert 1e6 < r["power_elec"].mean() < 5.1e6
 
 
+@pytest.mark.regression
 def test_wind_from_bts_file(fmu, tmp_path):
-    from turbine_fmu.wind import generate_turbulence, write_bts
+    """The FMU's hub wind is the .bts file's field at the hub (the file's own hub height)."""
+    from turbine_fmu.wind import generate_turbulence, read_bts, write_bts
 
     w = generate_turbulence(14.0, 0.08, 90.0, 5, duration=120.0)
     path = write_bts(tmp_path / "w.bts", w, 14.0, 90.0)
     r, _ = _run(fmu, 20.0, {"wind_kind": 2, "wind_file": str(path)})
     assert r["time"][-1] == pytest.approx(20.0)
+    field, _, zhub = read_bts(path)
+    np.testing.assert_allclose(r["wind_hub"], _hub_series(field, r["time"], zhub), atol=1e-6)
     assert r["wind_hub"].mean() == pytest.approx(14.0, rel=0.1)
 
 
