@@ -21,12 +21,28 @@ def test_jonswap_period_ratio_matches_known_values():
     assert jonswap_te_over_tp(3.3) == pytest.approx(0.903, abs=0.003)
 
 
+@pytest.mark.independent
 @pytest.mark.parametrize("name", BUILTIN)
 def test_builtins_load(name):
+    """Each built-in is the case it names: still water without wind, or the paper's
+    representative sea (Hm0 2.85 m, Te 10.04 s, JONSWAP 3.3: Tp = Te / 0.903, DNV-RP-C205) from
+    the named heading with 11.35 m/s wind of IEC 61400-1 NTM class B turbulence,
+    TI = 0.14 (0.75 U + 5.6) / U = 0.174."""
     s = load_scenario(name)
     assert s.name == name and s.step == 0.02
     v = s.start_values()
     assert set(v) == {"hydro", "turbine"}
+    hydro, turbine = v["hydro"], v["turbine"]
+    if name == "still-water":
+        assert hydro["wave_kind"] == 0 and turbine["wind_speed"] == 0.0
+        return
+    heading = float(name.removeprefix("baseline-").removesuffix("deg"))
+    assert hydro["wave_kind"] == 2 and hydro["wave_height"] == 2.85
+    assert hydro["wave_period"] == pytest.approx(10.04 / 0.903, rel=2e-3)
+    assert hydro["wave_heading"] == pytest.approx(math.radians(heading))
+    u = turbine["wind_speed"]
+    assert turbine["wind_kind"] == 1 and u == 11.35
+    assert turbine["turbulence_intensity"] == pytest.approx(0.14 * (0.75 * u + 5.6) / u, abs=5e-4)
 
 
 def test_baseline_maps_to_the_interface_parameters():
