@@ -75,10 +75,35 @@ def test_flap_inertia_about_hinge_analytic(mp):
     assert mp.flap_inertia_about_hinge(1) == pytest.approx(5.0e7, rel=0.1)  # baseline.md
 
 
+@pytest.mark.independent
 def test_mass_matrix_symmetric_positive(mp):
     for M in mp.mass_matrices():
         assert np.allclose(M, M.T)
         assert np.all(np.linalg.eigvalsh(M) > 0)
+    # flap 1 (normal -x, side along y) by hand about its hinge: steel outer box - inner box,
+    # ballast a box filling the inside from the bottom; each box (a, b, c) along (x, y, z),
+    # centred on the hinge vertical with its centre zc above the hinge
+    d = baseline()
+    t, lf, wf, hf = d.wall_flap, d.l_f, d.w_f, d.h_f
+    hb = mp.fill_level[1] - (d.z_hinge + t)
+    boxes = [  # (density, a, b, c, z0)
+        (d.rho_steel, wf, lf, hf, 0.0),
+        (-d.rho_steel, wf - 2 * t, lf - 2 * t, hf - 2 * t, t),
+        (mp.ballast_density[1], wf - 2 * t, lf - 2 * t, hb, t),
+    ]
+    m = mz = 0.0
+    inertia = np.zeros(3)
+    for rho, a, b, c, z0 in boxes:
+        mb, zc = rho * a * b * c, z0 + c / 2
+        m, mz = m + mb, mz + mb * zc
+        inertia += mb * np.array([(b**2 + c**2) / 12 + zc**2, (a**2 + c**2) / 12 + zc**2,
+                                  (a**2 + b**2) / 12])  # fmt: skip
+    M = mp.mass_matrix(1)
+    np.testing.assert_allclose(np.diag(M)[:3], m, rtol=1e-9)
+    assert M[0, 4] == pytest.approx(mz, rel=1e-9)  # m z_G: the coupling of surge and pitch
+    np.testing.assert_allclose(np.diag(M)[3:], inertia, rtol=1e-9)
+    off = M[3:, 3:] - np.diag(np.diag(M)[3:])
+    assert np.abs(off).max() < 1e-9 * inertia.max()
 
 
 def test_ballast_that_does_not_fit_names_the_field():
