@@ -50,11 +50,22 @@ def test_posed_meshes(design):
         assert s.vertices[:, 2].max() <= 1e-9
 
 
+@pytest.mark.independent
 def test_resolutions_change_panel_count(design):
-    n = [
-        sum(m.nb_faces for m in submerged_meshes(design, resolution=r))
-        for r in ("coarse", "default", "fine")
-    ]
+    """Panels of size h = 4, 2, 1 m: on each flap's wetted surface (two 25 x 16.62 m faces, two
+    5.5 x 16.62 m, the 25 x 5.5 m bottom: 1151 m2) at least area / h^2 panels of edges <= h, and
+    no more than 1.5 times as many; the submerged volume the same at every resolution."""
+    area = 2 * 25 * 16.618 + 2 * 5.5 * 16.618 + 25 * 5.5
+    n = []
+    for h, r in ((4.0, "coarse"), (2.0, "default"), (1.0, "fine")):
+        meshes = submerged_meshes(design, resolution=r)
+        n.append(sum(m.nb_faces for m in meshes))
+        for flap in meshes[1:]:
+            assert area / h**2 <= flap.nb_faces <= 1.5 * area / h**2, (r, flap.nb_faces)
+            v = flap.vertices[flap.faces]
+            assert np.linalg.norm(v - np.roll(v, -1, axis=1), axis=-1).max() <= h * (1 + 1e-9)
+        # flat-faced prisms: every resolution meshes the same volume, the prisms' 7970.7 m3
+        assert sum(m.volume for m in meshes) == pytest.approx(7970.68, rel=1e-5)
     assert n[0] < n[1] < n[2]
 
 
