@@ -182,6 +182,7 @@ def test_malformed_database_is_refused(fmu, tmp_path):
     assert any("database_file" in m and "cannot read" in m for m in messages), messages[-3:]
 
 
+@pytest.mark.independent
 def test_baseline_fmu_builds_validates_and_runs(tmp_path):
     """The FMU as `hexsim build-fmus` makes it: the shipped baseline database and its fit."""
     import zipfile
@@ -215,3 +216,17 @@ def test_baseline_fmu_builds_validates_and_runs(tmp_path):
     assert r["time"][-1] == pytest.approx(20.0)
     assert np.all(np.isfinite(r["pitch"])) and np.abs(r["z"]).max() < 2.0
     assert np.std(r["wave_elevation"][r["time"] > 5]) > 0.2
+    # still water with the mooring pull at rest: the baseline database, its shipped fit and the
+    # FMU's statics balance (buoyancy = weight + pull), so the system stays where it is
+    r = simulate_fmu(
+        str(fmu),
+        stop_time=20.0,
+        output_interval=0.02,
+        input=_moor(20.0, -f_moor),
+        start_values={"wave_kind": 0},
+        output=["z", "pitch", "roll", "flap1_angle", "flap2_angle"],
+    )
+    # (measured: 0.014 mm, 3e-6 deg; 1 kN off the pull would move it 0.2 mm: rho g A_w = 4.4 MN/m)
+    assert np.abs(r["z"]).max() < 1e-3  # m
+    for k in ("pitch", "roll", "flap1_angle", "flap2_angle"):
+        assert np.degrees(np.abs(r[k]).max()) < 1e-3, k
