@@ -99,9 +99,16 @@ def test_haskind_relation_flap1(db):
     np.testing.assert_allclose(b_haskind, b, rtol=0.05)
 
 
+@pytest.mark.independent
 def test_added_mass_inf_positive(db):
-    """A_inf is finite, symmetric, with positive diagonal (heave, pitch of every body)."""
-    d = np.diagonal(db.added_mass_inf)
+    """A_inf is the fluid's kinetic energy of the bodies' motions (velocity potential with
+    phi = 0 on the free surface): symmetric and positive definite over all 24 DOFs, so every
+    diagonal entry is positive."""
+    a = db.added_mass_inf
+    assert np.all(np.isfinite(a))
+    assert np.abs(a - a.T).max() < 0.02 * np.abs(a).max()
+    assert np.linalg.eigvalsh(0.5 * (a + a.T)).min() > 0
+    d = np.diagonal(a)
     assert np.all(d[[2, 8, 14, 20]] > 0) and np.all(d[[4, 10, 16, 22]] > 0)
 
 
