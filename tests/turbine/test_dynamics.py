@@ -10,6 +10,10 @@ from turbine_fmu.turbine import Turbine, WindSetup
 
 DT = 0.02
 OM_RATED = 12.1 * math.pi / 30
+# the loops configured here, not taken from the defaults (tuned elsewhere): the paper's values
+LOOPS = dict(omega_vs=0.12, zeta_vs=1.5, omega_pc=0.33, zeta_pc=5.1, kp_float=0.0)
+# NREL 5 MW (TP-500-38060 Table 1-1 / 5-1): generator efficiency, rated generator speed 1173.7 rpm
+ETA_GEN, GEN_RATED = 0.944, 1173.7 * math.pi / 30
 
 
 def _run_step(tables, params=None):
@@ -40,9 +44,11 @@ def test_wind_step_10_to_14(tables):
 
 
 def test_pitch_rate_limit_respected(tables):
-    r = _run_step(tables, ControllerParams(max_pitch_rate=math.radians(8.0)))
+    r = _run_step(tables, ControllerParams(**LOOPS, max_pitch_rate=math.radians(8.0)))
     rate = np.abs(np.diff(r[:, 2])) / DT
     assert rate.max() <= math.radians(8.0) * (1 + 1e-9)
+    # the sudden step makes the limit bind (~2 s at 8 deg/s), so the check above is exercised
+    assert np.count_nonzero(rate > 0.999 * math.radians(8.0)) >= 25
 
 
 def _prescribed_motion(tables, kp_float, dof=4, v=16.0, amp=0.005, period=25.0):
@@ -80,12 +86,6 @@ def test_floating_feedback_damps_platform_pitch(tables):
     # pitch loop, zeta_pc = 5.1, keeps the rest)
     assert c0 < c1 < c3
     assert (c3 - c0) / abs(c0) > 0.15
-
-
-# the loops configured here, not taken from the defaults (tuned elsewhere): the paper's values
-LOOPS = dict(omega_vs=0.12, zeta_vs=1.5, omega_pc=0.33, zeta_pc=5.1, kp_float=0.0)
-# NREL 5 MW (TP-500-38060 Table 1-1 / 5-1): generator efficiency, rated generator speed 1173.7 rpm
-ETA_GEN, GEN_RATED = 0.944, 1173.7 * math.pi / 30
 
 
 @pytest.mark.independent
