@@ -24,7 +24,15 @@ def test_flowchart_figures(mp):
     plat = mp.mass[0] - mp.tower_mass - mp.rna_mass
     assert plat == pytest.approx(0.4 * rest, rel=1e-12)
     assert mp.mass[1:] == pytest.approx([0.2 * rest] * 3, rel=1e-12)
-    assert mp.mass[1] == pytest.approx(1.49e6, rel=0.01)  # baseline.md step 5
+    # by hand (baseline.md step 5): V = 7970.7 m3 of vertical prisms (tests/hydro/
+    # test_hydrostatics.py), M = rho V (1 - 1.839e6 / 1.3994e8) = 8.062e6 kg; less the tower
+    # (as allocated) and the 350 t RNA, a fifth each: 0.2 (8.062e6 - 0.237e6 - 0.35e6) = 1.495e6 kg
+    v_prisms = 7970.68
+    m_total = d.rho_water * v_prisms * (1 - d.mooring_reference_pull / d.mooring_reference_buoyancy)
+    assert mp.displaced_volume == pytest.approx(v_prisms, rel=1e-5)
+    assert mp.total_mass == pytest.approx(m_total, rel=1e-5)
+    assert mp.mass[1] == pytest.approx(0.2 * (m_total - mp.tower_mass - 350e3), rel=1e-5)
+    assert mp.mass[1] == pytest.approx(1.49e6, rel=0.01)
     # shell + ballast = allotted mass, ballast fits and fills from the bottom
     assert np.all(mp.ballast_volume < mp.inside_volume)
     assert mp.fill_level[0] < d.z_dr + d.w_z  # slurry stays in the pontoon layer
@@ -67,10 +75,35 @@ def test_flap_inertia_about_hinge_analytic(mp):
     assert mp.flap_inertia_about_hinge(1) == pytest.approx(5.0e7, rel=0.1)  # baseline.md
 
 
+@pytest.mark.independent
 def test_mass_matrix_symmetric_positive(mp):
     for M in mp.mass_matrices():
         assert np.allclose(M, M.T)
         assert np.all(np.linalg.eigvalsh(M) > 0)
+    # flap 1 (normal -x, side along y) by hand about its hinge: steel outer box - inner box,
+    # ballast a box filling the inside from the bottom; each box (a, b, c) along (x, y, z),
+    # centred on the hinge vertical with its centre zc above the hinge
+    d = baseline()
+    t, lf, wf, hf = d.wall_flap, d.l_f, d.w_f, d.h_f
+    hb = mp.fill_level[1] - (d.z_hinge + t)
+    boxes = [  # (density, a, b, c, z0)
+        (d.rho_steel, wf, lf, hf, 0.0),
+        (-d.rho_steel, wf - 2 * t, lf - 2 * t, hf - 2 * t, t),
+        (mp.ballast_density[1], wf - 2 * t, lf - 2 * t, hb, t),
+    ]
+    m = mz = 0.0
+    inertia = np.zeros(3)
+    for rho, a, b, c, z0 in boxes:
+        mb, zc = rho * a * b * c, z0 + c / 2
+        m, mz = m + mb, mz + mb * zc
+        inertia += mb * np.array([(b**2 + c**2) / 12 + zc**2, (a**2 + c**2) / 12 + zc**2,
+                                  (a**2 + b**2) / 12])  # fmt: skip
+    M = mp.mass_matrix(1)
+    np.testing.assert_allclose(np.diag(M)[:3], m, rtol=1e-9)
+    assert M[0, 4] == pytest.approx(mz, rel=1e-9)  # m z_G: the coupling of surge and pitch
+    np.testing.assert_allclose(np.diag(M)[3:], inertia, rtol=1e-9)
+    off = M[3:, 3:] - np.diag(np.diag(M)[3:])
+    assert np.abs(off).max() < 1e-9 * inertia.max()
 
 
 def test_ballast_that_does_not_fit_names_the_field():
