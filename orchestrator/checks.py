@@ -16,6 +16,7 @@ from orchestrator.ssp import SystemDescription
 
 SETTABLE = ("parameter", "input")
 _PY_TYPES = {"Real": (float, int), "Integer": (int,), "Boolean": (bool,), "String": (str,)}
+INT32 = (-(2**31), 2**31 - 1)  # fmi2Integer is a C int
 
 
 def _var_type(v) -> str:
@@ -32,6 +33,10 @@ def check_value(field: str, var, value: Any) -> HexsimInputError | None:
         return HexsimInputError(field, f"expects {vtype}, got a boolean {value!r}")
     if not isinstance(value, ok):
         return HexsimInputError(field, f"expects {vtype}, got {type(value).__name__} {value!r}")
+    if vtype == "Integer" and not INT32[0] <= value <= INT32[1]:
+        return HexsimInputError(
+            field, f"{value} does not fit the FMU's 32-bit Integer [{INT32[0]}, {INT32[1]}]"
+        )
     return None
 
 

@@ -46,6 +46,7 @@ from orchestrator.ssp import SystemDescription
 log = get_logger("master")
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
+MAX_STEPS = 10**8  # communication steps of one run
 _STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
 
 
@@ -100,7 +101,9 @@ class MasterSettings:
             errors.append(HexsimInputError("duration", "must be > 0"))
         else:
             n = (self.stop_time - self.start_time) / self.step
-            if abs(n - round(n)) > 1e-6 * max(1.0, n):
+            if not n <= MAX_STEPS:
+                errors.append(HexsimInputError("duration", f"{n:.3g} steps (> {MAX_STEPS})"))
+            elif abs(n - round(n)) > 1e-6 * max(1.0, n):
                 errors.append(
                     HexsimInputError("duration", f"must be a whole number of steps {self.step}")
                 )

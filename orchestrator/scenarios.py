@@ -62,6 +62,8 @@ TOP_KEYS = {
 }  # fmt: skip
 WAVE_KEYS = {"kind", "height", "period", "period_type", "heading", "gamma", "seed", "ramp", "file"}
 WIND_KEYS = {"kind", "speed", "turbulence_intensity", "seed", "direction", "file"}
+SEED_MAX = 2**31 - 1  # the FMUs' seeds are FMI Integer (32-bit signed)
+MAX_STEPS = 10**8  # communication steps of one run (~1 day of wall time at 1 ms a step)
 
 
 def jonswap_te_over_tp(gamma: float) -> float:
@@ -176,6 +178,49 @@ def _num(errors, key, value, lo=None, hi=None, positive=False, integer=False):
     return value
 
 
+def _table(errors, data: dict, key: str) -> dict | None:
+    """``data[key]`` if it is a table (None when absent); else an error and an empty table."""
+    value = data.get(key)
+    if value is None or isinstance(value, dict):
+        return value
+    errors.append(HexsimInputError(key, f"must be a table, got {type(value).__name__} {value!r}"))
+    return {}
+
+
+def _choice(errors, key: str, value, choices) -> None:
+    if not isinstance(value, str) or value not in choices:
+        errors.append(HexsimInputError(key, f"must be one of {list(choices)}, got {value!r}"))
+
+
+def _plain_name(errors, name) -> None:
+    """A scenario name names the result file ``results/<name>.h5``: a plain file name only."""
+    bad = (
+        not isinstance(name, str)
+        or name in ("", ".", "..")
+        or any(c in name for c in "/\\\0")
+        or name != name.strip()
+    )
+    if bad:
+        errors.append(
+            HexsimInputError(
+                "name", f"must be a plain file name (no folders, '/', '\\' or '..'), got {name!r}"
+            )
+        )
+
+
+def _step_count(errors, duration, step, key: str = "duration") -> None:
+    """Refuse a duration that is no whole number of steps, or more than MAX_STEPS of them."""
+    n = duration / step
+    if not math.isfinite(n) or n > MAX_STEPS:
+        errors.append(
+            HexsimInputError(key, f"{duration} s at step {step} s is {n:.3g} steps (> {MAX_STEPS})")
+        )
+    elif abs(n - round(n)) > 1e-6 * max(n, 1.0):
+        errors.append(
+            HexsimInputError(key, f"{duration} s is not a whole number of steps {step} s")
+        )
+
+
 def _unknown(errors, table: dict, allowed: set, prefix: str) -> None:
     for k in table:
         if k not in allowed:
@@ -199,12 +244,10 @@ def parse_scenario(text: str, source: str = "scenario", base_dir: Path | None = 
     step = _num(e, "step", data.get("step", 1.0), positive=True)
     start = _num(e, "start", data.get("start", 0.0))
     if duration and step and duration > 0 and step > 0:
-        n = duration / step
-        if abs(n - round(n)) > 1e-6 * max(n, 1.0):
-            e.append(HexsimInputError("duration", f"{duration} s is not a whole number of steps"))
+        _step_count(e, duration, step)
+    _plain_name(e, data.get("name", Path(source).stem))
     algorithm = data.get("algorithm", "gauss-seidel")
-    if algorithm not in ALGORITHMS:
-        e.append(HexsimInputError("algorithm", f"must be one of {ALGORITHMS}, got {algorithm!r}"))
+    _choice(e, "algorithm", algorithm, ALGORITHMS)
     order = data.get("order")
     if order is not None and not (
         isinstance(order, list) and all(isinstance(o, str) for o in order)
@@ -218,14 +261,13 @@ def parse_scenario(text: str, source: str = "scenario", base_dir: Path | None = 
         _num(e, f"substeps.{k}", v, lo=1, integer=True)
     seed = data.get("seed")
     if seed is not None:
-        _num(e, "seed", seed, lo=0, integer=True)
+        _num(e, "seed", seed, lo=0, hi=SEED_MAX, integer=True)
 
-    waves = data.get("waves")
+    waves = _table(e, data, "waves")
     if waves is not None:
         _unknown(e, waves, WAVE_KEYS, "waves.")
         kind = waves.get("kind", "none")
-        if kind not in WAVE_KINDS:
-            e.append(HexsimInputError("waves.kind", f"must be one of {list(WAVE_KINDS)}"))
+        _choice(e, "waves.kind", kind, WAVE_KINDS)
         if kind in ("regular", "jonswap"):
             for key in ("height", "period"):
                 if key not in waves:
@@ -234,23 +276,21 @@ def parse_scenario(text: str, source: str = "scenario", base_dir: Path | None = 
         _num(e, "waves.period", waves.get("period", 10.0), positive=True, hi=60.0)
         _num(e, "waves.heading", waves.get("heading", 0.0), lo=-360.0, hi=360.0)
         _num(e, "waves.gamma", waves.get("gamma", 3.3), lo=1.0, hi=20.0)
-        _num(e, "waves.seed", waves.get("seed", 0), lo=0, integer=True)
+        _num(e, "waves.seed", waves.get("seed", 0), lo=0, hi=SEED_MAX, integer=True)
         _num(e, "waves.ramp", waves.get("ramp", 0.0), lo=0.0)
-        if waves.get("period_type", "Tp") not in ("Tp", "Te"):
-            e.append(HexsimInputError("waves.period_type", "must be 'Tp' or 'Te'"))
-    wind = data.get("wind")
+        _choice(e, "waves.period_type", waves.get("period_type", "Tp"), ("Tp", "Te"))
+    wind = _table(e, data, "wind")
     if wind is not None:
         _unknown(e, wind, WIND_KEYS, "wind.")
         kind = wind.get("kind", "steady")
-        if kind not in WIND_KINDS:
-            e.append(HexsimInputError("wind.kind", f"must be one of {list(WIND_KINDS)}"))
+        _choice(e, "wind.kind", kind, WIND_KINDS)
         if kind == "file" and not isinstance(wind.get("file"), str):
             e.append(HexsimInputError("wind.file", "is required (a path) for kind = 'file'"))
         _num(e, "wind.speed", wind.get("speed", 0.0), lo=0.0, hi=70.0)
         _num(e, "wind.turbulence_intensity", wind.get("turbulence_intensity", 0.0), lo=0.0, hi=1.0)
-        _num(e, "wind.seed", wind.get("seed", 0), lo=0, integer=True)
+        _num(e, "wind.seed", wind.get("seed", 0), lo=0, hi=SEED_MAX, integer=True)
         _num(e, "wind.direction", wind.get("direction", 0.0), lo=-360.0, hi=360.0)
-    pto = data.get("pto")
+    pto = _table(e, data, "pto")
     if pto is not None:
         _unknown(e, pto, {"damping", "stiffness"}, "pto.")
         for key in ("damping", "stiffness"):
@@ -264,11 +304,11 @@ def parse_scenario(text: str, source: str = "scenario", base_dir: Path | None = 
     controller = data.get("controller")
     if controller is not None and not isinstance(controller, dict):
         e.append(HexsimInputError("controller", "must be a table of turbine parameters"))
-    params = data.get("parameters", {})
+    params = _table(e, data, "parameters") or {}
     for full in params:
         if "." not in full:
             e.append(HexsimInputError(f"parameters.{full}", "must be 'component.variable'"))
-    output = data.get("output", {})
+    output = _table(e, data, "output") or {}
     _unknown(e, output, {"variables", "interval"}, "output.")
     variables = output.get("variables", ["*"])
     if not (isinstance(variables, list) and all(isinstance(v, str) for v in variables)):
@@ -340,13 +380,8 @@ def with_overrides(scen: Scenario, duration: float | None = None, step: float | 
             scen.overrides["step"] = float(step)
             if scen.output_interval and scen.output_interval < scen.step:
                 scen.output_interval = scen.step
-    n = scen.duration / scen.step
-    if not errors and abs(n - round(n)) > 1e-6 * max(n, 1.0):
-        errors.append(
-            HexsimInputError(
-                "duration", f"{scen.duration} s is not a whole number of steps {scen.step} s"
-            )
-        )
+    if not errors:
+        _step_count(errors, scen.duration, scen.step)
     if errors:
         raise HexsimInputErrors(errors, context=f"scenario {scen.name}")
     return scen

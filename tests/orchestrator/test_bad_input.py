@@ -1,0 +1,107 @@
+"""Issue 15's bad inputs and faults, each tried as a careless or hostile user would.
+
+Every bad input must give the listed-problems error naming the input (never a traceback), and
+every fault must leave readable, honest files.
+"""
+
+import pytest
+
+from hexsim_common.errors import HexsimInputError
+from orchestrator.scenarios import parse_scenario
+
+BASE = 'duration = 1.0\nstep = 0.01\n'
+
+
+def problems(text: str) -> str:
+    with pytest.raises(HexsimInputError) as exc:
+        parse_scenario(text, source="bad.toml")
+    return str(exc.value)
+
+
+# -- 1: the scenario name is a result file name, never a path ---------------------------------
+@pytest.mark.parametrize(
+    "name", ["../../../outside", "a/b", "/etc/passwd", "..", ".", "", "a\\b", "x\0y", 5]
+)
+def test_scenario_name_must_be_a_plain_file_name(name):
+    toml_name = f'"{name}"' if isinstance(name, str) else str(name)
+    toml_name = toml_name.replace("\\", "\\\\").replace("\0", "\\u0000")
+    msg = problems(f"name = {toml_name}\n" + BASE)
+    assert "name:" in msg
+
+
+def test_plain_names_are_kept():
+    assert parse_scenario('name = "baseline-0deg_v2.1"\n' + BASE).name == "baseline-0deg_v2.1"
+
+
+# -- 4: malformed tables give the listed-problems error ---------------------------------------
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        ("parameters = 5", "parameters"),
+        ('output = "all"', "output"),
+        ("waves = 3", "waves"),
+        ('wind = "strong"', "wind"),
+        ("pto = 1", "pto"),
+        ('waves.kind = ["jonswap"]', "waves.kind"),
+        ('wind.kind = ["steady"]', "wind.kind"),
+        ('waves.period_type = ["Te"]', "waves.period_type"),
+        ('algorithm = ["jacobi"]', "algorithm"),
+    ],
+)
+def test_malformed_tables_are_listed_problems(text, field):
+    msg = problems(BASE + text + "\n")
+    assert "problem(s)" in msg and f"{field}:" in msg
+
+
+def test_absurd_number_of_steps_is_refused():
+    msg = problems("duration = 1e300\nstep = 1e-300\n")
+    assert "duration:" in msg and "steps" in msg
+    msg = problems("duration = 1e6\nstep = 1e-6\n")  # 1e12 steps
+    assert "duration:" in msg and "steps" in msg
+
+
+def test_duration_override_bounds_the_steps_too():
+    from orchestrator.scenarios import with_overrides
+
+    with pytest.raises(HexsimInputError, match="steps"):
+        with_overrides(parse_scenario(BASE), duration=1e300, step=1e-300)
+
+
+# -- 6: seeds beyond what the FMUs' 32-bit Integer holds are refused --------------------------
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        ("seed = 5000000000", "seed"),
+        ('waves.kind = "jonswap"\nwaves.height = 1.0\nwaves.period = 8.0\nwaves.seed = 4294967296',
+         "waves.seed"),
+        ('wind.kind = "turbulent"\nwind.seed = 2147483648', "wind.seed"),
+    ],
+)
+def test_seed_out_of_range_is_refused(text, field):
+    msg = problems(BASE + text + "\n")
+    assert f"{field}:" in msg and "2147483647" in msg
+
+
+def test_largest_seed_is_used_whole():
+    s = parse_scenario(
+        BASE + 'seed = 2147483647\nwaves.kind = "jonswap"\nwaves.height = 1.0\nwaves.period = 8.0\n'
+    )
+    assert s.start_values()["hydro"]["wave_seed"] == 2147483647
+
+
+def test_integer_parameter_beyond_int32_is_refused():
+    from types import SimpleNamespace
+
+    from orchestrator.checks import check_value
+
+    var = SimpleNamespace(causality="parameter", type="Integer")
+    problem = check_value("hydro.wave_seed", var, 5_000_000_000)
+    assert problem is not None and "32-bit" in str(problem)
+    assert check_value("hydro.wave_seed", var, 7) is None
+
+
+def test_master_settings_bound_the_steps():
+    from orchestrator.master import MasterSettings
+
+    with pytest.raises(HexsimInputError, match="steps"):
+        MasterSettings(stop_time=1e300, step=1e-300).validate([])
