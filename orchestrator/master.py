@@ -378,7 +378,8 @@ def resolve_records(patterns: Sequence[str], instances: Sequence[FmuInstance]) -
     """Full names ``component.variable`` of the Real outputs/locals matched by ``patterns``.
 
     A pattern without a dot is applied to every component (``"x"`` = every component's ``x``).
-    Exact names that match nothing are an error; patterns that match nothing are a warning.
+    Exact names that match nothing are an error, and so is a lone pattern that matches nothing;
+    among several patterns, each that matches nothing is a warning.
     """
     candidates = []
     for inst in instances:
@@ -390,13 +391,17 @@ def resolve_records(patterns: Sequence[str], instances: Sequence[FmuInstance]) -
         full = pat if "." in pat else f"*.{pat}"
         hits = [c for c in candidates if fnmatch.fnmatchcase(c, full)]
         if not hits:
-            if any(ch in pat for ch in "*?["):
-                log.warning("output pattern %r matches no Real output", pat)
-            else:
+            if not any(ch in pat for ch in "*?["):
                 errors.append(
                     HexsimInputError(f"output {pat}", "no Real output or local of that name")
                 )
+            elif len(patterns) == 1:
+                errors.append(HexsimInputError(f"output {pat}", "pattern matches no Real output"))
+            else:
+                log.warning("output pattern %r matches no Real output", pat)
         out.extend(h for h in hits if h not in out)
+    if patterns and not out and not errors:
+        errors.append(HexsimInputError(f"output {list(patterns)}", "no pattern matches anything"))
     if errors:
         raise HexsimInputErrors(errors, context="outputs to record")
     return out

@@ -105,3 +105,38 @@ def test_master_settings_bound_the_steps():
 
     with pytest.raises(HexsimInputError, match="steps"):
         MasterSettings(stop_time=1e300, step=1e-300).validate([])
+
+
+# -- 5: output patterns that match nothing ----------------------------------------------------
+def _master(osc_ssp, tmp_path, record):
+    from orchestrator.master import Master, MasterSettings
+    from orchestrator.ssp import read_ssp
+
+    desc = read_ssp(osc_ssp, tmp_path / "w")
+    return Master(desc, MasterSettings(stop_time=0.1, step=0.01, record=record))
+
+
+def test_only_pattern_matching_nothing_is_an_error(osc_ssp, tmp_path):
+    with pytest.raises(HexsimInputError, match=r"nothing\*.*matches no"):
+        _master(osc_ssp, tmp_path, ["nothing*"])
+
+
+def test_several_patterns_warn_per_unmatched_one(osc_ssp, tmp_path, caplog):
+    with _master(osc_ssp, tmp_path, ["mass1.x", "nothing*", "spring.q?"]) as m:
+        assert m.records == ["mass1.x"]
+    warned = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"]
+    assert any("nothing*" in w for w in warned) and any("spring.q?" in w for w in warned)
+
+
+def test_cli_exits_2_when_no_output_matches(osc_ssp, tmp_path, capsys):
+    from orchestrator.cli import main
+
+    scen = tmp_path / "s.toml"
+    scen.write_text(f'system = "{osc_ssp}"\n{BASE}[output]\nvariables = ["typo*"]\n')
+    assert main(["run", str(scen), "--out", str(tmp_path / "r.h5"), "--no-progress"]) == 2
+    assert "typo*" in capsys.readouterr().err
+
+
+def test_several_patterns_matching_nothing_at_all_are_an_error(osc_ssp, tmp_path):
+    with pytest.raises(HexsimInputError, match="no pattern matches"):
+        _master(osc_ssp, tmp_path, ["a*", "b*"])
