@@ -127,12 +127,13 @@ def run(
     scenario: Scenario | str | Path,
     out: str | Path | None = None,
     progress: Callable[[float], None] | None = None,
+    force: bool = False,
 ) -> Result:
     """Run ``scenario`` on ``system`` (None: the scenario's own system); write ``out``.
 
     Without ``out`` the result goes to a temporary file (``result.path``). An FMU error or a
     diverging state ends the run early: the result is then incomplete and ``result.outcome.error``
-    says why.
+    says why. An existing ``out`` that is not a hexsim result is refused unless ``force``.
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
@@ -142,7 +143,7 @@ def run(
         target = system.description
     else:
         target = system  # a path, or None for the scenario's own system
-    outcome = run_scenario(scenario, out, system=target, progress=progress)
+    outcome = run_scenario(scenario, out, system=target, progress=progress, force=force)
     return Result(out, outcome)
 
 

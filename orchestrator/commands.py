@@ -30,7 +30,8 @@ def _run(args: argparse.Namespace) -> int:
 
     try:
         outcome = run_scenario(
-            scenario, out, fmus_dir=args.fmus, progress=progress if bar else None
+            scenario, out, fmus_dir=args.fmus, progress=progress if bar else None,
+            force=args.force,
         )
     except KeyboardInterrupt:
         if bar:
@@ -72,6 +73,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--dt", type=float, help="override the communication step [s]")
     p.add_argument("--fmus", help="folder of the built FMUs and hexplatform.ssp (default: fmus)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--force", action="store_true", help="replace --out even if it is not a hexsim result"
+    )
     p.set_defaults(func=_run)
 
     p = sub.add_parser("summary", help="summarise a result file")

@@ -28,6 +28,7 @@ from typing import Any
 import h5py
 import numpy as np
 
+from hexsim_common.errors import HexsimInputError
 from hexsim_common.h5buffer import BufferedH5Table
 
 GROUP = "timeseries"
@@ -44,6 +45,26 @@ def software_versions() -> dict[str, str]:
         except PackageNotFoundError:
             out[dist] = "not installed"
     return out
+
+
+def is_result_file(path: str | Path) -> bool:
+    """True if ``path`` is an HDF5 file written by :class:`ResultWriter`."""
+    try:
+        with h5py.File(path, "r") as f:
+            return GROUP in f and "scenario_toml" in f.attrs
+    except OSError:
+        return False
+
+
+def check_writable(path: str | Path, force: bool = False) -> None:
+    """Refuse to replace a folder, or a file that is not a hexsim result (unless ``force``)."""
+    path = Path(path)
+    if path.is_dir():
+        raise HexsimInputError(str(path), "is a folder, not a result file name")
+    if path.exists() and not force and not is_result_file(path):
+        raise HexsimInputError(
+            str(path), "exists and is not a hexsim result: not overwritten (--force to replace it)"
+        )
 
 
 class ResultWriter:

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from hexsim_common.logs import get_logger
 from orchestrator.master import DivergenceError, FmuError, Master, MasterSettings
-from orchestrator.results import ResultWriter
+from orchestrator.results import ResultWriter, check_writable
 from orchestrator.scenarios import DEFAULT_SYSTEM, Scenario
 from orchestrator.ssp import SystemDescription, read_ssp
 
@@ -68,9 +68,12 @@ def run_scenario(
     build: bool = True,
     progress: Callable[[float], None] | None = None,
     chunk_rows: int = 4096,
+    force: bool = False,
 ) -> RunOutcome:
     """Run ``scenario`` and write ``out``; FMU errors and divergence end it early (returned in
-    ``error``), Ctrl-C too (then re-raised). The file is closed and marked in every case."""
+    ``error``), Ctrl-C and SIGTERM too (then re-raised). The file is closed and marked in every
+    case. An existing ``out`` that is not a hexsim result is refused unless ``force``."""
+    check_writable(out, force)
     workdir = Path(tempfile.mkdtemp(prefix="hexsim_run_"))
     try:
         if isinstance(system, SystemDescription):

@@ -140,3 +140,46 @@ def test_cli_exits_2_when_no_output_matches(osc_ssp, tmp_path, capsys):
 def test_several_patterns_matching_nothing_at_all_are_an_error(osc_ssp, tmp_path):
     with pytest.raises(HexsimInputError, match="no pattern matches"):
         _master(osc_ssp, tmp_path, ["a*", "b*"])
+
+
+# -- 2: --out never replaces a file that is not a hexsim result (unless --force) --------------
+def _scen(tmp_path, osc_ssp, duration=0.5, extra=""):
+    p = tmp_path / "s.toml"
+    p.write_text(
+        f'name = "osc"\nsystem = "{osc_ssp}"\nduration = {duration}\nstep = 0.01\n'
+        f'algorithm = "jacobi"\n{extra}[output]\nvariables = ["mass1.x"]\n'
+    )
+    return p
+
+
+def test_out_refuses_to_overwrite_a_foreign_file(osc_ssp, tmp_path, capsys):
+    from orchestrator.cli import main
+
+    scen = _scen(tmp_path, osc_ssp)
+    victim = tmp_path / "precious.toml"
+    victim.write_text("mine = 1\n")
+    assert main(["run", str(scen), "--out", str(victim), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert str(victim) in err and "--force" in err
+    assert victim.read_text() == "mine = 1\n"
+    # a folder is refused whatever
+    assert main(["run", str(scen), "--out", str(tmp_path), "--no-progress", "--force"]) == 2
+    # an earlier result is replaced; a foreign file only with --force
+    out = tmp_path / "r.h5"
+    assert main(["run", str(scen), "--out", str(out), "--no-progress"]) == 0
+    assert main(["run", str(scen), "--out", str(out), "--no-progress"]) == 0
+    assert main(["run", str(scen), "--out", str(victim), "--no-progress", "--force"]) == 0
+    from orchestrator.results import read_meta
+
+    assert read_meta(victim)["complete"] is True
+
+
+def test_api_refuses_to_overwrite_a_foreign_file(osc_ssp, tmp_path):
+    from orchestrator.runner import run_scenario
+    from orchestrator.scenarios import load_scenario
+
+    victim = tmp_path / "notes.h5"
+    victim.write_bytes(b"not hdf5")
+    with pytest.raises(HexsimInputError, match="not a hexsim result"):
+        run_scenario(load_scenario(_scen(tmp_path, osc_ssp)), victim)
+    assert victim.read_bytes() == b"not hdf5"
