@@ -1,13 +1,15 @@
 """Buffered, chunked HDF5 time-series writer: rows go to a numpy buffer, a chunk at a time to disk.
 
 Row-by-row h5py writes cost ~70 us each; buffering and writing whole chunks costs < 1 us a row.
-The file is marked ``complete = False`` from the start and flushed after every chunk, so a run that
-stops early (Ctrl-C, an FMU error, a crash after the last flush) leaves a readable file with every
-row written so far. ``close(complete=True)`` marks it complete.
+The file is marked ``complete = False`` from the start and flushed after every chunk and at least
+every ``flush_seconds`` of wall time, so a run that stops early (Ctrl-C, an FMU error, a crash or
+SIGKILL after the last flush) leaves a readable file with every row written until then.
+``close(complete=True)`` marks it complete.
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -26,6 +28,7 @@ class BufferedH5Table:
     units, descriptions: per-column attributes (missing ones are written as "").
     group: group name inside the file.
     chunk_rows: rows per buffer flush and per HDF5 chunk.
+    flush_seconds: wall time after which buffered rows are flushed even if the chunk is not full.
     attrs: attributes of the file root (scenario text, versions, ...); values must be
         h5py-storable (str, numbers, arrays).
     """
@@ -39,12 +42,15 @@ class BufferedH5Table:
         group: str = "timeseries",
         chunk_rows: int = 4096,
         attrs: Mapping[str, Any] | None = None,
+        flush_seconds: float = 2.0,
     ):
         if len(set(columns)) != len(columns):
             raise ValueError("BufferedH5Table: column names must be unique")
         self.path = Path(path)
         self.columns = list(columns)
         self.chunk_rows = int(chunk_rows)
+        self.flush_seconds = float(flush_seconds)
+        self._flushed_at = time.monotonic()
         self._buf = np.empty((self.chunk_rows, len(self.columns)), dtype=np.float64)
         self._n_buf = 0
         self.n_rows = 0
@@ -75,7 +81,9 @@ class BufferedH5Table:
         """Append one row (values in column order)."""
         self._buf[self._n_buf, :] = row
         self._n_buf += 1
-        if self._n_buf == self.chunk_rows:
+        if self._n_buf == self.chunk_rows or (
+            time.monotonic() - self._flushed_at > self.flush_seconds
+        ):
             self.flush()
 
     def append_many(self, rows: np.ndarray) -> None:
@@ -91,6 +99,7 @@ class BufferedH5Table:
         if self._n_buf:
             self._write(self._buf[: self._n_buf])
             self._n_buf = 0
+        self._flushed_at = time.monotonic()
 
     def _write(self, block: np.ndarray) -> None:
         n0, n = self.n_rows, block.shape[0]

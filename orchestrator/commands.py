@@ -33,11 +33,11 @@ def _run(args: argparse.Namespace) -> int:
             scenario, out, fmus_dir=args.fmus, progress=progress if bar else None,
             force=args.force,
         )
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         if bar:
             bar.close()
         print(f"hexsim run: interrupted; {out} is readable and marked incomplete", file=sys.stderr)
-        return 130
+        return 143 if "SIGTERM" in str(exc) else 130
     if bar:
         bar.close()
     print(format_summary(summarize(out)))

@@ -213,26 +213,32 @@ def _isolate_python_modules(unzipdir: Path) -> None:
             del sys.modules[mod]
 
 
+STOP_SIGNALS = ("SIGINT", "SIGTERM")  # Ctrl-C; what `timeout` and batch schedulers send
+
+
 @contextmanager
-def _deferred_sigint():
-    """While stepping, Ctrl-C sets a flag the loop checks after each step: a KeyboardInterrupt
-    raised inside an FMU's own Python code (pythonfmu runs in this interpreter) would make
-    that FMU fail fatally instead of stopping the run cleanly."""
-    flag: list[bool] = []
+def _deferred_signals():
+    """While stepping, Ctrl-C or SIGTERM sets a flag (the signal's name) the loop checks after
+    each step: a KeyboardInterrupt raised inside an FMU's own Python code (pythonfmu runs in this
+    interpreter) would make that FMU fail fatally instead of stopping the run cleanly. A second
+    signal stops at once."""
+    flag: list[str] = []
     if threading.current_thread() is not threading.main_thread():
         yield flag
         return
 
     def handler(signum, frame):
-        if flag:  # second Ctrl-C: stop at once
-            raise KeyboardInterrupt
-        flag.append(True)
+        if flag:
+            raise KeyboardInterrupt(f"{signal.Signals(signum).name} (second signal)")
+        flag.append(signal.Signals(signum).name)
 
-    old = signal.signal(signal.SIGINT, handler)
+    sigs = [getattr(signal, n) for n in STOP_SIGNALS]
+    old = {s: signal.signal(s, handler) for s in sigs}
     try:
         yield flag
     finally:
-        signal.signal(signal.SIGINT, old)
+        for s, h in old.items():
+            signal.signal(s, h)
 
 
 class FmuInstance:
@@ -557,13 +563,13 @@ class Master:
     ) -> RunResult:
         """Initialise and step to the end; ``sink(row)`` gets [t, recorded...] rows.
 
-        Errors (FmuError, DivergenceError, KeyboardInterrupt) propagate after ``self.end_time``
-        and ``self.steps_done`` are updated, so the caller can close its result file.
+        Errors (FmuError, DivergenceError, KeyboardInterrupt -- also for SIGTERM) propagate after
+        ``self.end_time`` and ``self.steps_done`` are updated, so the caller can close its file.
         """
         self.steps_done = 0
         self.end_time = self.settings.start_time
         wall0 = self._wall0 = _time.perf_counter()
-        with _deferred_sigint() as interrupted:
+        with _deferred_signals() as interrupted:
             self._loop(sink, progress, progress_every, interrupted)
         self.wall_time_s = _time.perf_counter() - wall0
         return RunResult(
@@ -625,7 +631,7 @@ class Master:
             if progress is not None and (k + 1) % progress_every == 0:
                 progress(t1)
             if interrupted:
-                raise KeyboardInterrupt
+                raise KeyboardInterrupt(f"{interrupted[0]} at t = {t1:.6g} s")
 
     def fmu_times(self) -> dict[str, float]:
         """Seconds spent in each FMU's step calls (set inputs, doStep, get outputs)."""

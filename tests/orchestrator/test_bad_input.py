@@ -183,3 +183,82 @@ def test_api_refuses_to_overwrite_a_foreign_file(osc_ssp, tmp_path):
     with pytest.raises(HexsimInputError, match="not a hexsim result"):
         run_scenario(load_scenario(_scen(tmp_path, osc_ssp)), victim)
     assert victim.read_bytes() == b"not hdf5"
+
+
+# -- 3: SIGTERM stops like Ctrl-C; after SIGKILL at most a few seconds of rows are lost -------
+def _start_run(tmp_path, osc_ssp, out, duration):
+    import os
+    import subprocess
+    import sys
+    import time
+
+    scen = _scen(tmp_path, osc_ssp, duration=duration)
+    env = dict(os.environ, PYTHONPATH=os.getcwd())
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "orchestrator.cli", "run", str(scen), "--out", str(out),
+         "--no-progress"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
+    )  # fmt: skip
+    deadline = time.time() + 60
+    while not out.exists() and time.time() < deadline:
+        time.sleep(0.05)
+    return proc
+
+
+def test_sigterm_stops_the_run_like_ctrl_c(osc_ssp, tmp_path):
+    import signal
+    import time
+
+    from orchestrator.results import load_results, read_meta
+
+    out = tmp_path / "term.h5"
+    proc = _start_run(tmp_path, osc_ssp, out, 3000.0)
+    time.sleep(1.5)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err.decode()
+    meta = read_meta(out)
+    assert meta["complete"] is False and "SIGTERM" in meta["stop_reason"]
+    df = load_results(out)
+    assert 0 < df.index[-1] == pytest.approx(meta["end_time"])
+
+
+def test_rows_reach_the_disk_every_few_seconds(tmp_path):
+    """A table whose chunk never fills still flushes on wall time: SIGKILL loses < 1 s."""
+    import subprocess
+    import sys
+    import textwrap
+
+    import h5py
+
+    path = tmp_path / "t.h5"
+    child = textwrap.dedent(f"""
+        import os, signal, time
+        from hexsim_common.h5buffer import BufferedH5Table
+        t = BufferedH5Table({str(path)!r}, ["time", "x"], chunk_rows=10**6, flush_seconds=0.3)
+        t0 = time.monotonic(); n = 0
+        while time.monotonic() - t0 < 2.0:
+            t.append([n, 2.0 * n]); n += 1; time.sleep(0.001)
+        print(n, flush=True)
+        os.kill(os.getpid(), signal.SIGKILL)
+    """)
+    proc = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True)
+    assert proc.returncode == -9, proc.stderr
+    n = int(proc.stdout)
+    with h5py.File(path, "r") as f:
+        assert f.attrs["complete"] == False  # noqa: E712 - numpy bool
+        kept = int(f.attrs["n_rows"])
+        x = f["timeseries/x"][:kept]
+    assert kept >= 0.7 * n and np_equal(x, 2.0 * np_arange(kept))
+
+
+def np_equal(a, b):
+    import numpy as np
+
+    return bool(np.array_equal(a, b))
+
+
+def np_arange(n):
+    import numpy as np
+
+    return np.arange(n, dtype=float)
