@@ -1,8 +1,12 @@
-"""Safe unpacking of FMU and SSP archives: no entry may land outside its target folder.
+"""Safe unpacking of FMU and SSP archives: no entry may land outside its target folder, and
+none may expand beyond a bound.
 
 A zip entry named ``../x``, ``/etc/x``, ``C:\\x`` or a symbolic link could write anywhere
-("zip slip"). :func:`check_archive` refuses such archives, listing every bad entry;
-:func:`safe_extract` checks, then extracts.
+("zip slip"); a small archive may declare gigabytes ("zip bomb"). :func:`check_archive` refuses
+such archives, listing every bad entry: an entry above ``MAX_ENTRY_BYTES`` uncompressed, one of
+more than ``MIN_RATIO_BYTES`` compressed more than ``MAX_RATIO`` times, or a total above
+``MAX_TOTAL_BYTES``. Python's zipfile never writes more than an entry's declared size, so the
+declared sizes bound the extraction. :func:`safe_extract` checks, then extracts.
 """
 
 from __future__ import annotations
@@ -12,6 +16,12 @@ import zipfile
 from pathlib import Path, PurePosixPath
 
 from hexsim_common.errors import HexsimInputError
+
+MAX_TOTAL_BYTES = 2**30  # 1 GiB uncompressed per archive (the built SSP holds ~42 MB)
+MAX_ENTRY_BYTES = 512 * 2**20  # per entry
+MAX_RATIO = 200  # uncompressed / compressed size of an entry...
+MIN_RATIO_BYTES = 2**20  # ...checked for entries above 1 MiB uncompressed
+MIB = 2**20
 
 
 def _entry_problem(info: zipfile.ZipInfo, root: Path) -> str | None:
@@ -28,6 +38,12 @@ def _entry_problem(info: zipfile.ZipInfo, root: Path) -> str | None:
     target = (root / name).resolve()
     if target != root and root not in target.parents:
         return "lands outside the target folder"
+    size = info.file_size
+    if size > MAX_ENTRY_BYTES:
+        return f"expands to {size / MIB:.1f} MiB (> {MAX_ENTRY_BYTES / MIB:.0f} MiB per entry)"
+    ratio = size / max(info.compress_size, 1)
+    if size > MIN_RATIO_BYTES and ratio > MAX_RATIO:
+        return f"expands {ratio:.0f} times to {size / MIB:.1f} MiB (ratio > {MAX_RATIO})"
     return None
 
 
@@ -41,10 +57,17 @@ def check_archive(path: str | Path, dest: str | Path | None = None) -> None:
         raise HexsimInputError(str(path), f"not a readable zip archive ({exc})") from None
     with zf:
         bad = []
+        total = 0
         for info in zf.infolist():
             problem = _entry_problem(info, root)
             if problem:
                 bad.append(f"entry {info.filename!r} {problem}")
+            total += info.file_size
+        if total > MAX_TOTAL_BYTES:
+            bad.append(
+                f"its entries expand to {total / MIB:.1f} MiB in total "
+                f"(> {MAX_TOTAL_BYTES / MIB:.0f} MiB)"
+            )
     if bad:
         raise HexsimInputError(str(path), "unsafe archive, refused: " + "; ".join(bad))
 

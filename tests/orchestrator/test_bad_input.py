@@ -262,3 +262,42 @@ def np_arange(n):
     import numpy as np
 
     return np.arange(n, dtype=float)
+
+
+# -- 7: archive extraction is bounded: total, per entry, compression ratio ---------------------
+def _zip(path, entries):
+    import zipfile
+
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
+        for name, data in entries.items():
+            z.writestr(name, data)
+    return path
+
+
+def test_zip_bomb_entry_is_refused_by_its_ratio(tmp_path):
+    from orchestrator.safezip import check_archive, safe_extract
+
+    bomb = _zip(tmp_path / "bomb.ssp", {"SystemStructure.ssd": "<x/>", "resources/z.bin":
+                                        bytes(64 * 2**20)})  # fmt: skip
+    with pytest.raises(HexsimInputError, match=r"resources/z\.bin.*ratio"):
+        check_archive(bomb)
+    with pytest.raises(HexsimInputError):
+        safe_extract(bomb, tmp_path / "out")
+    assert not (tmp_path / "out" / "resources" / "z.bin").exists()
+
+
+def test_entry_and_total_sizes_are_bounded(tmp_path, monkeypatch):
+    import os
+
+    from orchestrator import safezip
+
+    monkeypatch.setattr(safezip, "MAX_ENTRY_BYTES", 2**20)
+    monkeypatch.setattr(safezip, "MAX_TOTAL_BYTES", 3 * 2**20)
+    big = _zip(tmp_path / "big.fmu", {"a.bin": os.urandom(2**20 + 1)})
+    with pytest.raises(HexsimInputError, match=r"'a\.bin'.*MiB"):
+        safezip.check_archive(big)
+    many = _zip(tmp_path / "many.fmu", {f"p{i}.bin": os.urandom(2**20 - 10) for i in range(4)})
+    with pytest.raises(HexsimInputError, match="in total"):
+        safezip.check_archive(many)
+    ok = _zip(tmp_path / "ok.fmu", {f"p{i}.bin": os.urandom(2**20 - 10) for i in range(2)})
+    safezip.check_archive(ok)
