@@ -4,7 +4,9 @@ Key: SHA-256 of a canonical JSON of the design TOML, the mesh resolution, the BE
 the capytaine version and the database format version. Folder: ``$HEXSIM_CACHE_DIR`` or
 ``~/.cache/hexsim``, sub-folder ``hydro``; one ``<key>.h5`` (our BEMIO layout, read back by
 ``bemio.read_database``) and one ``<key>.nc`` (capytaine's dataset) per entry. Files are written
-to a temporary name and renamed, so a crash never leaves a half-written entry. No pickle.
+to a temporary name and renamed, so a crash never leaves a half-written entry; each is sealed
+with its content hash (``<file>.sha256``) and an entry that does not match it is recomputed.
+No pickle.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import os
 from pathlib import Path
 
 from hexsim_common.cache import cache_dir as shared_cache_dir
+from hexsim_common.cache import seal, verify
 from hydro_fmu.database import HydroDatabase
 
 FORMAT_VERSION = "hexsim-hydro-db-1"
@@ -47,11 +50,12 @@ def entry_paths(key: str) -> tuple[Path, Path]:
 
 
 def load(key: str) -> HydroDatabase | None:
-    """The cached database for ``key``, or None when absent or unreadable."""
+    """The cached database for ``key``, or None when absent, unreadable or not matching its
+    content hash (then with a warning)."""
     from hydro_fmu.bemio import read_database
 
     h5, _ = entry_paths(key)
-    if not h5.exists():
+    if not h5.exists() or not verify(h5):
         return None
     try:
         return read_database(h5)
@@ -66,9 +70,11 @@ def store(key: str, db: HydroDatabase, dataset=None) -> Path:
     h5, nc = entry_paths(key)
     tmp = h5.with_suffix(f".tmp{os.getpid()}.h5")
     write_bemio_h5(db, tmp)
+    seal(tmp, h5)
     os.replace(tmp, h5)
     if dataset is not None:
         tmpn = nc.with_suffix(f".tmp{os.getpid()}.nc")
         write_capytaine_netcdf(dataset, tmpn)
+        seal(tmpn, nc)
         os.replace(tmpn, nc)
     return h5

@@ -64,7 +64,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from hexsim_common.cache import cache_dir
+from hexsim_common.cache import cache_dir, seal, verify
 
 TURBINE = "turbine"
 MOORING_TABLE_PARAMETER = "mooring.table_file"
@@ -222,7 +222,7 @@ def mooring_table_file(
         key_data.pop("grid")
     key = hashlib.sha256(json.dumps(key_data, sort_keys=True).encode()).hexdigest()[:24]
     path = folder / f"mooring-{setting['table']}-{key}.h5"
-    if path.is_file():
+    if path.is_file() and verify(path):  # a table edited by hand is made again
         return path
     k = float(setting["target_ratio"])
     if setting["table"] == "scaled":
@@ -250,6 +250,7 @@ def mooring_table_file(
         raise ValueError(f"unknown mooring table kind {setting['table']!r}")
     tmp = path.with_suffix(f".tmp{os.getpid()}.h5")
     save_table(t, tmp, dtype="float64")
+    seal(tmp, path)
     os.replace(tmp, path)
     return path
 

@@ -157,15 +157,36 @@ def error_path(out: str | Path, key: str) -> Path:
     return case_dir(out) / f"{key}.error.json"
 
 
+def _content_digest(f: h5py.File) -> str:
+    """SHA-256 of what a case file says: its key, inputs and every output (names, types, values)."""
+    h = hashlib.sha256()
+    for k in ("key", "inputs_json"):
+        h.update(f"{k}={f.attrs.get(k, '')}\n".encode())
+    g = f["outputs"]
+    for name in sorted(g):
+        arr = np.ascontiguousarray(g[name][()])
+        h.update(f"{name}:{arr.dtype.str}:{arr.shape}\n".encode())
+        h.update(arr.tobytes())
+    for name in sorted(g.attrs):
+        h.update(f"{name}={g.attrs[name]}\n".encode())
+    return h.hexdigest()
+
+
 def is_done(out: str | Path, key: str) -> bool:
-    """True iff the case's result file exists, opens, and is marked complete."""
+    """True iff the case's result file exists, opens, is marked complete and matches its content
+    hash (a file edited by hand is not done: a warning, and the case runs again)."""
     path = result_path(out, key)
     if not path.exists():
         return False
     try:
         with h5py.File(path, "r") as f:
-            return bool(f.attrs.get("complete", False))
-    except OSError:
+            if not f.attrs.get("complete", False):
+                return False
+            if f.attrs.get("content_sha256", "") != _content_digest(f):
+                log.warning("case file %s does not match its content hash: run again", path)
+                return False
+            return True
+    except (OSError, KeyError):
         return False
 
 
@@ -210,6 +231,7 @@ def write_result(out: str | Path, case: Case, outputs: Mapping[str, Any], meta: 
                     if arr.dtype.kind not in "biuf":
                         raise HexsimInputError(f"output {name}", f"not numeric: {arr.dtype}")
                     g.create_dataset(name, data=arr, compression="gzip" if arr.size > 64 else None)
+            f.attrs["content_sha256"] = _content_digest(f)
             f.attrs["complete"] = True
             f.flush()
 

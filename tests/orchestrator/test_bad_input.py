@@ -301,3 +301,76 @@ def test_entry_and_total_sizes_are_bounded(tmp_path, monkeypatch):
         safezip.check_archive(many)
     ok = _zip(tmp_path / "ok.fmu", {f"p{i}.bin": os.urandom(2**20 - 10) for i in range(2)})
     safezip.check_archive(ok)
+
+
+# -- 8: cache entries and study case files carry a content hash, verified on load -------------
+def test_sealed_file_detects_an_edit(tmp_path, caplog):
+    from hexsim_common.cache import seal, verify
+
+    f = tmp_path / "entry.h5"
+    f.write_bytes(b"abc" * 1000)
+    seal(f)
+    assert verify(f)
+    f.write_bytes(b"abd" * 1000)
+    assert not verify(f)
+    assert "content hash" in caplog.text and str(f) in caplog.text
+    f.with_name(f.name + ".sha256").unlink()
+    assert not verify(f)  # an entry without its hash is not trusted either
+
+
+def test_hand_edited_hydro_cache_entry_is_recomputed(tmp_path, monkeypatch, caplog):
+    import h5py
+
+    from hydro_fmu import hydro_cache
+    from tests.hydro.test_bem_io import _synthetic_db
+
+    monkeypatch.setenv("HEXSIM_CACHE_DIR", str(tmp_path))
+    db = _synthetic_db()
+    path = hydro_cache.store("k1", db)
+    assert hydro_cache.load("k1") is not None
+    with h5py.File(path, "r+") as f:  # added mass x 10, as a careless hand would
+        names = []
+        f.visit(names.append)
+        name = next(n for n in names if n.endswith("added_mass/all"))
+        f[name][...] = f[name][...] * 10
+    assert hydro_cache.load("k1") is None  # -> the caller recomputes
+    assert "content hash" in caplog.text
+
+
+def test_hand_edited_mooring_table_is_recomputed(tmp_path, caplog):
+    import h5py
+
+    from orchestrator.studies.design_coupling import mooring_table_file
+
+    setting = {"table": "scaled", "target_ratio": 1.1}
+    path = mooring_table_file(setting, folder=tmp_path)
+    with h5py.File(path, "r") as f:
+        names = []
+        f.visit(names.append)
+    with h5py.File(path, "r+") as f:
+        name = next(n for n in names if isinstance(f[n], h5py.Dataset) and f[n].size > 10)
+        ref = f[name][...].copy()
+        f[name][...] = ref * 10
+    again = mooring_table_file(setting, folder=tmp_path)
+    assert again == path and "content hash" in caplog.text
+    with h5py.File(again, "r") as f:
+        assert np_equal(f[name][...], ref)
+
+
+def test_hand_edited_study_case_is_rerun_not_aggregated(tmp_path, caplog):
+    import h5py
+
+    from orchestrator.studies.demo import demo_cases, oscillator_case
+    from orchestrator.studies.engine import aggregate, is_done, result_path, run_study
+
+    cases = demo_cases(2, periods=5)
+    run_study("demo", cases, oscillator_case, tmp_path, n_workers=0, progress=False)
+    ref = aggregate("demo", cases, tmp_path).to_csv()
+    key = cases[0].key
+    with h5py.File(result_path(tmp_path, key), "r+") as f:
+        name = next(iter(f["outputs"]))
+        f["outputs"][name][...] = f["outputs"][name][...] * 10
+    assert not is_done(tmp_path, key) and "content hash" in caplog.text
+    run = run_study("demo", cases, oscillator_case, tmp_path, n_workers=0, progress=False)
+    assert run.ran == [key]
+    assert aggregate("demo", cases, tmp_path).to_csv() == ref
