@@ -43,6 +43,9 @@ from hexsim_common.logs import get_logger
 log = get_logger("studies.engine")
 
 CASE_FORMAT = "hexsim-study-case-1"
+# outputs that measure the run, not the case: kept out of the (byte-identical) study table,
+# in ``<study>-timing.csv`` beside it
+TIMING_OUTPUTS = ("wall_time_s", "realtime_factor")
 CaseFunction = Callable[[dict[str, Any]], Mapping[str, Any]]
 MAX_EXPANDED = 12  # list/array outputs up to this length get one table column per element
 
@@ -491,8 +494,13 @@ def _flatten(prefix: str, value: Any, row: dict[str, Any]) -> None:
         row[prefix] = value
 
 
-def case_rows(out: str | Path, cases: Iterable[Case]) -> list[dict[str, Any]]:
-    """One flat row per case (inputs as ``in.<path>``, then outputs), sorted by case key."""
+def case_rows(
+    out: str | Path, cases: Iterable[Case], timing: list[dict[str, Any]] | None = None
+) -> list[dict[str, Any]]:
+    """One flat row per case (inputs as ``in.<path>``, then outputs), sorted by case key.
+
+    The :data:`TIMING_OUTPUTS` go to ``timing`` (a row per done case) when given, never to the
+    rows."""
     rows = []
     for c in sorted(cases, key=lambda c: c.key):
         row: dict[str, Any] = {"key": c.key, "label": c.label}
@@ -501,6 +509,9 @@ def case_rows(out: str | Path, cases: Iterable[Case]) -> list[dict[str, Any]]:
             row["status"] = "ok"
             row["error"] = ""
             outputs = read_result(out, c.key)
+            times = {k: outputs.pop(k) for k in TIMING_OUTPUTS if k in outputs}
+            if timing is not None and times:
+                timing.append({"key": c.key, "label": c.label, **dict(sorted(times.items()))})
             for name in sorted(outputs):
                 _flatten(name, outputs[name], row)
         elif error_path(out, c.key).exists():
@@ -515,11 +526,17 @@ def case_rows(out: str | Path, cases: Iterable[Case]) -> list[dict[str, Any]]:
 
 
 def aggregate(study: str, cases: Sequence[Case], out: str | Path):
-    """Write ``<out>/<study>.csv`` (and ``.parquet`` when pyarrow is there); return the table."""
+    """Write ``<out>/<study>.csv`` (and ``.parquet`` when pyarrow is there); return the table.
+
+    The table holds what the cases computed, so a resumed study's is byte-identical to an
+    uninterrupted one's; how long each case took goes to ``<out>/<study>-timing.csv``."""
     import pandas as pd
 
     out = Path(out)
-    rows = case_rows(out, cases)
+    timing: list[dict[str, Any]] = []
+    rows = case_rows(out, cases, timing)
+    if timing:
+        pd.DataFrame(timing).to_csv(out / f"{study}-timing.csv", index=False)
     columns: list[str] = []
     for row in rows:  # first-seen order over key-sorted rows: deterministic
         columns.extend(k for k in row if k not in columns)

@@ -374,3 +374,33 @@ def test_hand_edited_study_case_is_rerun_not_aggregated(tmp_path, caplog):
     run = run_study("demo", cases, oscillator_case, tmp_path, n_workers=0, progress=False)
     assert run.ran == [key]
     assert aggregate("demo", cases, tmp_path).to_csv() == ref
+
+
+# -- 9: a resumed study's table is byte-identical to an uninterrupted one's -------------------
+_CALLS = {"n": 0}
+
+
+def timed_case(inputs):
+    """A case whose outputs include timing, which differs from run to run."""
+    import time
+
+    _CALLS["n"] += 1
+    t0 = time.perf_counter()
+    x = sum(i * inputs["a"] for i in range(1000))
+    wall = time.perf_counter() - t0 + 1e-3 * _CALLS["n"]
+    return {"x": x, "wall_time_s": wall, "realtime_factor": 10.0 / wall}
+
+
+def test_resumed_study_table_is_identical_to_an_uninterrupted_one(tmp_path):
+    from orchestrator.studies.engine import Case, aggregate, run_study
+
+    cases = [Case("timed", {"a": float(i)}, label=f"a{i}") for i in range(4)]
+    resumed, whole = tmp_path / "resumed", tmp_path / "whole"
+    run_study("timed", cases[:2], timed_case, resumed, n_workers=0, progress=False)
+    run_study("timed", cases, timed_case, resumed, n_workers=0, progress=False)
+    run_study("timed", cases, timed_case, whole, n_workers=0, progress=False)
+    t1, t2 = aggregate("timed", cases, resumed), aggregate("timed", cases, whole)
+    assert (resumed / "timed.csv").read_bytes() == (whole / "timed.csv").read_bytes()
+    assert "x" in t1 and "wall_time_s" not in t1 and "realtime_factor" not in t2
+    timing = (resumed / "timed-timing.csv").read_text()  # timing kept, beside the table
+    assert timing.splitlines()[0] == "key,label,realtime_factor,wall_time_s"
