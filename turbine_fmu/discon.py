@@ -65,7 +65,15 @@ class DisconController:
         if not infile.is_file():
             raise HexsimInputError("discon_infile", f"file not found: {infile}")
         self.spec = spec
+        self._started = False
         self._dir = Path(tempfile.mkdtemp(prefix="hexsim_discon_"))
+        try:
+            self._load(library, infile)
+        except BaseException:  # a failed load leaves no folder behind
+            shutil.rmtree(self._dir, ignore_errors=True)
+            raise
+
+    def _load(self, library: Path, infile: Path) -> None:
         # keep the library's layout two folders deep, with its wheel's vendored dependencies
         # (auditwheel's ``$ORIGIN/../../<dist>.libs`` RPATH) linked beside, so the copy loads
         nest = self._dir / "pkg" / "lib"

@@ -404,3 +404,30 @@ def test_resumed_study_table_is_identical_to_an_uninterrupted_one(tmp_path):
     assert "x" in t1 and "wall_time_s" not in t1 and "realtime_factor" not in t2
     timing = (resumed / "timed-timing.csv").read_text()  # timing kept, beside the table
     assert timing.splitlines()[0] == "key,label,realtime_factor,wall_time_s"
+
+
+# -- 10: a failed DISCON load leaves no temporary folder; mooring FMU cycles do not leak ------
+@pytest.mark.parametrize("library", ["not-a-library.so", "libc-like-without-discon"])
+def test_failed_discon_load_leaves_no_temporary_folder(tmp_path, monkeypatch, library):
+    import ctypes.util
+    import shutil
+    import tempfile
+
+    from turbine_fmu.discon import DisconController
+    from turbine_fmu.spec import TurbineSpec
+
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp))
+    lib = tmp_path / "lib" / "x" / "y" / "libdiscon.so"
+    lib.parent.mkdir(parents=True)
+    if library == "not-a-library.so":
+        lib.write_bytes(b"\x7fELF garbage")
+    else:  # a real shared library without a DISCON symbol
+        shutil.copy(ctypes.util.find_library("m") and "/lib/x86_64-linux-gnu/libm.so.6", lib)
+    infile = tmp_path / "DISCON.IN"
+    infile.write_text("0 ! LoggingLevel\n")
+    for _ in range(3):
+        with pytest.raises(HexsimInputError, match="discon_library"):
+            DisconController(lib, infile, TurbineSpec())
+    assert not list(tmp.glob("hexsim_discon_*"))
