@@ -19,18 +19,22 @@ import numpy as np
 
 
 class BufferedH5Table:
-    """Append-only table of float64 columns in one HDF5 group, one 1-D dataset per column.
+    """Append-only table in one HDF5 group, one 1-D dataset per column: numeric columns (float64
+    unless ``dtypes`` says ``int32`` or ``bool``; buffered as float64, exact for both) and
+    optional UTF-8 string columns.
 
     Parameters
     ----------
     path: HDF5 file to create (overwritten).
-    columns: column names (the first is usually ``time``).
+    columns: numeric column names (the first is usually ``time``).
     units, descriptions: per-column attributes (missing ones are written as "").
     group: group name inside the file.
     chunk_rows: rows per buffer flush and per HDF5 chunk.
     flush_seconds: wall time after which buffered rows are flushed even if the chunk is not full.
     attrs: attributes of the file root (scenario text, versions, ...); values must be
         h5py-storable (str, numbers, arrays).
+    dtypes: numpy dtype of numeric columns that are not float64 (``"int32"``, ``"bool"``).
+    string_columns: names of string columns, written after the numeric ones.
     """
 
     def __init__(
@@ -43,11 +47,16 @@ class BufferedH5Table:
         chunk_rows: int = 4096,
         attrs: Mapping[str, Any] | None = None,
         flush_seconds: float = 2.0,
+        dtypes: Mapping[str, str] | None = None,
+        string_columns: Sequence[str] = (),
     ):
-        if len(set(columns)) != len(columns):
+        self.string_columns = list(string_columns)
+        if len(set(columns) | set(self.string_columns)) != len(columns) + len(string_columns):
             raise ValueError("BufferedH5Table: column names must be unique")
         self.path = Path(path)
         self.columns = list(columns)
+        dtypes = dtypes or {}
+        self._sbuf = np.empty((int(chunk_rows), len(self.string_columns)), dtype=object)
         self.chunk_rows = int(chunk_rows)
         self.flush_seconds = float(flush_seconds)
         self._flushed_at = time.monotonic()
@@ -61,15 +70,19 @@ class BufferedH5Table:
         self._group = self._file.require_group(group)
         units = units or {}
         descriptions = descriptions or {}
-        self._group.attrs["columns"] = self.columns
+        self._group.attrs["columns"] = self.columns + self.string_columns
         self._dsets = []
-        for name in self.columns:
+        text = h5py.string_dtype("utf-8")
+        for name in self.columns + self.string_columns:
+            dtype = text if name in self.string_columns else np.dtype(dtypes.get(name, "f8"))
             ds = self._group.create_dataset(
-                name, shape=(0,), maxshape=(None,), dtype="f8", chunks=(self.chunk_rows,)
+                name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(self.chunk_rows,)
             )
             ds.attrs["unit"] = units.get(name, "")
             ds.attrs["description"] = descriptions.get(name, "")
             self._dsets.append(ds)
+        self._sdsets = self._dsets[len(self.columns) :]
+        self._dsets = self._dsets[: len(self.columns)]
         self._file.flush()
 
     @property
@@ -77,9 +90,11 @@ class BufferedH5Table:
         """The open h5py file, for extra groups/attributes."""
         return self._file
 
-    def append(self, row: Sequence[float] | np.ndarray) -> None:
-        """Append one row (values in column order)."""
+    def append(self, row: Sequence[float] | np.ndarray, strings: Sequence[str] | None = None):
+        """Append one row (numeric values in column order; ``strings`` for string columns)."""
         self._buf[self._n_buf, :] = row
+        if self.string_columns:
+            self._sbuf[self._n_buf, :] = strings if strings is not None else ""
         self._n_buf += 1
         if self._n_buf == self.chunk_rows or (
             time.monotonic() - self._flushed_at > self.flush_seconds
@@ -97,17 +112,20 @@ class BufferedH5Table:
     def flush(self) -> None:
         """Write the buffered rows to disk and flush the file."""
         if self._n_buf:
-            self._write(self._buf[: self._n_buf])
+            self._write(self._buf[: self._n_buf], self._sbuf[: self._n_buf])
             self._n_buf = 0
         self._flushed_at = time.monotonic()
 
-    def _write(self, block: np.ndarray) -> None:
+    def _write(self, block: np.ndarray, strings: np.ndarray | None = None) -> None:
         n0, n = self.n_rows, block.shape[0]
         if n == 0:
             return
         for j, ds in enumerate(self._dsets):
             ds.resize((n0 + n,))
-            ds[n0 : n0 + n] = block[:, j]
+            ds[n0 : n0 + n] = block[:, j].astype(ds.dtype, copy=False)
+        for j, ds in enumerate(self._sdsets):
+            ds.resize((n0 + n,))
+            ds[n0 : n0 + n] = strings[:, j] if strings is not None else [""] * n
         self.n_rows = n0 + n
         self._file.attrs["n_rows"] = self.n_rows
         self._file.flush()
@@ -133,8 +151,12 @@ class BufferedH5Table:
 
 
 def read_table(path: str | Path, group: str = "timeseries") -> dict[str, np.ndarray]:
-    """Read every column of a table written by :class:`BufferedH5Table`."""
+    """Read every column of a table written by :class:`BufferedH5Table` (strings as str)."""
     with h5py.File(path, "r") as f:
         g = f[group]
         names = list(g.attrs.get("columns", list(g)))
-        return {str(name): g[str(name)][()] for name in names}
+        out = {}
+        for name in map(str, names):
+            ds = g[name]
+            out[name] = ds.asstr()[()] if h5py.check_string_dtype(ds.dtype) else ds[()]
+        return out

@@ -1,9 +1,11 @@
 """Check a system against its FMUs' model descriptions before a run; list every problem at once.
 
-Checked: each FMU is FMI 2.0 co-simulation; connectors and connections name variables that exist,
-with the right causality (output -> input) and type (Real only: the master moves Real signals);
-each input is connected at most once; every input is connected or given a start value; bound
-parameter values name settable variables and have their variable's type.
+Checked: each FMU is FMI 2.0 co-simulation; connections name variables that exist, with the right
+causality (output -> input) and one type at both ends (Real, Integer, Boolean or String; an
+enumeration counts as Integer); each input is connected at most once; every input is connected,
+given a value, or has a start value in its model description (then kept: a note, not an error);
+bound parameter values name settable variables and have their variable's type. A connector that
+no connection uses may be missing from its FMU (e.g. after ``System.swap``): a note, left out.
 """
 
 from __future__ import annotations
@@ -44,13 +46,18 @@ def check_system(
     desc: SystemDescription,
     model_descriptions: Mapping[str, Any],
     start_values: Mapping[str, Mapping[str, Any]] | None = None,
-) -> None:
-    """Raise :class:`HexsimInputErrors` listing every problem of ``desc`` with these FMUs.
+) -> list[str]:
+    """Raise :class:`HexsimInputErrors` listing every problem of ``desc`` with these FMUs; return
+    the notes (information, not problems: inputs kept at their start value, optional connectors
+    the FMU does not have).
 
     ``model_descriptions`` maps component name -> fmpy ModelDescription; ``start_values`` maps
     component name -> {variable: value} set by the scenario (on top of the SSP bindings).
     """
     errors: list[HexsimInputError] = []
+    notes: list[str] = []
+    used = {(c.start_element, c.start_connector) for c in desc.connections}
+    used |= {(c.end_element, c.end_connector) for c in desc.connections}
     start_values = start_values or {}
     variables = {}
     for comp in desc.components:
@@ -65,9 +72,12 @@ def check_system(
             v = vs.get(k.name)
             where = f"{comp.name}.{k.name}"
             if v is None:
-                errors.append(
-                    HexsimInputError(where, f"connector names no variable of {comp.source}")
-                )
+                if (comp.name, k.name) in used:
+                    errors.append(
+                        HexsimInputError(where, f"connector names no variable of {comp.source}")
+                    )
+                else:
+                    notes.append(f"{where}: optional connector, not in the FMU: left out")
                 continue
             if k.kind in ("input", "output") and v.causality != k.kind:
                 errors.append(
@@ -115,13 +125,16 @@ def check_system(
                 errors.append(
                     HexsimInputError(label, f"{elem}.{conn} is {v.causality}, must be {want}")
                 )
-            elif v.type != "Real":
+            ends.append(v)
+        if len(ends) == 2 and all(e is not None for e in ends):
+            a, b = (_var_type(e) for e in ends)
+            if a != b:
                 errors.append(
                     HexsimInputError(
-                        label, f"{elem}.{conn} is {v.type}; only Real signals can be connected"
+                        label, f"{con.start} ({a}) cannot feed {con.end} ({b}): a connection "
+                        "joins variables of one type",
                     )
-                )
-            ends.append(v)
+                )  # fmt: skip
         if con.start_element == con.end_element and con.start_element in names:
             errors.append(HexsimInputError(label, "connects a component to itself"))
         if con.end in fed:
@@ -134,8 +147,14 @@ def check_system(
         for v in variables[comp.name].values():
             full = f"{comp.name}.{v.name}"
             if v.causality == "input" and full not in fed and v.name not in given:
-                errors.append(
-                    HexsimInputError(full, "input is neither connected nor given a value")
-                )
+                if v.start is None:
+                    errors.append(
+                        HexsimInputError(
+                            full, "input is neither connected, nor given a value, nor has a start"
+                        )
+                    )
+                else:
+                    notes.append(f"{full}: input not connected, keeps its start value {v.start}")
     if errors:
         raise HexsimInputErrors(errors, context=f"system {desc.path or desc.name}")
+    return notes

@@ -9,9 +9,16 @@ values. Each step (communication step ``h``) is either
   already stepped to t+h), steps, and its outputs are read at once.
 
 An FMU with a step multiple ``n`` (multi-rate) does ``n`` sub-steps of ``h/n`` per communication
-step, its inputs held. Value references are resolved once; outputs are read by ``fmi2GetReal``
-straight into one preallocated vector ``y`` of every needed output, and each FMU's inputs are
-gathered from it with one ``numpy.take`` into a preallocated ctypes buffer.
+step, its inputs held. Signals of the four FMI 2.0 base types move (enumerations as Integer):
+value references are resolved once; Real outputs are read by ``fmi2GetReal`` straight into one
+preallocated vector ``y`` of every needed Real output, and each FMU's Real inputs are gathered
+from it with one ``numpy.take`` into a preallocated ctypes buffer; Integer and Boolean signals
+likewise in int32 vectors, String signals in a list.
+
+An FMU may end the run itself: ``fmi2DoStep`` returning ``fmi2Discard`` with
+``fmi2GetBooleanStatus(fmi2Terminated)`` true (as the Modelica Reference-FMU ``Stair`` does at its
+end) stops the run normally at the last communication point, ``complete`` with a ``stop_reason``
+naming the FMU and the time.
 
 Any FMI call returning a status worse than warning (an exception inside one of our pythonfmu
 slaves gives ``fmi2Discard`` or ``fmi2Error`` with a logged message) stops the run with an
@@ -46,6 +53,8 @@ from orchestrator.ssp import SystemDescription
 log = get_logger("master")
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
+SIGNAL_TYPES = ("Real", "Integer", "Boolean", "String")  # FMI 2.0 base types (enum: Integer)
+_FMI2_TERMINATED = 3  # fmi2StatusKind fmi2Terminated
 MAX_STEPS = 10**8  # communication steps of one run
 _STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
 
@@ -65,6 +74,22 @@ class FmuError(RuntimeError):
             f"FMU '{component}' failed at t = {time:.6g} s: {function} returned {label}. "
             f"It logged: {said}"
         )
+
+
+class FmuEndedRun(Exception):
+    """An FMU asked to end the simulation (fmi2Discard + fmi2Terminated): a normal end."""
+
+    def __init__(self, component: str, time: float):
+        self.component, self.time = component, time
+        super().__init__(
+            f"FMU '{component}' ended the run at t = {time:.6g} s "
+            "(fmi2DoStep returned fmi2Discard with fmi2Terminated true)"
+        )
+
+
+def signal_type(var) -> str:
+    """The base type a variable's signal moves as (an enumeration is an Integer)."""
+    return "Integer" if var.type == "Enumeration" else var.type
 
 
 class DivergenceError(RuntimeError):
@@ -339,27 +364,108 @@ class FmuInstance:
                 vals = [float(x) for x in vals]
             elif vtype == "Integer":
                 vals = [int(x) for x in vals]
+            elif vtype == "Boolean":
+                vals = [bool(x) for x in vals]
+            else:
+                vals = [str(x) for x in vals]
             self.call(t0, f"set{vtype}", vrs, vals)
 
     def bind_buffers(
         self,
-        inputs: Sequence[str],
-        outputs: Sequence[str],
-        y: np.ndarray,
-        offset: int,
-        sources: np.ndarray,
+        inputs: Mapping[str, Sequence[str]],
+        outputs: Mapping[str, Sequence[str]],
+        signals: Mapping[str, Any],
+        offsets: Mapping[str, int],
+        sources: Mapping[str, Sequence[int]],
     ) -> None:
-        """Resolve value references once; outputs land in ``y[offset:offset+len(outputs)]``."""
-        c_uint, c_double = ctypes.c_uint, ctypes.c_double
-        self.n_in, self.n_out = len(inputs), len(outputs)
-        self.in_vr = (c_uint * self.n_in)(*[self.variables[n].valueReference for n in inputs])
+        """Resolve value references once, per base type. Outputs of type T land in
+        ``signals[T][offsets[T]:...]``; inputs of type T are gathered from ``signals[T]`` at
+        ``sources[T]``. Real signals take the fast path (``in_vr``, ``out_ptr``, ...)."""
+        c_uint, c_double, c_int = ctypes.c_uint, ctypes.c_double, ctypes.c_int
+
+        def vrs(names):
+            return (c_uint * len(names))(*[self.variables[n].valueReference for n in names])
+
+        r_in, r_out = list(inputs.get("Real", ())), list(outputs.get("Real", ()))
+        self.n_in, self.n_out = len(r_in), len(r_out)
+        self.in_vr = vrs(r_in)
         self.in_buf = (c_double * self.n_in)()
         self.u = np.ctypeslib.as_array(self.in_buf) if self.n_in else np.empty(0)
-        self.src = np.asarray(sources, dtype=np.intp)
-        self.out_vr = (c_uint * self.n_out)(*[self.variables[n].valueReference for n in outputs])
-        self.out_ptr = ctypes.cast(y.ctypes.data + 8 * offset, ctypes.POINTER(c_double))
+        self.src = np.asarray(sources.get("Real", ()), dtype=np.intp)
+        self.out_vr = vrs(r_out)
+        y = signals["Real"]
+        self.out_ptr = ctypes.cast(
+            y.ctypes.data + 8 * offsets.get("Real", 0), ctypes.POINTER(c_double)
+        )
         dll = self.fmu.dll
         self.f_set, self.f_get, self.f_step = dll.fmi2SetReal, dll.fmi2GetReal, dll.fmi2DoStep
+        # Integer, Boolean (fmi2Boolean is a C int) and String signals
+        self.typed_in, self.typed_out = [], []
+        for vtype in SIGNAL_TYPES[1:]:
+            names_in, names_out = list(inputs.get(vtype, ())), list(outputs.get(vtype, ()))
+            if names_in:
+                src = np.asarray(sources[vtype], dtype=np.intp)
+                if vtype == "String":
+                    vr = [self.variables[n].valueReference for n in names_in]
+                    self.typed_in.append((vtype, vr, None, src, None))
+                else:
+                    buf = (c_int * len(names_in))()
+                    u = np.ctypeslib.as_array(buf)
+                    self.typed_in.append((vtype, vrs(names_in), buf, src, u))
+            if names_out:
+                off = offsets[vtype]
+                if vtype == "String":
+                    vr = [self.variables[n].valueReference for n in names_out]
+                    self.typed_out.append((vtype, vr, len(names_out), off, None))
+                else:
+                    arr = signals[vtype]
+                    ptr = ctypes.cast(arr.ctypes.data + 4 * off, ctypes.POINTER(c_int))
+                    self.typed_out.append((vtype, vrs(names_out), len(names_out), off, ptr))
+
+    def get_typed(self, t: float, signals: Mapping[str, Any]) -> None:
+        """Read the Integer, Boolean and String outputs into ``signals``."""
+        for vtype, vr, n, off, ptr in self.typed_out:
+            if ptr is None:
+                try:
+                    values = self.fmu.getString(vr)
+                except Exception:  # noqa: BLE001 - fmpy raises on a non-OK status
+                    raise self.error(t, "fmi2GetString", 3) from None
+                signals["String"][off : off + n] = [
+                    v.decode("utf-8", "replace") if v is not None else "" for v in values
+                ]
+            else:
+                st = getattr(self.fmu.dll, f"fmi2Get{vtype}")(self.comp, vr, n, ptr)
+                if st > 1:
+                    raise self.error(t, f"fmi2Get{vtype}", st)
+
+    def set_typed(self, t: float, signals: Mapping[str, Any]) -> None:
+        """Give the Integer, Boolean and String inputs their sources' values."""
+        for vtype, vr, buf, src, u in self.typed_in:
+            if buf is None:
+                strings = signals["String"]
+                try:
+                    self.fmu.setString(vr, [strings[i] for i in src])
+                except Exception:  # noqa: BLE001
+                    raise self.error(t, "fmi2SetString", 3) from None
+            else:
+                np.take(signals[vtype], src, out=u)
+                st = getattr(self.fmu.dll, f"fmi2Set{vtype}")(self.comp, vr, len(src), buf)
+                if st > 1:
+                    raise self.error(t, f"fmi2Set{vtype}", st)
+
+    def asked_to_stop(self) -> bool:
+        """After fmi2Discard from fmi2DoStep: did the FMU say it terminated (fmi2Terminated)
+        without logging an error? (Not an FMU that fails and cannot say so.)"""
+        if self.worst >= 3:
+            return False
+        value = ctypes.c_int(0)
+        try:
+            st = self.fmu.dll.fmi2GetBooleanStatus(
+                self.comp, _FMI2_TERMINATED, ctypes.byref(value)
+            )
+        except Exception:  # noqa: BLE001 - an FMU without the function
+            return False
+        return st == 0 and bool(value.value) and self.worst < 3
 
     def free(self) -> None:
         if self.instantiated and not self.fatal:
@@ -381,7 +487,8 @@ class FmuInstance:
 
 
 def resolve_records(patterns: Sequence[str], instances: Sequence[FmuInstance]) -> list[str]:
-    """Full names ``component.variable`` of the Real outputs/locals matched by ``patterns``.
+    """Full names ``component.variable`` of the outputs/locals (of any base type) matched by
+    ``patterns``.
 
     A pattern without a dot is applied to every component (``"x"`` = every component's ``x``).
     Exact names that match nothing are an error, and so is a lone pattern that matches nothing;
@@ -390,7 +497,7 @@ def resolve_records(patterns: Sequence[str], instances: Sequence[FmuInstance]) -
     candidates = []
     for inst in instances:
         for v in inst.md.modelVariables:
-            if v.type == "Real" and v.causality in ("output", "local"):
+            if v.causality in ("output", "local") and signal_type(v) in SIGNAL_TYPES:
                 candidates.append(f"{inst.name}.{v.name}")
     out, errors = [], []
     for pat in patterns:
@@ -399,12 +506,12 @@ def resolve_records(patterns: Sequence[str], instances: Sequence[FmuInstance]) -
         if not hits:
             if not any(ch in pat for ch in "*?["):
                 errors.append(
-                    HexsimInputError(f"output {pat}", "no Real output or local of that name")
+                    HexsimInputError(f"output {pat}", "no output or local of that name")
                 )
             elif len(patterns) == 1:
-                errors.append(HexsimInputError(f"output {pat}", "pattern matches no Real output"))
+                errors.append(HexsimInputError(f"output {pat}", "pattern matches no output"))
             else:
-                log.warning("output pattern %r matches no Real output", pat)
+                log.warning("output pattern %r matches no output", pat)
         out.extend(h for h in hits if h not in out)
     if patterns and not out and not errors:
         errors.append(HexsimInputError(f"output {list(patterns)}", "no pattern matches anything"))
@@ -440,7 +547,9 @@ class Master:
         for c in system.components:
             check_archive(c.fmu_path)
             mds[c.name] = read_model_description(str(c.fmu_path))
-        check_system(system, mds, self.start_values)
+        self.notes = check_system(system, mds, self.start_values)
+        for note in self.notes:
+            log.info("check: %s", note)
         self._own_workdir = workdir is None
         self.workdir = Path(workdir or tempfile.mkdtemp(prefix="hexsim_run_"))
         self.instances: list[FmuInstance] = []
@@ -466,25 +575,68 @@ class Master:
             comp, var = full.split(".", 1)
             if var not in outputs[comp]:
                 outputs[comp].append(var)
-        self.index: dict[str, int] = {}
-        n = 0
+        # one signal vector per base type; index: full name -> (type, position)
+        self.index: dict[str, tuple[str, int]] = {}
+        count = dict.fromkeys(SIGNAL_TYPES, 0)
+        offsets: dict[str, dict[str, int]] = {}
+        typed_out: dict[str, dict[str, list[str]]] = {}
         for inst in self.instances:
+            offsets[inst.name] = dict(count)
+            typed_out[inst.name] = {t: [] for t in SIGNAL_TYPES}
             for var in outputs[inst.name]:
-                self.index[f"{inst.name}.{var}"] = n
-                n += 1
-        self.y = np.zeros(n)
-        self._abs = np.zeros(n)
-        self.names = list(self.index)
-        offset = 0
+                vtype = signal_type(inst.variables[var])
+                typed_out[inst.name][vtype].append(var)
+            for vtype in SIGNAL_TYPES:
+                for var in typed_out[inst.name][vtype]:
+                    self.index[f"{inst.name}.{var}"] = (vtype, count[vtype])
+                    count[vtype] += 1
+        self.y = np.zeros(count["Real"])
+        self.signals: dict[str, Any] = {
+            "Real": self.y,
+            "Integer": np.zeros(count["Integer"], dtype=np.int32),
+            "Boolean": np.zeros(count["Boolean"], dtype=np.int32),
+            "String": [""] * count["String"],
+        }
+        self._abs = np.zeros(count["Real"])
+        self.names = [n for n, (t, _) in self.index.items() if t == "Real"]  # order of y
         for inst in self.instances:
             cons = [c for c in self.system.connections if c.end_element == inst.name]
-            inputs = [c.end_connector for c in cons]
-            sources = [self.index[c.start] for c in cons]
-            inst.bind_buffers(inputs, outputs[inst.name], self.y, offset, sources)
-            offset += len(outputs[inst.name])
-        self.rec_idx = np.array([self.index[r] for r in self.records], dtype=np.intp)
+            inputs: dict[str, list[str]] = {t: [] for t in SIGNAL_TYPES}
+            sources: dict[str, list[int]] = {t: [] for t in SIGNAL_TYPES}
+            for c in cons:
+                vtype, k = self.index[c.start]
+                inputs[vtype].append(c.end_connector)
+                sources[vtype].append(k)
+            inst.bind_buffers(inputs, typed_out[inst.name], self.signals, offsets[inst.name],
+                              sources)  # fmt: skip
+        # recorded: Real, Integer, Boolean as columns of the float64 row (exact for int32 and
+        # bool), in that order; String separately
+        by_type = {t: [r for r in self.records if self.index[r][0] == t] for t in SIGNAL_TYPES}
+        self.records = [r for t in SIGNAL_TYPES for r in by_type[t]]
+        self.record_types = {r: self.index[r][0] for r in self.records}
+        self.rec_idx = np.array([self.index[r][1] for r in by_type["Real"]], dtype=np.intp)
+        self._rec_typed = [
+            (t, np.array([self.index[r][1] for r in by_type[t]], dtype=np.intp))
+            for t in ("Integer", "Boolean")
+            if by_type[t]
+        ]
+        self._rec_str = [self.index[r][1] for r in by_type["String"]]
+        self._typed = any(i.typed_in or i.typed_out for i in self.instances)
         order = self.settings.order or [i.name for i in self.instances]
         self.order = [by_name[n] for n in order]
+
+    def _fill_row(self, row: np.ndarray, t: float) -> list[str] | None:
+        """[t, Real..., Integer..., Boolean...] records into ``row``; the String ones returned."""
+        row[0] = t
+        n = 1 + self.rec_idx.size
+        np.take(self.y, self.rec_idx, out=row[1:n])
+        for vtype, idx in self._rec_typed:
+            row[n : n + idx.size] = self.signals[vtype][idx]
+            n += idx.size
+        if self._rec_str:
+            strings = self.signals["String"]
+            return [strings[i] for i in self._rec_str]
+        return None
 
     def _record_attr(self, attr: str) -> dict[str, str]:
         """One model-description attribute of each recorded variable ("" where missing)."""
@@ -512,6 +664,8 @@ class Master:
             st = inst.f_get(inst.comp, inst.out_vr, inst.n_out, inst.out_ptr)
             if st > 1:
                 raise inst.error(t, "fmi2GetReal", st)
+        if inst.typed_out:
+            inst.get_typed(t, self.signals)
 
     def _set(self, inst: FmuInstance, t: float) -> None:
         if inst.n_in:
@@ -519,6 +673,14 @@ class Master:
             st = inst.f_set(inst.comp, inst.in_vr, inst.n_in, inst.in_buf)
             if st > 1:
                 raise inst.error(t, "fmi2SetReal", st)
+        if inst.typed_in:
+            inst.set_typed(t, self.signals)
+
+    def _step_failed(self, inst: FmuInstance, t: float, status: int) -> Exception:
+        """The exception for a non-OK fmi2DoStep: the FMU's request to stop, or its error."""
+        if status == 2 and inst.asked_to_stop():
+            return FmuEndedRun(inst.name, t)
+        return inst.error(t, "fmi2DoStep", status)
 
     def initialize(self) -> None:
         """Instantiate, set start values, and go through initialisation mode (in order)."""
@@ -561,7 +723,10 @@ class Master:
         progress: Callable[[float], None] | None = None,
         progress_every: int = 50,
     ) -> RunResult:
-        """Initialise and step to the end; ``sink(row)`` gets [t, recorded...] rows.
+        """Initialise and step to the end; ``sink(row)`` gets [t, recorded...] rows (numeric
+        records as float64: Real, then Integer, then Boolean), ``sink(row, strings)`` when String
+        variables are recorded too. An FMU that ends the run itself ends it normally
+        (``stop_reason`` says which and when).
 
         Errors (FmuError, DivergenceError, KeyboardInterrupt -- also for SIGTERM) propagate after
         ``self.end_time`` and ``self.steps_done`` are updated, so the caller can close its file.
@@ -569,28 +734,34 @@ class Master:
         self.steps_done = 0
         self.end_time = self.settings.start_time
         wall0 = self._wall0 = _time.perf_counter()
+        reason = ""
         with _deferred_signals() as interrupted:
-            self._loop(sink, progress, progress_every, interrupted)
+            try:
+                self._loop(sink, progress, progress_every, interrupted)
+            except FmuEndedRun as ended:  # a normal end, at the last communication point
+                reason = str(ended)
+                log.info("%s", reason)
         self.wall_time_s = _time.perf_counter() - wall0
         return RunResult(
-            True, "", self.end_time, self.steps_done, self.wall_time_s, self.fmu_times()
+            True, reason, self.end_time, self.steps_done, self.wall_time_s, self.fmu_times()
         )
 
     def _loop(self, sink, progress, progress_every, interrupted) -> None:
         s = self.settings
         t0, h = s.start_time, s.step
         n_steps = int(round((s.stop_time - t0) / h))
-        row = np.empty(1 + self.rec_idx.size)
+        n_num = sum(1 for r in self.records if self.record_types[r] != "String")
+        row = np.empty(1 + n_num)
         rec = row[1:]
         y, rec_idx, take = self.y, self.rec_idx, np.take
+        fast_rows = not self._rec_typed and not self._rec_str
         every = s.record_every
         c_init = _time.perf_counter()
         self.initialize()
         self.init_time_s = _time.perf_counter() - c_init
         if sink is not None:
-            row[0] = t0
-            take(y, rec_idx, out=rec)
-            sink(row)
+            strings = self._fill_row(row, t0)
+            sink(row) if strings is None else sink(row, strings)
         gauss_seidel = s.algorithm == "gauss-seidel"
         insts = self.order if gauss_seidel else self.instances
         subs = [(inst, inst.substeps, h / inst.substeps) for inst in insts]
@@ -604,7 +775,7 @@ class Master:
                     for j in range(m):
                         st = inst.f_step(inst.comp, t + j * hs, hs, 1)
                         if st > 1:
-                            raise inst.error(t + j * hs, "fmi2DoStep", st)
+                            raise self._step_failed(inst, t + j * hs, st)
                     self._get(inst, t + h)
                     inst.time_s += clock() - c0
             else:
@@ -614,7 +785,7 @@ class Master:
                     for j in range(m):
                         st = inst.f_step(inst.comp, t + j * hs, hs, 1)
                         if st > 1:
-                            raise inst.error(t + j * hs, "fmi2DoStep", st)
+                            raise self._step_failed(inst, t + j * hs, st)
                     inst.time_s += clock() - c0
                 for inst, _, _ in subs:
                     c0 = clock()
@@ -625,9 +796,13 @@ class Master:
             self.steps_done = k + 1
             self.end_time = t1
             if sink is not None and (k + 1) % every == 0:
-                row[0] = t1
-                take(y, rec_idx, out=rec)
-                sink(row)
+                if fast_rows:
+                    row[0] = t1
+                    take(y, rec_idx, out=rec)
+                    sink(row)
+                else:
+                    strings = self._fill_row(row, t1)
+                    sink(row) if strings is None else sink(row, strings)
             if progress is not None and (k + 1) % progress_every == 0:
                 progress(t1)
             if interrupted:

@@ -10,7 +10,8 @@ Layout of a result file::
                             end_time, n_steps, wall_time_s, fmu_time_s and fmu_init_s (JSON, seconds
                             per FMU stepping and initialising)
     /timeseries/time        float64 [s]
-    /timeseries/<comp.var>  float64, attrs unit, description (from the FMU's model description)
+    /timeseries/<comp.var>  float64 (Real), int32 (Integer, enumeration), bool (Boolean) or UTF-8
+                            string (String); attrs unit, description (from the model description)
 
 The file is marked incomplete from the start and flushed a chunk at a time, so a run that stops
 early (Ctrl-C, an FMU error, a diverging state) leaves everything up to then readable.
@@ -32,6 +33,7 @@ from hexsim_common.errors import HexsimInputError
 from hexsim_common.h5buffer import BufferedH5Table
 
 GROUP = "timeseries"
+_DTYPES = {"Integer": "int32", "Boolean": "bool"}  # FMI base type -> dataset dtype (Real: f8)
 
 
 def software_versions() -> dict[str, str]:
@@ -78,16 +80,25 @@ class ResultWriter:
         descriptions: Mapping[str, str],
         meta: Mapping[str, Any],
         chunk_rows: int = 4096,
+        types: Mapping[str, str] | None = None,
     ):
+        """``types`` maps recorded names to their FMI base type (default Real); String records
+        must come last in ``records`` (the master orders them so)."""
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         attrs = {"created": datetime.now(UTC).isoformat(timespec="seconds")}
         attrs["software"] = json.dumps(software_versions())
         for k, v in meta.items():
             attrs[k] = json.dumps(v) if isinstance(v, dict | list) else v
+        types = types or {}
+        numeric = [r for r in records if types.get(r, "Real") != "String"]
+        strings = [r for r in records if types.get(r, "Real") == "String"]
+        dtypes = {r: _DTYPES[types[r]] for r in numeric if types.get(r, "Real") in _DTYPES}
         self.table = BufferedH5Table(
             self.path,
-            ["time", *records],
+            ["time", *numeric],
+            dtypes=dtypes,
+            string_columns=strings,
             units={"time": "s", **units},
             descriptions={"time": "simulation time", **descriptions},
             group=GROUP,

@@ -98,7 +98,8 @@ def run_scenario(
                 "stop_time": scenario.start + scenario.duration,
             }
             writer = ResultWriter(
-                out, master.records, master.units(), master.descriptions(), meta, chunk_rows
+                out, master.records, master.units(), master.descriptions(), meta, chunk_rows,
+                types=master.record_types,
             )
             error: BaseException | None = None
             log.info(
@@ -108,7 +109,7 @@ def run_scenario(
             )  # fmt: skip
             try:
                 res = master.run(sink=writer.append, progress=progress)
-                complete, reason, wall = True, "", res.wall_time_s
+                complete, reason, wall = True, res.stop_reason, res.wall_time_s
             except (FmuError, DivergenceError, KeyboardInterrupt) as exc:
                 error = exc
                 complete, reason = False, f"{type(exc).__name__}: {exc}"

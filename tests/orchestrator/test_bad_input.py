@@ -18,6 +18,16 @@ def problems(text: str) -> str:
     return str(exc.value)
 
 
+
+@pytest.fixture(autouse=True)
+def _hexsim_logs_reach_caplog(monkeypatch):
+    """``main()`` in other tests configures the hexsim logger not to propagate; undo it here."""
+    import logging
+
+    lg = logging.getLogger("hexsim")
+    monkeypatch.setattr(lg, "propagate", True)
+    monkeypatch.setattr(lg, "handlers", [])
+
 # -- 1: the scenario name is a result file name, never a path ---------------------------------
 @pytest.mark.parametrize(
     "name", ["../../../outside", "a/b", "/etc/passwd", "..", ".", "", "a\\b", "x\0y", 5]

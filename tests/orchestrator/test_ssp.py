@@ -119,8 +119,7 @@ def test_connection_check_lists_every_problem(test_fmus):
         "spring.kc: bound as Integer",
         "spring.nope: no such variable",
         "mass1.x: is a output variable",
-        "mass2.F: input is neither connected nor given a value",
-    ]
+    ]  # mass2.F, now unconnected, keeps its start value: a note, not a problem
     for text in expected:
         assert text in msg, text
     assert len(err.value.errors) == len(expected)
@@ -134,4 +133,6 @@ def test_valid_system_passes_and_start_value_satisfies_input(test_fmus):
     desc = two_oscillators()
     check_system(desc, mds)
     desc.connections.pop(3)  # mass2.F unconnected, but given a value:
-    check_system(desc, mds, {"mass2": {"F": 0.0}})
+    assert check_system(desc, mds, {"mass2": {"F": 0.0}}) == []
+    notes = check_system(desc, mds)  # or left at its start value: said so, not an error
+    assert notes == ["mass2.F: input not connected, keeps its start value 0"]
