@@ -22,10 +22,13 @@ from pathlib import Path
 from typing import Any
 
 from hexsim_common.errors import HexsimInputError
+from hexsim_common.logs import get_logger
 from orchestrator.results import export_csv, load_results, read_meta
 from orchestrator.runner import RunOutcome, run_scenario
 from orchestrator.scenarios import Scenario, load_scenario, parse_scenario
 from orchestrator.ssp import SystemDescription, read_ssp, write_ssp
+
+log = get_logger("api")
 
 __all__ = [
     "System",
@@ -55,7 +58,14 @@ class System:
         return [(c.start, c.end) for c in self.description.connections]
 
     def swap(self, component: str, fmu: str | Path) -> None:
-        """Use ``fmu`` for ``component`` (it is checked against the connections at run time)."""
+        """Use ``fmu`` for ``component``. Only what the connections need is required of it
+        (checked at run time, with what the scenario asks to record): connectors of the replaced
+        FMU that ``fmu`` lacks and no connection uses are left out, each reported once.
+        Parameter bindings stay: one that ``fmu`` lacks is an error at run time."""
+        from fmpy import read_model_description
+
+        from orchestrator.safezip import check_archive
+
         fmu = Path(fmu)
         if not fmu.is_file():
             raise HexsimInputError(str(fmu), "FMU file not found")
@@ -63,6 +73,17 @@ class System:
             comp = self.description.component(component)
         except KeyError:
             raise HexsimInputError(component, f"no such component ({self.components})") from None
+        check_archive(fmu)
+        have = {v.name for v in read_model_description(str(fmu)).modelVariables}
+        used = {c.start_connector for c in self.description.connections
+                if c.start_element == component}
+        used |= {c.end_connector for c in self.description.connections
+                 if c.end_element == component}  # fmt: skip
+        dropped = [k.name for k in comp.connectors if k.name not in have and k.name not in used]
+        comp.connectors = [k for k in comp.connectors if k.name not in dropped]
+        for n in dropped:
+            log.warning("swap: connector %s.%s is not in %s and no connection uses it: left out",
+                        component, n, fmu.name)  # fmt: skip
         comp.fmu_path = fmu.resolve()
 
     def save(self, path: str | Path) -> Path:

@@ -1,6 +1,6 @@
 """Build the third-party-style test FMUs of tests/orchestrator/fixtures at test time: ``counter``
 (plain C, compiled with the system's C compiler against FMPy's FMI 2.0 headers) and
-``typed_relay`` (pythonfmu, a plain ``Fmi2Slave`` without hexsim code)."""
+``typed_relay`` and ``interface_mooring`` (pythonfmu, plain ``Fmi2Slave``s without hexsim code)."""
 
 from __future__ import annotations
 
@@ -32,14 +32,24 @@ def build_counter(dest: Path) -> Path:
     return dest
 
 
-def build_relay(dest: Path) -> Path:
-    """``relay.fmu`` (pythonfmu): Integer/Boolean/String inputs to outputs."""
+def build_pythonfmu(script: Path, dest: Path) -> Path:
+    """A plain pythonfmu FMU from ``script`` at ``dest`` (with hexsim's exit fix applied)."""
     from pythonfmu.builder import FmuBuilder
 
     from orchestrator.fmu_build import fix_linux_binaries
 
-    out = Path(FmuBuilder.build_FMU(FIXTURES / "typed_relay" / "relay.py", dest=dest.parent))
+    out = Path(FmuBuilder.build_FMU(script, dest=dest.parent))
     if out != dest:
         out.replace(dest)
     fix_linux_binaries(dest)
     return dest
+
+
+def build_relay(dest: Path) -> Path:
+    """``relay.fmu`` (pythonfmu): Integer/Boolean/String inputs to outputs."""
+    return build_pythonfmu(FIXTURES / "typed_relay" / "relay.py", dest)
+
+
+def build_linear_mooring(dest: Path) -> Path:
+    """``linear_mooring.fmu`` (pythonfmu): only the mooring interface of docs/interfaces.md."""
+    return build_pythonfmu(FIXTURES / "interface_mooring" / "linear_mooring.py", dest)
