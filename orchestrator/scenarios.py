@@ -3,13 +3,13 @@ settings, parameter overrides by FMU variable name, what to record. Degrees at t
 
 Example (every key optional except ``duration`` and ``step``)::
 
-    name = "baseline-0deg"
+    name = "baseline-0deg"          # names results/<name>.h5: a plain file name, no folders
     system = "hexplatform"          # the built system fmus/hexplatform.ssp, or a path to an .ssp
     duration = 600.0                # s
     step = 0.02                     # communication step h [s]
     algorithm = "gauss-seidel"      # or "jacobi"
     order = ["hydro", "turbine", "mooring"]
-    seed = 1                        # default for waves.seed and wind.seed
+    seed = 1                        # default for waves.seed and wind.seed; 0 .. 2**31 - 1
     [substeps]                      # per-FMU step multiples (multi-rate)
     hydro = 1
     [waves]                         # -> hydro.wave_*  (kind: none, regular, jonswap)
