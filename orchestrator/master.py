@@ -808,6 +808,31 @@ class Master:
             if interrupted:
                 raise KeyboardInterrupt(f"{interrupted[0]} at t = {t1:.6g} s")
 
+    # -- the master's own state (a checkpoint adds each FMU's serialised FMI state to it) -------
+    def master_state(self) -> dict[str, Any]:
+        """Everything the master itself carries between steps: the time reached, the steps done
+        and every signal vector (outputs last read). Plain data (JSON/HDF5-storable); with each
+        FMU's ``fmi2SerializeFMUstate`` bytes it is a checkpoint from which a run continues."""
+        return {
+            "time": float(getattr(self, "end_time", self.settings.start_time)),
+            "steps_done": int(getattr(self, "steps_done", 0)),
+            "signals": {
+                t: list(v) if t == "String" else np.asarray(v).tolist()
+                for t, v in self.signals.items()
+            },
+            "names": {t: [n for n, (tt, _) in self.index.items() if tt == t] for t in SIGNAL_TYPES},
+        }
+
+    def set_master_state(self, state: Mapping[str, Any]) -> None:
+        """Restore :meth:`master_state` (same system: the signal names must match)."""
+        names = {t: [n for n, (tt, _) in self.index.items() if tt == t] for t in SIGNAL_TYPES}
+        if state["names"] != names:
+            raise HexsimInputError("checkpoint", "was saved for a system with other signals")
+        for t in ("Real", "Integer", "Boolean"):
+            self.signals[t][:] = state["signals"][t]  # in place: the FMUs' buffers point here
+        self.signals["String"][:] = state["signals"]["String"]
+        self.end_time, self.steps_done = float(state["time"]), int(state["steps_done"])
+
     def fmu_times(self) -> dict[str, float]:
         """Seconds spent in each FMU's step calls (set inputs, doStep, get outputs)."""
         return {i.name: i.time_s for i in self.instances}

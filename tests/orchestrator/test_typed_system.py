@@ -136,3 +136,22 @@ def test_typed_parameter_bindings_are_checked(typed_fmus, tmp_path):
         run_typed(typed_fmus, tmp_path, parameters={"stop_after": ("Real", 2.5)})
     with pytest.raises(HexsimInputError, match="counter.stop_after.*Integer"):
         run_typed(typed_fmus, tmp_path, scen_extra='"counter.stop_after" = 2.5\n')
+
+
+def test_master_state_round_trips_for_a_later_checkpoint(typed_fmus, tmp_path):
+    import json
+
+    from orchestrator.master import Master, MasterSettings
+    from orchestrator.ssp import read_ssp
+
+    desc = read_ssp(typed_system(typed_fmus, tmp_path / "t.ssp"), tmp_path / "w")
+    with Master(desc, MasterSettings(stop_time=0.1, step=0.01)) as m:
+        m.run()
+        state = json.loads(json.dumps(m.master_state()))  # plain data
+        assert state["time"] == pytest.approx(0.1) and state["steps_done"] == 10
+        i = state["names"]["Integer"].index("counter.count")
+        assert state["signals"]["Integer"][i] == 30  # 10 steps of the start increment 3
+        m.signals["Integer"][:] = 0
+        m.signals["String"][:] = [""] * len(m.signals["String"])
+        m.set_master_state(state)
+        assert m.master_state() == state
