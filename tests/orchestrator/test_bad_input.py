@@ -441,3 +441,37 @@ def test_failed_discon_load_leaves_no_temporary_folder(tmp_path, monkeypatch, li
         with pytest.raises(HexsimInputError, match="discon_library"):
             DisconController(lib, infile, TurbineSpec())
     assert not list(tmp.glob("hexsim_discon_*"))
+
+
+def test_table_mooring_fmu_instantiate_free_cycles_do_not_leak(tmp_path):
+    """pythonfmu re-runs the slave script per instance and keeps what it defines: the table
+    mooring's script defines nothing (19.5 KiB of Python objects per cycle before, tracemalloc)."""
+    import subprocess
+    import sys
+    import textwrap
+
+    from mooring_fmu.build import build_mooring_fmu
+
+    fmu = build_mooring_fmu(tmp_path / "mooring.fmu")
+    child = textwrap.dedent(f"""
+        import gc, tracemalloc
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+        md = read_model_description({str(fmu)!r}); d = extract({str(fmu)!r})
+        def cycle():
+            s = FMU2Slave(guid=md.guid, unzipDirectory=d,
+                          modelIdentifier=md.coSimulation.modelIdentifier, instanceName="m")
+            s.instantiate(); s.setupExperiment(startTime=0.0)
+            s.enterInitializationMode(); s.exitInitializationMode(); s.doStep(0.0, 0.02)
+            s.terminate(); s.fmi2FreeInstance(s.component)
+        for _ in range(3): cycle()
+        gc.collect(); tracemalloc.start(); a = tracemalloc.take_snapshot()
+        n = 12
+        for _ in range(n): cycle()
+        gc.collect(); b = tracemalloc.take_snapshot()
+        print(sum(s.size_diff for s in b.compare_to(a, "filename")) / n)
+    """)
+    proc = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    per_cycle = float(proc.stdout.strip().splitlines()[-1])
+    assert per_cycle < 4096, f"{per_cycle:.0f} B of Python objects kept per cycle"

@@ -1,0 +1,100 @@
+"""Mooring FMU slave class: quasi-static catenary loads from a 6-D look-up table.
+
+Inputs: pose ``x y z roll pitch yaw`` and velocity ``vx vy vz wx wy wz`` of the platform reference
+point (global frame). Outputs: ``Fx Fy Fz Mx My Mz`` on the platform, global frame, about the
+reference point at its current position; ``tension1..3`` at the fairleads; ``out_of_table`` = 1 when
+the pose was outside the table in this step (each coordinate is then clamped to the table's edge;
+one warning is logged per run). Parameter ``table_file``: a hexsim HDF5 or WEC-Sim/MOST ``.mat``
+table, empty for the shipped default. Optional linear damping F -= C (vx … wz) with C the table's
+``/damping`` matrix plus the diagonal parameters ``damping_x … damping_yaw``.
+"""
+
+import math
+import operator
+from pathlib import Path
+
+import numpy as np
+from pythonfmu.enums import Fmi2Status
+
+from hexsim_common.errors import HexsimInputError, check_finite, check_positive
+from hexsim_common.fmi_slave import HexsimSlave
+from mooring_fmu.interface import POSE, VEL, declare_mooring_io
+from mooring_fmu.interp import TableInterpolator
+from mooring_fmu.table import load_table, shipped_table
+
+DAMP = ("damping_x", "damping_y", "damping_z", "damping_roll", "damping_pitch", "damping_yaw")
+
+
+class HexsimMooring(HexsimSlave):
+    description = "Quasi-static catenary mooring (MoorPy look-up table), hexsim"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.declare(
+            "table_file", "parameter", "", description="mooring table (.h5/.mat); empty = default",
+            kind="string",
+        )  # fmt: skip
+        for name, unit in zip(DAMP, ("N.s/m",) * 3 + ("N.m.s/rad",) * 3, strict=True):
+            self.declare(name, "parameter", 0.0, unit, f"linear damping, diagonal term {name[8:]}")
+        declare_mooring_io(self)
+        self.declare(
+            "out_of_table", "output", 0.0, "",
+            "1 if the pose was outside the table in this step (clamped), else 0 (Real, so the "
+            "master records it)",
+        )  # fmt: skip
+        self._interp = None
+        self._get_inputs = operator.attrgetter(*POSE, *VEL)
+        self._damping = np.zeros((6, 6))
+        self._damped = False
+        self._warned = False
+
+    def _table_path(self) -> Path:
+        if self.table_file:
+            return Path(self.table_file)
+        return shipped_table(self.resources)
+
+    def initialize(self) -> None:
+        damp = np.diag([check_positive(n, getattr(self, n), allow_zero=True) for n in DAMP])
+        table = load_table(self._table_path())
+        self._interp = TableInterpolator(table)
+        self._damping = damp + (table.damping if table.damping is not None else 0.0)
+        self._damped = bool(np.any(self._damping))
+        self._update()
+
+    def _update(self) -> None:
+        vals = self._get_inputs(self)
+        try:
+            finite = math.isfinite(sum(vals))
+        except TypeError:
+            finite = False
+        if not finite:  # name the culprit (a sum overflowing to inf passes here)
+            vals = [check_finite(n, v) for n, v in zip(POSE + VEL, vals, strict=True)]
+        pose = list(vals[:6])
+        values, clamped = self._interp(pose)
+        if self._damped:
+            values = np.r_[values[:6] - self._damping @ np.array(vals[6:]), values[6:]]
+        out = values.tolist()
+        self.Fx, self.Fy, self.Fz, self.Mx, self.My, self.Mz = out[:6]
+        tens = out[6:9] + [0.0] * (3 - len(out[6:9]))
+        self.tension1, self.tension2, self.tension3 = tens
+        self.out_of_table = 1.0 if clamped else 0.0
+        if clamped and not self._warned:
+            self._warned = True
+            lo, hi = self._interp.table.bounds()
+            self.log(
+                f"pose {pose} is outside the mooring table (bounds {lo.tolist()} .. "
+                f"{hi.tolist()}): clamped to the table edge; out_of_table = 1 while it lasts "
+                "(this warning is given once)",
+                Fmi2Status.warning,
+            )
+
+    def step(self, t: float, dt: float) -> None:
+        if self._interp is None:
+            raise HexsimInputError("table_file", "no table loaded")
+        self._update()
+
+    def get_state(self):
+        return {"warned": self._warned}
+
+    def set_state(self, state):
+        self._warned = bool(state["warned"])
