@@ -459,13 +459,19 @@ class FmuInstance:
         if self.worst >= 3:
             return False
         value = ctypes.c_int(0)
+        said, worst = list(self.messages), self.worst
         try:
             st = self.fmu.dll.fmi2GetBooleanStatus(
                 self.comp, _FMI2_TERMINATED, ctypes.byref(value)
             )
         except Exception:  # noqa: BLE001 - an FMU without the function
             return False
-        return st == 0 and bool(value.value) and self.worst < 3
+        if st != 0:  # e.g. pythonfmu: "not supported"; keep the step's own messages
+            self.messages.clear()
+            self.messages.extend(said)
+            self.worst = worst
+            return False
+        return bool(value.value) and self.worst < 3
 
     def free(self) -> None:
         if self.instantiated and not self.fatal:

@@ -125,6 +125,17 @@ def test_jacobi_sees_the_previous_step(typed_fmus, tmp_path):
     assert list(df["relay.twice"])[1:] == list(2 * count[:-1])  # one step behind
 
 
+def test_a_pythonfmu_stop_request_ends_the_run_and_a_logged_error_fails_it(typed_fmus, tmp_path):
+    from orchestrator.master import FmuError
+
+    outcome, _ = run_typed(typed_fmus, tmp_path, scen_extra='"relay.stop_at" = 20\n')
+    assert outcome.complete and outcome.error is None  # sees count 20 in the step from 0.03 s
+    assert "'relay' ended the run at t = 0.03 s" in outcome.stop_reason and outcome.n_steps == 3
+    outcome, _ = run_typed(typed_fmus, tmp_path, scen_extra='"relay.fail_at" = 20\n')
+    assert not outcome.complete and isinstance(outcome.error, FmuError)
+    assert "relay" in outcome.stop_reason and "cannot go on" in outcome.stop_reason
+
+
 def test_connection_between_different_types_is_refused(typed_fmus, tmp_path):
     cons = [Connection("counter", "odd", "relay", "count_in")]  # Boolean -> Integer
     with pytest.raises(HexsimInputError, match=r"counter\.odd.*Boolean.*relay\.count_in.*Integer"):
