@@ -246,6 +246,9 @@ def parse_scenario(text: str, source: str = "scenario", base_dir: Path | None = 
     if duration and step and duration > 0 and step > 0:
         _step_count(e, duration, step)
     _plain_name(e, data.get("name", Path(source).stem))
+    for key in ("system", "description"):
+        if key in data and not isinstance(data[key], str):
+            e.append(HexsimInputError(key, f"must be a string, got {data[key]!r}"))
     algorithm = data.get("algorithm", "gauss-seidel")
     _choice(e, "algorithm", algorithm, ALGORITHMS)
     order = data.get("order")

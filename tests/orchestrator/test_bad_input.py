@@ -56,6 +56,8 @@ def test_plain_names_are_kept():
         ('wind.kind = ["steady"]', "wind.kind"),
         ('waves.period_type = ["Te"]', "waves.period_type"),
         ('algorithm = ["jacobi"]', "algorithm"),
+        ("system = 5", "system"),
+        ("description = 5", "description"),
     ],
 )
 def test_malformed_tables_are_listed_problems(text, field):
