@@ -170,6 +170,10 @@ def run(
 
 def open_result(path: str | Path) -> Result:
     """A result file written earlier."""
+    from orchestrator.results import is_result_file
+
     if not Path(path).is_file():
         raise HexsimInputError(str(path), "no such result file")
+    if not is_result_file(path):
+        raise HexsimInputError(str(path), "not a hexsim result file (HDF5 with /timeseries)")
     return Result(path)

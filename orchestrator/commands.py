@@ -53,10 +53,13 @@ def _summary(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from hexsim_common.errors import HexsimInputError
+    from orchestrator.results import is_result_file
     from orchestrator.summary import format_summary, summarize
 
     if not Path(args.file).is_file():
         raise HexsimInputError(args.file, "no such result file")
+    if not is_result_file(args.file):
+        raise HexsimInputError(args.file, "not a hexsim result file (HDF5 with /timeseries)")
     s = summarize(args.file)
     if args.json:
         print(json.dumps(s, indent=2))

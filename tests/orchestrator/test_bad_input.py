@@ -477,3 +477,19 @@ def test_table_mooring_fmu_instantiate_free_cycles_do_not_leak(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     per_cycle = float(proc.stdout.strip().splitlines()[-1])
     assert per_cycle < 4096, f"{per_cycle:.0f} B of Python objects kept per cycle"
+
+
+def test_summary_of_a_file_that_is_no_result_is_a_clear_error(tmp_path, capsys):
+    import h5py
+
+    from orchestrator import api
+    from orchestrator.cli import main
+
+    toml, empty = tmp_path / "x.toml", tmp_path / "e.h5"
+    toml.write_text("x = 1\n")
+    h5py.File(empty, "w").close()
+    for f in (toml, empty):
+        assert main(["summary", str(f)]) == 2
+        assert "not a hexsim result" in capsys.readouterr().err
+        with pytest.raises(HexsimInputError, match="not a hexsim result"):
+            api.open_result(f)
