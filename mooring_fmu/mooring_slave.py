@@ -6,9 +6,12 @@ module's dict as globals, fresh locals), keeps every class the script defines al
 releases the class's ``__mro__`` list) and releases one reference to this module's dict that it
 never took. A script defining the slave class itself therefore leaked that class with all its
 methods and code on every instance (19.5 KiB per instantiate/free cycle, tracemalloc). This one
-only imports the class, and holds the one reference to its dict that pythonfmu gives back.
+only imports the class, and takes the one reference to its dict that pythonfmu gives back (a
+bare reference count, not a container: nothing can later release it twice).
 """
+
+import ctypes
 
 from mooring_fmu.table_mooring import HexsimMooring  # noqa: F401
 
-globals().setdefault("_pythonfmu_dict_refs", []).append(globals())
+ctypes.pythonapi.Py_IncRef(ctypes.py_object(globals()))
