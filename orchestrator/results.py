@@ -6,7 +6,9 @@ Layout of a result file::
                             scenario_toml (the scenario text), overrides (JSON), system_file,
                             system_ssd (the SystemStructure.ssd text), fmu_guids (JSON),
                             start_values (JSON), algorithm, step, start_time, stop_time,
-                            software (JSON versions), created (UTC), and at the end
+                            software (JSON versions), created (UTC), check_notes (JSON: what
+                            the system check noted, e.g. inputs kept at their start value), and
+                            at the end
                             end_time, n_steps, wall_time_s, fmu_time_s and fmu_init_s (JSON, seconds
                             per FMU stepping and initialising)
     /timeseries/time        float64 [s]
@@ -132,6 +134,7 @@ def read_meta(path: str | Path) -> dict[str, Any]:
                 "overrides",
                 "fmu_time_s",
                 "fmu_init_s",
+                "check_notes",
             ):
                 v = json.loads(v)
             out[k] = v

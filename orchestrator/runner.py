@@ -96,6 +96,7 @@ def run_scenario(
                 "step": scenario.step,
                 "start_time": scenario.start,
                 "stop_time": scenario.start + scenario.duration,
+                "check_notes": master.notes,  # e.g. inputs left at their start value
             }
             writer = ResultWriter(
                 out, master.records, master.units(), master.descriptions(), meta, chunk_rows,

@@ -90,6 +90,7 @@ def test_every_type_is_connected_recorded_and_the_fmu_ends_the_run(typed_fmus, t
     assert "counter" in outcome.stop_reason and "0.25" in outcome.stop_reason
     meta = read_meta(out)
     assert meta["complete"] is True and "counter" in meta["stop_reason"]
+    assert any(n.startswith("relay.gain: input not connected") for n in meta["check_notes"])
     with h5py.File(out, "r") as f:
         g = f["timeseries"]
         assert g["counter.count"].dtype == np.int32 and g["relay.twice"].dtype == np.int32
