@@ -6,11 +6,14 @@ Layout of a result file::
                             scenario_toml (the scenario text), overrides (JSON), system_file,
                             system_ssd (the SystemStructure.ssd text), fmu_guids (JSON),
                             start_values (JSON), algorithm, step, start_time, stop_time,
-                            software (JSON versions), created (UTC), and at the end
+                            software (JSON versions), created (UTC), check_notes (JSON: what
+                            the system check noted, e.g. inputs kept at their start value), and
+                            at the end
                             end_time, n_steps, wall_time_s, fmu_time_s and fmu_init_s (JSON, seconds
                             per FMU stepping and initialising)
     /timeseries/time        float64 [s]
-    /timeseries/<comp.var>  float64, attrs unit, description (from the FMU's model description)
+    /timeseries/<comp.var>  float64 (Real), int32 (Integer, enumeration), bool (Boolean) or UTF-8
+                            string (String); attrs unit, description (from the model description)
 
 The file is marked incomplete from the start and flushed a chunk at a time, so a run that stops
 early (Ctrl-C, an FMU error, a diverging state) leaves everything up to then readable.
@@ -28,9 +31,11 @@ from typing import Any
 import h5py
 import numpy as np
 
+from hexsim_common.errors import HexsimInputError
 from hexsim_common.h5buffer import BufferedH5Table
 
 GROUP = "timeseries"
+_DTYPES = {"Integer": "int32", "Boolean": "bool"}  # FMI base type -> dataset dtype (Real: f8)
 
 
 def software_versions() -> dict[str, str]:
@@ -46,6 +51,26 @@ def software_versions() -> dict[str, str]:
     return out
 
 
+def is_result_file(path: str | Path) -> bool:
+    """True if ``path`` is an HDF5 file written by :class:`ResultWriter`."""
+    try:
+        with h5py.File(path, "r") as f:
+            return GROUP in f and "scenario_toml" in f.attrs
+    except OSError:
+        return False
+
+
+def check_writable(path: str | Path, force: bool = False) -> None:
+    """Refuse to replace a folder, or a file that is not a hexsim result (unless ``force``)."""
+    path = Path(path)
+    if path.is_dir():
+        raise HexsimInputError(str(path), "is a folder, not a result file name")
+    if path.exists() and not force and not is_result_file(path):
+        raise HexsimInputError(
+            str(path), "exists and is not a hexsim result: not overwritten (--force to replace it)"
+        )
+
+
 class ResultWriter:
     """Rows from the master go to a buffered HDF5 table with the run's metadata."""
 
@@ -57,16 +82,25 @@ class ResultWriter:
         descriptions: Mapping[str, str],
         meta: Mapping[str, Any],
         chunk_rows: int = 4096,
+        types: Mapping[str, str] | None = None,
     ):
+        """``types`` maps recorded names to their FMI base type (default Real); String records
+        must come last in ``records`` (the master orders them so)."""
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         attrs = {"created": datetime.now(UTC).isoformat(timespec="seconds")}
         attrs["software"] = json.dumps(software_versions())
         for k, v in meta.items():
             attrs[k] = json.dumps(v) if isinstance(v, dict | list) else v
+        types = types or {}
+        numeric = [r for r in records if types.get(r, "Real") != "String"]
+        strings = [r for r in records if types.get(r, "Real") == "String"]
+        dtypes = {r: _DTYPES[types[r]] for r in numeric if types.get(r, "Real") in _DTYPES}
         self.table = BufferedH5Table(
             self.path,
-            ["time", *records],
+            ["time", *numeric],
+            dtypes=dtypes,
+            string_columns=strings,
             units={"time": "s", **units},
             descriptions={"time": "simulation time", **descriptions},
             group=GROUP,
@@ -100,6 +134,7 @@ def read_meta(path: str | Path) -> dict[str, Any]:
                 "overrides",
                 "fmu_time_s",
                 "fmu_init_s",
+                "check_notes",
             ):
                 v = json.loads(v)
             out[k] = v

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from hexsim_common.logs import get_logger
 from orchestrator.master import DivergenceError, FmuError, Master, MasterSettings
-from orchestrator.results import ResultWriter
+from orchestrator.results import ResultWriter, check_writable
 from orchestrator.scenarios import DEFAULT_SYSTEM, Scenario
 from orchestrator.ssp import SystemDescription, read_ssp
 
@@ -68,9 +68,12 @@ def run_scenario(
     build: bool = True,
     progress: Callable[[float], None] | None = None,
     chunk_rows: int = 4096,
+    force: bool = False,
 ) -> RunOutcome:
     """Run ``scenario`` and write ``out``; FMU errors and divergence end it early (returned in
-    ``error``), Ctrl-C too (then re-raised). The file is closed and marked in every case."""
+    ``error``), Ctrl-C and SIGTERM too (then re-raised). The file is closed and marked in every
+    case. An existing ``out`` that is not a hexsim result is refused unless ``force``."""
+    check_writable(out, force)
     workdir = Path(tempfile.mkdtemp(prefix="hexsim_run_"))
     try:
         if isinstance(system, SystemDescription):
@@ -93,9 +96,11 @@ def run_scenario(
                 "step": scenario.step,
                 "start_time": scenario.start,
                 "stop_time": scenario.start + scenario.duration,
+                "check_notes": master.notes,  # e.g. inputs left at their start value
             }
             writer = ResultWriter(
-                out, master.records, master.units(), master.descriptions(), meta, chunk_rows
+                out, master.records, master.units(), master.descriptions(), meta, chunk_rows,
+                types=master.record_types,
             )
             error: BaseException | None = None
             log.info(
@@ -105,7 +110,7 @@ def run_scenario(
             )  # fmt: skip
             try:
                 res = master.run(sink=writer.append, progress=progress)
-                complete, reason, wall = True, "", res.wall_time_s
+                complete, reason, wall = True, res.stop_reason, res.wall_time_s
             except (FmuError, DivergenceError, KeyboardInterrupt) as exc:
                 error = exc
                 complete, reason = False, f"{type(exc).__name__}: {exc}"
