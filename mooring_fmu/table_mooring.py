@@ -1,4 +1,4 @@
-"""Mooring FMU slave class: quasi-static catenary loads from a look-up table (line or 6-D pose table).
+"""Mooring FMU slave class: quasi-static catenary loads from a line or 6-D pose look-up table.
 
 Inputs: pose ``x y z roll pitch yaw`` and velocity ``vx vy vz wx wy wz`` of the platform reference
 point (global frame). Outputs: ``Fx Fy Fz Mx My Mz`` on the platform, global frame, about the
