@@ -380,9 +380,32 @@ class HydroDynamics:
             log.warning("state-space radiation destabilises the model: using convolution")
             self.rad = fit(force_convolution=True)
             self._assemble()
-        self.conv = self.rad.convolution(self.opt.dt)
+        self._convs: dict[float, object] = {}  # sub-step -> its Convolution (kernel at that step)
+        self.conv = self._convolution_at(self.opt.dt)
         self.set_waves(waves or none_waves())
         self.reset()
+
+    def _convolution_at(self, h: float):
+        """The radiation convolution whose kernel is matched at the sub-step h (cached; None
+        without convolved pairs)."""
+        key = round(h, 12)
+        if key not in self._convs:
+            self._convs[key] = self.rad.convolution(h)
+        return self._convs[key]
+
+    def _use_substep(self, h: float) -> None:
+        """Switch the convolution to the kernel of sub-step h, its velocity history resampled
+        (linearly) onto the new step's grid: the memory force is right at any sub-step."""
+        old = self.conv
+        if old is None or abs(old.dt - h) <= 1e-12 * h:
+            return
+        new = self._convolution_at(h)
+        m = np.arange(len(new.hist)) * (h / old.dt)
+        src = np.arange(len(old.hist))
+        hist = np.stack([np.interp(m, src, old.hist[:, j]) for j in range(old.hist.shape[1])], 1)
+        hist[m > src[-1]] = 0.0  # beyond the old memory: at rest
+        new.set_state(hist)
+        self.conv = new
 
     # -- assembly ---------------------------------------------------------------------------------
     def _assemble(self) -> None:
@@ -543,7 +566,7 @@ class HydroDynamics:
         if self._s is not None:
             st["modal"] = (self._basis.serial, self._s.copy(), list(self._s_th))
         if self.conv is not None:
-            st["conv"] = self.conv.get_state()
+            st["conv"] = (self.conv.dt, self.conv.get_state())
         # the excitation reused by the next step and the phasors it will be rotated from
         st["exc"] = (self._exc_cache, self.exc.get_state())
         st["statics"] = self._st_chain
@@ -558,7 +581,9 @@ class HydroDynamics:
         self.f_ext = np.array(st["f_ext"], dtype=float)
         self.out = dict(st["out"])
         if self.conv is not None:
-            self.conv.set_state(st["conv"])
+            h, hist = st["conv"]
+            self.conv = self._convolution_at(h)
+            self.conv.set_state(hist)
         self._st_chain = st.get("statics")
         # the excitation state only if it is of these waves (not after set_waves)
         if "exc" in st and self.exc.set_state(st["exc"][1]):
@@ -653,6 +678,7 @@ class HydroDynamics:
                 self._step_exact1(t, dt, st[1], st[2], f_ext)
             return
         n, h = st[0], st[1]
+        self._use_substep(h)
         fconst = self._const_force(f_ext)
         fexc, eta = self._excitation(t, h, n)
         exact = self.opt.integrator == "auto" and not self._nonlinear
@@ -841,7 +867,7 @@ class HydroDynamics:
         n = max(1, int(np.ceil(r - 1e-9)))
         if r > 1.0 and abs(r - round(r)) > 1e-6 * r and not self._warned_substeps:
             self._warned_substeps = True
-            log.warning(
+            log.info(
                 "communication step %.6g s is not a multiple of the internal step %.6g s: "
                 "%d sub-steps of %.6g s",
                 dt,

@@ -749,13 +749,26 @@ class Convolution:
         self._dense = len(self.taps) == nh
         # (n, ntaps * n) for one matrix-vector product per step
         self._k2 = np.ascontiguousarray(self.kernel.transpose(1, 0, 2).reshape(n, -1))
-        self.hist = np.zeros((nh, n))  # hist[m] = u at t_n - m dt
+        # the history in a buffer twice its length: the newest nh rows are the contiguous
+        # window buf[p : p + nh] (newest first); a push moves p back, a full copy every nh pushes
+        self._nh = nh
+        self._buf = np.zeros((2 * nh, n))
+        self._p = nh
         self.dt = dt
+
+    @property
+    def hist(self) -> Array:
+        """The velocity history (view): hist[m] = u at t_n - m dt."""
+        return self._buf[self._p : self._p + self._nh]
 
     def push(self, u: Array) -> None:
         """Record the velocity of a new step (shifts the history)."""
-        self.hist[1:] = self.hist[:-1]
-        self.hist[0] = u
+        if self._p == 0:
+            nh = self._nh
+            self._buf[nh + 1 :] = self._buf[: nh - 1]
+            self._p = nh + 1
+        self._p -= 1
+        self._buf[self._p] = u
 
     def force(self) -> Array:
         """Memory force int K(s) u(t - s) ds at the newest recorded time."""
@@ -766,4 +779,5 @@ class Convolution:
         return self.hist.copy()
 
     def set_state(self, hist: Array) -> None:
-        self.hist[:] = hist
+        self._p = self._nh
+        self._buf[self._nh :] = hist
