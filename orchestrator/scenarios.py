@@ -12,7 +12,7 @@ Example (every key optional except ``duration`` and ``step``)::
     seed = 1                        # default for waves.seed and wind.seed
     [substeps]                      # per-FMU step multiples (multi-rate)
     hydro = 1
-    [waves]                         # -> hydro.wave_*  (kind: none, regular, jonswap)
+    [waves]                         # -> hydro.wave_*  (none, regular, jonswap, spectrum, elevation)
     kind = "jonswap"
     height = 2.85                   # H or Hm0 [m]
     period = 10.04                  # [s]
@@ -20,6 +20,8 @@ Example (every key optional except ``duration`` and ``step``)::
     heading = 0.0                   # deg, direction the waves travel to
     gamma = 3.3
     ramp = 50.0                     # s
+    # file = "sea.csv"              # spectrum: f [Hz], S [m2/Hz]; elevation: t [s], eta [m]
+                                    # (relative to the scenario file's folder)
     [wind]                          # -> turbine.wind_*  (kind: steady, turbulent, file)
     kind = "turbulent"
     speed = 11.35                   # mean at hub [m/s]
@@ -35,6 +37,8 @@ Example (every key optional except ``duration`` and ``step``)::
 
 Headings and directions are in degrees here and in radians in the FMUs. A JONSWAP period given
 as ``period_type = "Te"`` (energy period) is converted to the peak period the hydro FMU takes.
+Wave files (``kind = "spectrum"`` or ``"elevation"``) are passed to the hydro FMU as an absolute
+path; ``period`` then only sets the automatic PTO damping (K_p,opt at that period).
 """
 
 from __future__ import annotations
@@ -53,6 +57,7 @@ from hexsim_common.errors import HexsimInputError, HexsimInputErrors
 BUILTIN = ("still-water", "baseline-0deg", "baseline-60deg")
 DEFAULT_SYSTEM = "hexplatform"
 WAVE_KINDS = {"none": 0, "regular": 1, "jonswap": 2, "spectrum": 3, "elevation": 4}
+FILE_WAVE_KINDS = ("spectrum", "elevation")  # read from waves.file
 WIND_KINDS = {"steady": 0, "turbulent": 1, "file": 2}
 ALGORITHMS = ("jacobi", "gauss-seidel")
 TOP_KEYS = {
@@ -115,6 +120,11 @@ class Scenario:
         p = Path(self.system)
         return p if p.is_absolute() or self.base_dir is None else self.base_dir / p
 
+    def wave_file_path(self) -> Path:
+        """``waves.file`` as an absolute path (a relative one is relative to the scenario's
+        folder, or to the working directory for a scenario without a file)."""
+        return resolve_path(self.waves["file"], self.base_dir)
+
     def start_values(self) -> dict[str, dict[str, Any]]:
         """{component: {variable: value}} in SI units/radians, for the master."""
         out: dict[str, dict[str, Any]] = {}
@@ -137,6 +147,8 @@ class Scenario:
                 put("hydro.wave_heading", math.radians(float(w.get("heading", 0.0))))
                 put("hydro.wave_gamma", gamma)
                 put("hydro.wave_seed", int(w.get("seed", self.seed or 0)))
+            if kind in FILE_WAVE_KINDS:
+                put("hydro.wave_file", str(self.wave_file_path()))
             if "ramp" in w:
                 put("hydro.ramp_time", float(w["ramp"]))
         if self.wind is not None:
@@ -161,6 +173,14 @@ class Scenario:
         return out
 
 
+def resolve_path(path: str | Path, base_dir: Path | None) -> Path:
+    """``path`` made absolute against ``base_dir`` (the working directory if None)."""
+    p = Path(path).expanduser()
+    if not p.is_absolute():
+        p = (base_dir or Path.cwd()) / p
+    return p.resolve()
+
+
 def _num(errors, key, value, lo=None, hi=None, positive=False, integer=False):
     ok_type = int if integer else (int, float)
     if isinstance(value, bool) or not isinstance(value, ok_type) or not math.isfinite(value):
@@ -174,6 +194,17 @@ def _num(errors, key, value, lo=None, hi=None, positive=False, integer=False):
     if hi is not None and value > hi:
         errors.append(HexsimInputError(key, f"must be <= {hi}, got {value}"))
     return value
+
+
+def _wave_file(errors, path, kind: str, base_dir: Path | None) -> None:
+    """waves.file of a spectrum/elevation sea: a path to an existing file."""
+    if not isinstance(path, str) or not path:
+        errors.append(HexsimInputError("waves.file", f"is required (a CSV path) for {kind} waves"))
+        return
+    full = resolve_path(path, base_dir)
+    if not full.is_file():
+        rel = f" (relative to {base_dir})" if base_dir and not Path(path).is_absolute() else ""
+        errors.append(HexsimInputError("waves.file", f"no such file: {full}{rel}"))
 
 
 def _unknown(errors, table: dict, allowed: set, prefix: str) -> None:
@@ -236,6 +267,8 @@ def parse_scenario(text: str, source: str = "scenario", base_dir: Path | None = 
         _num(e, "waves.gamma", waves.get("gamma", 3.3), lo=1.0, hi=20.0)
         _num(e, "waves.seed", waves.get("seed", 0), lo=0, integer=True)
         _num(e, "waves.ramp", waves.get("ramp", 0.0), lo=0.0)
+        if kind in FILE_WAVE_KINDS:
+            _wave_file(e, waves.get("file"), kind, base_dir)
         if waves.get("period_type", "Tp") not in ("Tp", "Te"):
             e.append(HexsimInputError("waves.period_type", "must be 'Tp' or 'Te'"))
     wind = data.get("wind")
