@@ -60,6 +60,7 @@ Array = NDArray[np.float64]
 N = kin.N_Q
 log = get_logger("hydro.dynamics")
 FLAPS = slice(6, 9)
+_NO_STOP = [0.0, 0.0, 0.0]  # the end-stop torques inside the stops
 
 
 @dataclass
@@ -822,7 +823,12 @@ class HydroDynamics:
                 e = X[self.ie].tolist()
                 sp, kp, bp, ki = self._pto_lin
                 tau = [sp[i] - kp[i] * th[i] - bp[i] * w[i] - ki[i] * e[i] for i in range(3)]
-        self._pub = (X, acc, tau, [-tau[i] * w[i] for i in range(3)], eta, fexc)
+        stop = _NO_STOP
+        if self._has_stops:
+            ts = self._theta_stop
+            if abs(th[0]) > ts or abs(th[1]) > ts or abs(th[2]) > ts:
+                stop = stop_torque(th, w, self.pto).tolist()
+        self._pub = (X, acc, tau, [-tau[i] * w[i] for i in range(3)], eta, fexc, stop)
         self._out = None
 
     @property
@@ -830,7 +836,7 @@ class HydroDynamics:
         """The outputs of the current state: q, u, acc, pto_torque, pto_power,
         wave_elevation, excitation."""
         if self._out is None:
-            X, acc, tau, power, eta, fexc = self._pub
+            X, acc, tau, power, eta, fexc, stop = self._pub
             self._out = {
                 "q": X[:N].copy(),
                 "u": X[N : 2 * N].copy(),
@@ -839,6 +845,7 @@ class HydroDynamics:
                 "pto_power": np.array(power),
                 "wave_elevation": eta,
                 "excitation": fexc,
+                "stop_torque": np.array(stop),
             }
         return self._out
 
@@ -849,15 +856,16 @@ class HydroDynamics:
 
     def output_values(self) -> list[float]:
         """The FMU outputs as floats: q (9), u (9), acc[:6], PTO torques (3), PTO powers (3),
-        wave elevation — without building :attr:`out`."""
+        wave elevation, end-stop torques (3) — without building :attr:`out`."""
         if self._pub is None:
             o = self._out
             return (
                 o["q"].tolist() + o["u"].tolist() + o["acc"][:6].tolist()
                 + o["pto_torque"].tolist() + o["pto_power"].tolist() + [float(o["wave_elevation"])]
+                + o.get("stop_torque", np.zeros(3)).tolist()
             )  # fmt: skip
-        X, acc, tau, power, eta, _ = self._pub
-        return X[: 2 * N].tolist() + acc[:6].tolist() + tau + power + [eta]
+        X, acc, tau, power, eta, _, stop = self._pub
+        return X[: 2 * N].tolist() + acc[:6].tolist() + tau + power + [eta] + stop
 
     def _substeps(self, dt: float) -> tuple[int, float]:
         """(n, dt / n): the fewest equal sub-steps no longer than the internal step (a ratio a
@@ -931,6 +939,7 @@ class HydroDynamics:
             "pto_torque": [],
             "pto_power": [],
             "wave_elevation": [],
+            "stop_torque": [],
         }
         for k in range(n):
             self.step(self.t, dt, f_ext)

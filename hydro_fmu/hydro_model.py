@@ -15,7 +15,12 @@ from hydro_fmu.pto import THETA_STOP, PTOSettings
 from hydro_fmu.waves import make_waves
 
 log = get_logger("hydro.model")
-STOP_STIFFNESS_FACTOR = 20.0  # end-stop stiffness / flap hinge restoring stiffness
+# end stops: a stiff, damped contact sized by its own frequency with the flap's inertia
+# (M + A_inf)_ii: a flap entering at w rad/s overshoots ~0.55 w / STOP_FREQUENCY rad at damping
+# ratio 0.5 (1.0 deg per rad/s; the storm Hm0 10 m, Tp 14 s reaches ~0.9 rad/s). The RK4
+# sub-steps inside the contact follow it (h w_stop <= 0.5).
+STOP_FREQUENCY = 30.0  # rad/s
+STOP_DAMPING_RATIO = 0.5
 
 
 def load_database(path: str | Path) -> HydroDatabase:
@@ -151,9 +156,10 @@ def build_dynamics(
             kd=2 * 0.7 * np.sqrt((kp + k_hinge) * inert),
         )
     if end_stops:
-        ks = STOP_STIFFNESS_FACTOR * k_hinge
         kw.update(
-            stop_stiffness=ks, stop_damping=2 * 0.3 * np.sqrt(ks * inert), theta_stop=THETA_STOP
+            stop_stiffness=inert * STOP_FREQUENCY**2,
+            stop_damping=2 * STOP_DAMPING_RATIO * inert * STOP_FREQUENCY,
+            theta_stop=THETA_STOP,
         )
     pto = PTOSettings(damping=damping, stiffness=stiffness, **kw)
     if hydrostatics not in (0, 1, 2):

@@ -152,6 +152,13 @@ class HexsimHydro(HexsimSlave):
             d(f"flap{i}_rate", "output", 0.0, "rad/s", f"flap {i} angular rate")
             d(f"flap{i}_pto_torque", "output", 0.0, "N.m", f"PTO torque on flap {i}")
             d(f"flap{i}_pto_power", "output", 0.0, "W", f"absorbed PTO power of flap {i}")
+            d(
+                f"flap{i}_stop_torque",
+                "output",
+                0.0,
+                "N.m",
+                f"end-stop contact torque on flap {i} (0 inside the stops)",
+            )
         d("wave_elevation", "output", 0.0, "m", "incident wave elevation at the origin")
         self._dyn = None
         self._inputs = [f"aero_{n}" for n in LOADS] + [f"moor_{n}" for n in LOADS]
@@ -163,6 +170,7 @@ class HexsimHydro(HexsimSlave):
             + [f + "pto_torque" for f in flaps]
             + [f + "pto_power" for f in flaps]
             + ["wave_elevation"]
+            + [f + "stop_torque" for f in flaps]
         )
 
     # -- set-up ---------------------------------------------------------------------------------

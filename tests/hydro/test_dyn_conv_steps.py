@@ -107,9 +107,10 @@ def test_convolution_every_step_matches_state_space_and_frequency_domain(target)
     model = c["model"]
     period = grid_period(model, target)
     out = []
+    t_run = max(300.0, 60 * period)  # the lightly damped heave (9.9 s) settles to ~0.5 %
     for dt in STEPS:
-        x_conv, pto = _amplitudes(c, "conv", period, dt, 300.0)
-        x_ss, _ = _amplitudes(c, "ss", period, dt, 300.0)
+        x_conv, pto = _amplitudes(c, "conv", period, dt, t_run)
+        x_ss, _ = _amplitudes(c, "ss", period, dt, t_run)
         x_fd = 0.5 * frequency_response(model, 2 * np.pi / period, 0.0, pto, c["kext"])
         out.append((dt, _error(x_conv, x_ss), _error(x_conv, x_fd)))
     print(f"T={period:.2f}s", [f"dt={d}: vs ss {e:.4f} vs fd {f:.4f}" for d, e, f in out])

@@ -45,16 +45,10 @@ def _elevation_csv(path, t_end=200.0):
 
 
 @pytest.fixture(scope="module")
-def rad_cache(tmp_path_factory):
-    """The baseline's radiation fit, made once (as the FMU ships it)."""
-    from hydro_fmu.bemio import BASELINE_FILE
-    from hydro_fmu.hydro_model import file_key, fit_for, load_database
+def rad_cache():
+    from tests.hydro.baseline_fit import baseline_radiation_cache
 
-    if not BASELINE_FILE.is_file():
-        pytest.skip("baseline hydro database not shipped")
-    path = tmp_path_factory.mktemp("rad") / "baseline_radiation.npz"
-    fit_for(load_database(BASELINE_FILE)).save(path, file_key(BASELINE_FILE))
-    return path
+    return baseline_radiation_cache()
 
 
 def _hydro(values, rad_cache):
