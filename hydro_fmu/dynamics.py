@@ -52,6 +52,7 @@ from hexsim_common.frames import force_at_point
 from hexsim_common.logs import get_logger
 from hydro_fmu import kinematics as kin
 from hydro_fmu.database import HydroDatabase
+from hydro_fmu.morison import MorisonDrag
 from hydro_fmu.pto import PTOSettings, stop_torque
 from hydro_fmu.radiation import RadiationModel, fit_radiation, reduce, reduce_stack
 from hydro_fmu.waves import ExcitationSeries, WaveField, excitation_coefficients, none_waves
@@ -336,8 +337,10 @@ class HydroDynamics:
         options: Options | None = None,
         nonlinear_force: Callable[[Array], Array] | None = None,
         radiation_model: RadiationModel | None = None,
+        morison: MorisonDrag | None = None,
     ):
         self.model = model
+        self.morison = morison
         self.opt = options or Options()
         self.pto = pto or PTOSettings()
         self.nonlinear_force = nonlinear_force
@@ -529,6 +532,8 @@ class HydroDynamics:
         self.waves = waves
         self.exc = ExcitationSeries(waves, coeff)
         self._exc_cache = None
+        if self.morison is not None:
+            self.morison.set_waves(waves.omega, waves.amplitude, waves.heading, waves.ramp)
 
     # -- state ------------------------------------------------------------------------------------
     @property
@@ -691,6 +696,10 @@ class HydroDynamics:
             X0 = self.X
             np.add(fconst, fexc[k], out=v[nx : nx + N])
             np.add(fconst, fexc[k + 1], out=v[nx + nf : nx + nf + N])
+            if self.morison is not None:  # the drag at the sub-step's start, held over it
+                fd = self.morison.force(t + k * h, X0[self.iu])
+                v[nx : nx + N] += fd
+                v[nx + nf : nx + nf + N] += fd
             done = False
             if exact:
                 v[:nx] = X0
@@ -724,7 +733,17 @@ class HydroDynamics:
         (f0, f1), (_, e1) = self._excitation(t, h, 1)
         np.add(fc, f0, out=at_t)
         np.add(fc, f1, out=at_t1)
+        if self.morison is not None:  # the drag at t, held over the sub-step
+            fd = self.morison.force(t, self._u_now())
+            at_t += fd
+            at_t1 += fd
         return at_t1, f1, e1
+
+    def _u_now(self) -> Array:
+        """The generalised velocity at the current time (from the outputs when they hold it)."""
+        if self._pub is not None:
+            return self._pub[0][N : 2 * N]
+        return self.X[self.iu]
 
     def _step_modal1(self, t: float, dt: float, h: float, ms: ModalStep, f_ext: Array) -> None:
         """One exact sub-step without convolution in the modal coordinates s (see
@@ -920,6 +939,8 @@ class HydroDynamics:
         if fexc is None:
             fexc, eta = self.exc.at(self.t)
         f = self._const_force(f_ext) + fexc
+        if self.morison is not None:
+            f = f + self.morison.force(self.t, X[self.iu])
         if self._nonlinear or self._has_stops:
             f = f + self._nonlinear_force(X)
         self._finish_outputs(X, f, X[6:9].tolist(), fexc, eta)

@@ -96,11 +96,15 @@ def build_dynamics(
     drag: Sequence[float] = (0.0, 0.0, 0.0),
     internal_step: float = 0.02,
     radiation_cache: str | Path | None = None,
+    viscous_drag: bool = True,
+    drag_ca: float = 0.0,
 ) -> HydroDynamics:
     """The HydroDynamics of the FMU's parameters (see hydro_slave for their meaning).
 
     ``radiation_cache``: an .npz of the state-space fit of this database file (made at FMU build
     time), used if its key is the database file's hash; else the fit is made here.
+    ``viscous_drag``: Morison drag on the design's members and flaps (hydro_fmu.morison; needs
+    the database's design, else none, logged), ``drag_ca`` its optional inertia correction.
     """
     db = database if isinstance(database, HydroDatabase) else load_database(database)
     rad = None
@@ -180,7 +184,31 @@ def build_dynamics(
         drag=np.r_[np.full(3, d_t), np.full(3, d_r), np.full(3, d_f)],
     )
     q_fun = nonlinear_statics(db) if hydrostatics else None
-    return HydroDynamics(model, waves, pto, opt, nonlinear_force=q_fun, radiation_model=rad)
+    drag_model = morison_drag(db, check_positive("drag_ca", drag_ca, allow_zero=True))
+    return HydroDynamics(
+        model,
+        waves,
+        pto,
+        opt,
+        nonlinear_force=q_fun,
+        radiation_model=rad,
+        morison=drag_model if viscous_drag else None,
+    )
+
+
+def morison_drag(db: HydroDatabase, ca: float = 0.0):
+    """The Morison drag of the database's design (None, logged, if it has no design)."""
+    import tomllib
+
+    from hydro_fmu.design import design_from_dict
+    from hydro_fmu.morison import MorisonDrag, drag_strips
+
+    if not db.design_toml:
+        log.info("no design in the hydro database: no Morison drag")
+        return None
+    design = design_from_dict(tomllib.loads(db.design_toml), "database design")
+    strips = drag_strips(design, db.rho)
+    return MorisonDrag(strips, db.reference_points[1:4], db.hinge_axes, db.rho, ca)
 
 
 def _auto_damping(db, model, damping, period, kind):

@@ -130,6 +130,15 @@ class HexsimHydro(HexsimSlave):
         d("drag_translation", "parameter", 0.0, "N.s2/m2", "quadratic drag on surge, sway, heave")
         d("drag_rotation", "parameter", 0.0, "N.m.s2", "quadratic drag on roll, pitch, yaw")
         d("drag_flap", "parameter", 0.0, "N.m.s2", "quadratic drag on each flap rotation")
+        d(
+            "viscous_drag",
+            "parameter",
+            True,
+            "",
+            "Morison quadratic drag on the hull members and flaps (coefficients: README)",
+            kind="boolean",
+        )
+        d("drag_ca", "parameter", 0.0, "1", "Morison inertia correction Ca (0: BEM added mass)")
         d("internal_step", "parameter", 0.02, "s", "fixed internal integration step")
         for src, what in (("aero", "aerodynamic"), ("moor", "mooring")):
             for n, u in zip(LOADS, UNITS_LOAD, strict=True):
@@ -208,6 +217,8 @@ class HexsimHydro(HexsimSlave):
             radiation=int(self.radiation),
             drag=(self.drag_translation, self.drag_rotation, self.drag_flap),
             internal_step=self.internal_step,
+            viscous_drag=bool(self.viscous_drag),
+            drag_ca=self.drag_ca,
             radiation_cache=Path(self.resources or ".") / "baseline_radiation.npz",
         )
         self.log(self._dyn.rad.report().splitlines()[0])

@@ -1,0 +1,152 @@
+"""Morison viscous drag (issue 14, item 3).
+
+References, each computed here independently of hydro_fmu.morison's matrices:
+- the wave particle velocity: the numerical gradient of the linear deep-water potential
+  phi = Re(-i g a / w e^{kz} e^{i(k x - w t)});
+- the energy dissipated per cycle by the quadratic drag of a harmonic motion, integrated in
+  time, against the linearised damping's pi B_eq w X^2 (8 / (3 pi) equal-energy factor);
+- heave decay: the damping ratio of the first cycle with drag on exceeds the radiation-only one
+  by zeta_drag = B_eq / (2 (M + A33) w), B_eq = 8/(3 pi) rho/2 Cd A w X over the plan area of
+  the pontoons and spokes from the design's dimensions (Cd 0.63) and the cycle's mean
+  amplitude X; within 20 %;
+- the baseline sea state (JONSWAP Hm0 2.85 m, Te 10.04 s): heave std with drag below without.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hydro_fmu.design import baseline
+from hydro_fmu.morison import (
+    MEMBER_CD,
+    MorisonDrag,
+    drag_strips,
+    equivalent_damping,
+    wave_velocity_matrix,
+)
+
+RHO = 1025.0
+
+
+@pytest.fixture(scope="module")
+def rad_cache():
+    from tests.hydro.baseline_fit import baseline_radiation_cache
+
+    return baseline_radiation_cache()
+
+
+def _drag():
+    from hydro_fmu.geometry import build_geometry
+
+    geo = build_geometry(baseline())
+    strips = drag_strips(baseline(), RHO)
+    return MorisonDrag(strips, geo.hinge_points, geo.hinge_axes, RHO), strips
+
+
+def test_wave_velocity_is_the_gradient_of_the_airy_potential():
+    _, strips = _drag()
+    w, a, beta, g = 0.7, 0.8 * np.exp(0.3j), math.radians(25.0), 9.81
+    k = w**2 / g
+    W = wave_velocity_matrix(strips, np.array([w]), np.array([a]), beta)
+
+    def phi(p, t):
+        x = p[0] * math.cos(beta) + p[1] * math.sin(beta)
+        return (-1j * g * a / w * np.exp(k * p[2]) * np.exp(1j * (k * x - w * t))).real
+
+    eps = 1e-4
+    for m in (0, 25, 120, 190):
+        p, d = strips.point[m], strips.direction[m]
+        for t in (0.0, 3.1):
+            grad = np.array(
+                [(phi(p + eps * e, t) - phi(p - eps * e, t)) / (2 * eps) for e in np.eye(3)]
+            )
+            ref = d @ grad
+            got = (W[m, 0] * np.exp(-1j * w * t)).real
+            assert got == pytest.approx(ref, abs=1e-6 * abs(a) * w), (m, t)
+
+
+def test_equivalent_damping_dissipates_the_same_energy_per_cycle():
+    drag, strips = _drag()
+    w, X = 0.63, 1.5
+    for dof in (2, 4, 6):  # heave, pitch, flap 1
+        t = np.linspace(0.0, 2 * np.pi / w, 4001)
+        u = np.zeros(9)
+        work = np.empty_like(t)
+        for i, ti in enumerate(t):
+            u[dof] = -w * X * math.sin(w * ti)
+            work[i] = -drag.force(ti, u)[dof] * u[dof]
+        e_cycle = np.trapezoid(work, t)
+        amp = np.abs(drag.G[:, dof]) * w * X  # each entry's relative-speed amplitude
+        b_eq = equivalent_damping(drag, amp)[dof, dof]
+        print(f"dof {dof}: drag {e_cycle:.4g} J/cycle, equivalent {math.pi * b_eq * w * X**2:.4g}")
+        # pairs share |s_perp| (the column in pitch moves along x only: exact), plane entries exact
+        assert e_cycle == pytest.approx(math.pi * b_eq * w * X**2, rel=2e-3)
+
+
+def _first_cycle_zeta(z0, rec):
+    z, t = rec["q"][:, 2], rec["t"]
+    pk = [i for i in range(1, len(z) - 1) if z[i] > z[i - 1] and z[i] >= z[i + 1] and z[i] > 0]
+    x1, period = z[pk[0]], t[pk[0]]
+    d = math.log(z0 / x1)
+    return d / math.sqrt(4 * math.pi**2 + d * d), x1, period
+
+
+def test_heave_decay_damping_matches_the_linearised_drag(rad_cache):
+    from hydro_fmu.bemio import BASELINE_FILE
+    from hydro_fmu.hydro_model import build_dynamics
+
+    z0 = 2.0
+    res = {}
+    for drag in (False, True):
+        dyn = build_dynamics(BASELINE_FILE, radiation_cache=rad_cache, viscous_drag=drag)
+        q0 = np.zeros(9)
+        q0[2] = z0
+        dyn.reset(q0)
+        rec = dyn.run(15.0, 0.02, f_ext=[0, 0, -float(dyn.model.static_force[2]), 0, 0, 0])
+        res[drag] = _first_cycle_zeta(z0, rec)
+    model = dyn.model
+    zeta0, (zeta1, x1, period) = res[False][0], res[True]
+    w = 2 * math.pi / period
+    d = baseline()
+    r_vertex = d.apothem / math.cos(math.radians(30.0))
+    plan = 6 * d.l_s * d.w_xy + 6 * (r_vertex - d.d_c / 2) * d.w_xy  # pontoons + spokes
+    x_mean = 0.5 * (z0 + x1)
+    b_eq = 8 / (3 * math.pi) * 0.5 * RHO * MEMBER_CD["pontoon"] * plan * w * x_mean
+    inertia = model.mass[2, 2] + model.interp(w)[0][2, 2]
+    zeta_drag = b_eq / (2 * inertia * w)
+    print(
+        f"heave decay from {z0} m: zeta {zeta0:.4f} without drag, {zeta1:.4f} with "
+        f"(+{zeta1 - zeta0:.4f}); linearised drag for the first cycle +{zeta_drag:.4f}"
+    )
+    assert zeta1 > zeta0
+    assert zeta1 - zeta0 == pytest.approx(zeta_drag, rel=0.2)
+
+
+def test_baseline_sea_state_heave_std_drops_with_drag(rad_cache):
+    from hydro_fmu.bemio import BASELINE_FILE
+    from hydro_fmu.hydro_model import build_dynamics
+
+    std = {}
+    for drag in (False, True):
+        dyn = build_dynamics(
+            BASELINE_FILE,
+            wave_kind=2,
+            wave_height=2.85,
+            wave_period=10.04,
+            wave_period_is_te=True,
+            ramp_time=20.0,
+            radiation_cache=rad_cache,
+            viscous_drag=drag,
+        )
+        rec = dyn.run(400.0, 0.05, f_ext=[0, 0, -float(dyn.model.static_force[2]), 0, 0, 0])
+        sel = rec["t"] > 50.0
+        std[drag] = (rec["q"][sel, 2].std(), rec["pto_power"][sel].sum(axis=1).mean())
+    print(
+        f"baseline sea, hydro alone: heave std {std[False][0]:.3f} m without drag, "
+        f"{std[True][0]:.3f} m with; flap power {std[False][1] / 1e3:.1f} kW, "
+        f"{std[True][1] / 1e3:.1f} kW"
+    )
+    assert std[True][0] < std[False][0]
