@@ -10,6 +10,7 @@ Example (every key optional except ``duration`` and ``step``)::
     algorithm = "gauss-seidel"      # or "jacobi"
     order = ["hydro", "turbine", "mooring"]
     seed = 1                        # default for waves.seed and wind.seed
+    preset = "default"              # modelling choices (orchestrator.presets): or "paper"
     [substeps]                      # per-FMU step multiples (multi-rate)
     hydro = 1
     [waves]                         # -> hydro.wave_*  (none, regular, jonswap, spectrum, elevation)
@@ -53,6 +54,7 @@ from typing import Any
 import numpy as np
 
 from hexsim_common.errors import HexsimInputError, HexsimInputErrors
+from orchestrator.presets import DEFAULT_PRESET, PRESETS, preset_parameters
 
 BUILTIN = ("still-water", "baseline-0deg", "baseline-60deg")
 DEFAULT_SYSTEM = "hexplatform"
@@ -63,7 +65,7 @@ ALGORITHMS = ("jacobi", "gauss-seidel")
 TOP_KEYS = {
     "name", "description", "system", "duration", "step", "start", "algorithm", "order",
     "substeps", "seed", "waves", "wind", "pto", "controller", "parameters", "output",
-    "divergence_limit",
+    "divergence_limit", "preset",
 }  # fmt: skip
 WAVE_KEYS = {"kind", "height", "period", "period_type", "heading", "gamma", "seed", "ramp", "file"}
 WIND_KEYS = {"kind", "speed", "turbulence_intensity", "seed", "direction", "file"}
@@ -105,6 +107,7 @@ class Scenario:
     output_interval: float | None = None
     divergence_limit: float = 1e15
     base_dir: Path | None = None  # folder a relative ``system`` path is relative to
+    preset: str = DEFAULT_PRESET  # orchestrator.presets: its values first, overridden below
     overrides: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -132,6 +135,9 @@ class Scenario:
         def put(full: str, value: Any) -> None:
             comp, var = full.split(".", 1)
             out.setdefault(comp, {})[var] = value
+
+        for full, value in preset_parameters(self.preset).items():
+            put(full, value)
 
         if self.waves is not None:
             w = self.waves
@@ -312,6 +318,9 @@ def parse_scenario(text: str, source: str = "scenario", base_dir: Path | None = 
         if n < 1 - 1e-9 or abs(n - round(n)) > 1e-6 * n:
             e.append(HexsimInputError("output.interval", f"must be a multiple of step {step}"))
     limit = _num(e, "divergence_limit", data.get("divergence_limit", 1e15), positive=True)
+    preset = data.get("preset", DEFAULT_PRESET)
+    if preset not in PRESETS:
+        e.append(HexsimInputError("preset", f"must be one of {list(PRESETS)}, got {preset!r}"))
     if e:
         raise HexsimInputErrors(e, context=f"scenario {source}")
     return Scenario(
@@ -335,6 +344,7 @@ def parse_scenario(text: str, source: str = "scenario", base_dir: Path | None = 
         output_interval=interval,
         divergence_limit=float(limit),
         base_dir=base_dir,
+        preset=preset,
     )
 
 

@@ -40,22 +40,27 @@ def angles(step_deg: float = 1.0, limit_deg: float = 55.0) -> list[float]:
 
 
 def time_domain_cases(
-    thetas_deg: Sequence[float], duration: float, average: float, base: dict | None = None
+    thetas_deg: Sequence[float],
+    duration: float,
+    average: float,
+    base: dict | None = None,
+    preset: str = "default",
 ) -> list[Case]:
+    """The coupled runs; the default preset with the exact hydrostatics, a named preset (e.g.
+    ``paper``: linear) with its own."""
     from orchestrator.studies.cases import steady_wind_scenario
 
     cases = []
     for th in thetas_deg:
-        scen = steady_wind_scenario(
-            duration,
-            3.0,
-            base,
-            {
-                f"parameters.{HOLD_MODE}": 1,
-                f"parameters.{HOLD_ANGLE}": math.radians(th),
-                f"parameters.{NONLINEAR}": 1,
-            },
-        )
+        changes = {
+            f"parameters.{HOLD_MODE}": 1,
+            f"parameters.{HOLD_ANGLE}": math.radians(th),
+        }
+        if preset == "default":
+            changes[f"parameters.{NONLINEAR}"] = 1
+        else:
+            changes["preset"] = preset
+        scen = steady_wind_scenario(duration, 3.0, base, changes)
         scen["name"] = f"flap-pitch-{th:g}deg"
         inputs = {
             "kind": "time-domain",
@@ -200,7 +205,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args.static_only:
         cases, func, settings["system"] = with_system(
             cases
-            + time_domain_cases(angles(args.td_step or args.step), args.duration, args.average),
+            + time_domain_cases(
+                angles(args.td_step or args.step),
+                args.duration,
+                args.average,
+                preset=args.preset,
+            ),
             flap_pitch_case,
             only=lambda c: c.inputs["kind"] == "time-domain",
         )

@@ -25,7 +25,9 @@ def add_engine_options(
     duration: float | None = None,
     resolution: str = "default",
 ) -> None:
-    """--out, --workers, --scheduler, --duration, --resolution, --no-progress."""
+    """--out, --workers, --scheduler, --duration, --resolution, --preset, --no-progress."""
+    from orchestrator.presets import DEFAULT_PRESET, PRESETS
+
     p.add_argument("--out", default=default_out, help=f"result folder (default {default_out})")
     p.add_argument(
         "--workers",
@@ -46,6 +48,12 @@ def add_engine_options(
     )
     p.add_argument(
         "--memory-limit", default="3GiB", help="per local worker (default 3GiB; 0: no limit)"
+    )
+    p.add_argument(
+        "--preset",
+        choices=tuple(PRESETS),
+        default=DEFAULT_PRESET,
+        help="modelling choices of the coupled cases (orchestrator.presets; default: default)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument(
@@ -101,6 +109,22 @@ def with_system(cases: Sequence[Case], func: Callable | None = None, only=None):
     return out, bound, path
 
 
+def with_preset(cases: Sequence[Case], preset: str | None) -> list[Case]:
+    """The cases with ``preset`` set in each coupled case's scenario (unless it names its own);
+    the default preset leaves them as they are (and their keys unchanged)."""
+    from orchestrator.presets import DEFAULT_PRESET
+
+    if not preset or preset == DEFAULT_PRESET:
+        return list(cases)
+    out = []
+    for c in cases:
+        scen = c.inputs.get("scenario")
+        if isinstance(scen, dict) and "preset" not in scen:
+            c = Case(c.study, {**c.inputs, "scenario": {**scen, "preset": preset}}, c.label)
+        out.append(c)
+    return out
+
+
 def run_and_aggregate(
     study: str,
     cases: Sequence[Case],
@@ -114,6 +138,7 @@ def run_and_aggregate(
     ``post(table, out)`` makes the figures and returns derived figures (e.g. AEP) for the manifest.
     """
     out = Path(args.out)
+    cases = with_preset(cases, getattr(args, "preset", None))
     run = run_study(
         study,
         cases,

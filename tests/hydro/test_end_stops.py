@@ -64,11 +64,19 @@ def test_impact_overshoot_matches_the_damped_contact(rad_cache):
     assert rec["q"][-1, 6] < THETA_STOP and rec["u"][-1, 6] < 0
 
 
-def test_storm_stays_within_two_degrees_past_the_stops(rad_cache):
-    dyn = _dyn(rad_cache, wave_kind=2, wave_height=10.0, wave_period=14.0, ramp_time=20.0)
+@pytest.mark.parametrize("drag", [True, False])
+def test_storm_stays_within_two_degrees_past_the_stops(rad_cache, drag):
+    dyn = _dyn(
+        rad_cache,
+        wave_kind=2,
+        wave_height=10.0,
+        wave_period=14.0,
+        ramp_time=20.0,
+        viscous_drag=drag,
+    )
     rec = dyn.run(200.0, 0.02, f_ext=[0, 0, -float(dyn.model.static_force[2]), 0, 0, 0])
     peak = np.degrees(np.abs(rec["q"][:, 6:9]).max())
     hits = int(np.count_nonzero(rec["stop_torque"]))
-    print(f"storm Hm0 10 m Tp 14 s, 200 s: max flap angle {peak:.2f} deg, {hits} samples on a stop")
+    print(f"storm, drag {drag}: max flap angle {peak:.2f} deg, {hits} samples on a stop")
     assert hits > 0  # the stops are reached (the check is not vacuous)
     assert peak <= 62.0

@@ -1,0 +1,39 @@
+"""Named sets of modelling choices for a scenario (``preset = "paper"``) or a study
+(``--preset paper``), declared once here as FMU parameter values.
+
+- ``default``: the FMUs' own defaults — linear hydrostatics, Morison viscous drag on the hull and
+  flaps, the turbine's default controller tuning.
+- ``paper``: the paper's modelling choices — linear hydrostatics (its flap-pitch figures, +5.54 /
+  -5.24 deg at theta1 = -/+55 deg, are those of linear restoring: a flap tilted 55 deg is fully
+  submerged and the exact hydrostatics give +10.05 / +4.59 deg), no viscous drag (potential flow
+  only), and its blade-pitch tuning (omega_pc 0.33 rad/s, zeta_pc 0.7, floating feedback
+  K_v 0.31 s/m).
+
+A preset's values come first: a scenario's own [parameters] (and [controller], [pto], [waves],
+[wind]) override them.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from hexsim_common.errors import HexsimInputError
+
+DEFAULT_PRESET = "default"
+PRESETS: dict[str, dict[str, Any]] = {
+    DEFAULT_PRESET: {},
+    "paper": {
+        "hydro.hydrostatics": 0,
+        "hydro.viscous_drag": False,
+        "turbine.omega_pc": 0.33,
+        "turbine.zeta_pc": 0.7,
+        "turbine.kp_float": 0.31,
+    },
+}
+
+
+def preset_parameters(name: str) -> dict[str, Any]:
+    """The FMU parameter values ("component.variable" -> value) of preset ``name``."""
+    if name not in PRESETS:
+        raise HexsimInputError("preset", f"unknown preset {name!r} (known: {', '.join(PRESETS)})")
+    return dict(PRESETS[name])
