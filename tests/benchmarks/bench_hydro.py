@@ -86,16 +86,19 @@ def bench_fmi(fmu: Path, n_steps: int = 3000) -> np.ndarray:
     return times
 
 
-def bench_dyn_step(dyn, modal: bool, n_steps: int = 3000, repeat: int = 5) -> float:
+def bench_dyn_step(
+    dyn, modal: bool, drag: bool = True, n_steps: int = 3000, repeat: int = 5
+) -> float:
     """Best-of-``repeat`` cost of one 0.02-s step (+ reading the FMU outputs) [us], with the
-    exact step in modal coordinates or as the dense [Phi | G0 | G1] product."""
+    exact step in modal coordinates or as the dense [Phi | G0 | G1] product, with or without
+    the Morison drag."""
     import dataclasses
 
     from hydro_fmu.dynamics import HydroDynamics
 
     d = HydroDynamics(
         dyn.model, dyn.waves, dyn.pto, dataclasses.replace(dyn.opt, modal=modal),
-        radiation_model=dyn.rad,
+        radiation_model=dyn.rad, morison=dyn.morison if drag else None,
     )  # fmt: skip
     f = np.zeros(6)
     d.step(0.0, 0.02, f)  # set-up of the step (discretisation, modal basis) not timed
@@ -131,9 +134,15 @@ def main() -> None:
             f"standalone 600-s JONSWAP run (dt 0.02 s, 200 components): "
             f"{time.perf_counter() - t0:.2f} s"
         )
+        n_drag = 0 if dyn.morison is None else dyn.morison.strips.n
         for modal in (True, False):
-            us = bench_dyn_step(dyn, modal)
-            print(f"HydroDynamics.step, {'modal' if modal else 'dense'} exact step: {us:.1f} us")
+            us0 = bench_dyn_step(dyn, modal, drag=False)
+            us1 = bench_dyn_step(dyn, modal, drag=True)
+            print(
+                f"HydroDynamics.step, {'modal' if modal else 'dense'} exact step: {us0:.1f} us "
+                f"without drag, {us1:.1f} us with the Morison drag ({n_drag} strip directions, "
+                f"{dyn.waves.omega.size} wave components): x{us1 / us0:.2f}"
+            )
         fmu = build_hydro_fmu(tmp / "hydro.fmu", database=db)
         times = bench_fmi(fmu)
         print(
