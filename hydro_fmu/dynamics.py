@@ -16,7 +16,9 @@ and C = -dQ/dq at rest the linear restoring matrix (default); the nonlinear opti
 Q0 - C q by the exact Q(q) of the statics code (pressure over the wetted surface at the pose)
 and dq/dt = u by the exact Euler-angle rates. F_ext: the external loads (mooring, aero) — 6-vectors
 in the global frame about the platform reference point — act on u_1..u_6; the PTO torque of flap
-i acts on theta_i alone; optional quadratic drag F_drag,k = -c_k u_k |u_k| per DOF.
+i acts on theta_i alone; optional quadratic drag F_drag,k = -c_k u_k |u_k| per DOF; the Morison
+drag of the hull members and flaps (``morison``, hydro_fmu.morison) evaluated at each sub-step's
+start and held over it (so the exact linear step is kept).
 Held flaps (PTO angle mode with ``hold``) are a kinematic constraint: theta_i = theta_set,i,
 no acceleration (M + A_inf inverted over the platform's DOFs only), the PTO torque the reaction
 (M + A_inf) du/dt - F on theta_i that holds the flap.
@@ -894,7 +896,7 @@ class HydroDynamics:
         n = max(1, int(np.ceil(r - 1e-9)))
         if r > 1.0 and abs(r - round(r)) > 1e-6 * r and not self._warned_substeps:
             self._warned_substeps = True
-            log.info(
+            log.warning(
                 "communication step %.6g s is not a multiple of the internal step %.6g s: "
                 "%d sub-steps of %.6g s",
                 dt,

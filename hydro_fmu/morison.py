@@ -242,16 +242,67 @@ class MorisonDrag:
         return self.GT @ f
 
 
-def equivalent_damping(drag: MorisonDrag, speed: Array, stochastic: bool = False) -> Array:
-    """Linearised drag damping B_eq (9 x 9) = G^T diag(c k) G, k per entry from ``speed`` (m,):
-    the amplitude |S| of a harmonic relative velocity (k = 8/(3 pi) |S|, equal dissipation per
-    cycle) or, with ``stochastic``, its standard deviation (k = sqrt(8/pi) sigma, Borgman).
-    Cylinder pairs take the magnitude over the pair (each row gets the pair's value)."""
-    v = np.abs(np.asarray(speed, dtype=float))
+def linear_coefficients(drag: MorisonDrag, speed: Array, stochastic: bool = False) -> Array:
+    """c k per entry (m,): the linear damping coefficient replacing c |s|, from ``speed``: the
+    amplitude |S| of a harmonic relative velocity (k = 8/(3 pi) |S|, equal dissipation per
+    cycle, the fundamental's describing function) or, with ``stochastic``, its standard
+    deviation (k = sqrt(8/pi) sigma, Borgman). Cylinder pairs take the magnitude over the pair."""
+    v = np.abs(np.asarray(speed))
     n2 = drag.np2
     if n2:
         pair = v[:n2].reshape(-1, 2)
-        v = v.copy()
+        v = v.astype(float)
         v[:n2] = np.repeat(np.sqrt(pair[:, 0] ** 2 + pair[:, 1] ** 2), 2)
-    k = (math.sqrt(8 / math.pi) if stochastic else 8 / (3 * math.pi)) * v
-    return drag.GT @ ((drag.c * k)[:, None] * drag.G)
+    return drag.c * (math.sqrt(8 / math.pi) if stochastic else 8 / (3 * math.pi)) * v
+
+
+def equivalent_damping(drag: MorisonDrag, speed: Array, stochastic: bool = False) -> Array:
+    """Linearised drag damping B_eq (9 x 9) = G^T diag(c k) G (see :func:`linear_coefficients`)."""
+    ck = linear_coefficients(drag, speed, stochastic)
+    return drag.GT @ (ck[:, None] * drag.G)
+
+
+def linearised_response(
+    model,
+    drag: MorisonDrag,
+    omega: float,
+    heading: float,
+    amplitude: float,
+    pto=None,
+    external_stiffness: Array | None = None,
+    iterations: int = 50,
+    rtol: float = 1e-8,
+) -> CArray:
+    """Motion X (9,) in a regular wave of ``amplitude`` [m] with the drag linearised, solved
+    in the frequency domain (capytaine's exp(-i w t)): the relative-velocity amplitudes
+    S = W a - G (-i w X) give B_eq = G^T diag(c k) G and the drag excitation G^T diag(c k) W a,
+    iterated to a fixed point on |S|:
+
+        [-w^2 (M + A) - i w (B + B_pto + B_eq) + C + K_pto (+ K_ext)] X = a F + G^T c k W a
+    """
+    from hydro_fmu.dynamics import pto_matrices
+    from hydro_fmu.pto import PTOSettings
+    from hydro_fmu.waves import interpolate_excitation
+
+    a, b = model.interp(omega)
+    kp, bp = pto_matrices(pto or PTOSettings())
+    f = (
+        amplitude
+        * interpolate_excitation(model.omega, model.headings, model.excitation, [omega], heading)[0]
+    )
+    z = -(omega**2) * (model.mass + a) - 1j * omega * (b + bp) + model.stiffness + kp
+    if external_stiffness is not None:
+        z[:6, :6] += external_stiffness
+    w_amp = wave_velocity_matrix(drag.strips, np.array([omega]), np.array([amplitude]), heading)
+    w_amp = w_amp[:, 0]
+    x = np.linalg.solve(z, f)
+    for _ in range(iterations):
+        s = w_amp - drag.G @ (-1j * omega * x)
+        ck = linear_coefficients(drag, s)
+        beq = drag.GT @ (ck[:, None] * drag.G)
+        x_new = np.linalg.solve(z - 1j * omega * beq, f + drag.GT @ (ck * w_amp))
+        done = np.abs(x_new - x).max() <= rtol * np.abs(x_new).max()
+        x = 0.5 * (x + x_new)  # relaxed: the fixed point of the amplitude-dependent damping
+        if done:
+            break
+    return x

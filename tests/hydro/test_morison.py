@@ -9,7 +9,9 @@ References, each computed here independently of hydro_fmu.morison's matrices:
   by zeta_drag = B_eq / (2 (M + A33) w), B_eq = 8/(3 pi) rho/2 Cd A w X over the plan area of
   the pontoons and spokes from the design's dimensions (Cd 0.63) and the cycle's mean
   amplitude X; within 20 %;
-- the baseline sea state (JONSWAP Hm0 2.85 m, Te 10.04 s): heave std with drag below without.
+- the baseline sea state (JONSWAP Hm0 2.85 m, Te 10.04 s): heave std with drag below without;
+- regular waves: the time-domain amplitudes against a frequency-domain solution with the drag
+  linearised by its describing function (at the heave resonance drag cuts heave by 22 %).
 """
 
 from __future__ import annotations
@@ -150,3 +152,50 @@ def test_baseline_sea_state_heave_std_drops_with_drag(rad_cache):
         f"{std[True][1] / 1e3:.1f} kW"
     )
     assert std[True][0] < std[False][0]
+
+
+@pytest.mark.parametrize("target", [9.6, 7.8])
+def test_regular_waves_match_the_linearised_frequency_domain(rad_cache, target):
+    """Time domain (quadratic drag, stepped) against the frequency-domain solution with the
+    drag linearised by its describing function (iterated on the relative-velocity amplitudes):
+    2 m waves at the database periods nearest 9.6 s (heave resonance) and 7.8 s."""
+    from hydro_fmu.bemio import BASELINE_FILE
+    from hydro_fmu.dynamics import HydroDynamics, Options, ReducedModel, frequency_response
+    from hydro_fmu.hydro_model import file_key, load_database, morison_drag
+    from hydro_fmu.morison import linearised_response
+    from hydro_fmu.pto import PTOSettings, optimal_damping
+    from hydro_fmu.radiation import RadiationModel
+    from hydro_fmu.waves import regular_waves
+    from tests.hydro.test_dyn_checks import _steady, mooring_stiffness
+    from tests.hydro.test_dyn_conv_steps import grid_period
+
+    db = load_database(BASELINE_FILE)
+    model = ReducedModel.from_database(db)
+    rad = RadiationModel.load(rad_cache, file_key(BASELINE_FILE))
+    drag = morison_drag(db)
+    kext = mooring_stiffness(model)
+    period = grid_period(model, target)
+    w, amp = 2 * np.pi / period, 1.0
+    a, b = model.interp(w)
+    bp = optimal_damping(w, model.mass[6, 6], a[6, 6], b[6, 6], model.stiffness[6, 6])
+    pto = PTOSettings(damping=np.full(3, bp))
+    dyn = HydroDynamics(
+        model,
+        regular_waves(2 * amp, period, 0.0, ramp_time=2 * period),
+        pto,
+        Options(external_stiffness=kext),
+        radiation_model=rad,
+        morison=drag,
+    )
+    t_end = 2 * period + 400.0
+    rec = dyn.run(t_end, 0.02, f_ext=[0, 0, -float(model.static_force[2]), 0, 0, 0])
+    sel = rec["t"] > t_end - 5 * period
+    x_td = np.array([_steady(rec["t"][sel], rec["q"][sel, k], w) for k in range(9)])
+    x_fd = linearised_response(model, drag, w, 0.0, amp, pto, kext)
+    x_free = amp * frequency_response(model, w, 0.0, pto, kext)  # no drag
+    for k, name in ((2, "heave"), (4, "pitch"), (6, "flap 1")):
+        print(
+            f"T={period:.2f}s {name}: time domain {abs(x_td[k]):.4g}, linearised FD "
+            f"{abs(x_fd[k]):.4g}, FD without drag {abs(x_free[k]):.4g}"
+        )
+        assert abs(x_td[k]) == pytest.approx(abs(x_fd[k]), rel=0.05), name
