@@ -8,6 +8,10 @@ equilibrium of the nonlinear hydrostatics with θ1 fixed (flaps 2, 3 locked upri
 Q(q) + F_mooring(q) = 0, and flap 1's buoyancy and weight torques about the platform's centre of
 gravity (``orchestrator.studies.statics``). One figure, two panels, as the paper's.
 
+With the default preset, the paper preset's runs at theta1 = -/+55 deg are added, and the report
+shows both beside the paper with the modelling choices that differ (``--preset paper``: only
+the paper preset's runs).
+
 ``hexsim study flap-pitch [--step 1] [--duration 600] [--average 100] [--static-only] ...``
 """
 
@@ -61,6 +65,7 @@ def time_domain_cases(
         else:
             changes["preset"] = preset
         scen = steady_wind_scenario(duration, 3.0, base, changes)
+        extra = {} if preset == "default" else {"preset": preset}  # default keys unchanged
         scen["name"] = f"flap-pitch-{th:g}deg"
         inputs = {
             "kind": "time-domain",
@@ -68,8 +73,10 @@ def time_domain_cases(
             "scenario": scen,
             "window": [float(duration - average), float(duration)],
             "means": [PITCH_VAR],
+            **extra,
         }
-        cases.append(Case(STUDY, inputs, label=f"time-domain theta1={th:g} deg"))
+        label = f"time-domain theta1={th:g} deg" + (f" ({preset} preset)" if extra else "")
+        cases.append(Case(STUDY, inputs, label=label))
     return cases
 
 
@@ -107,7 +114,11 @@ def post(table, out: Path) -> dict[str, Any]:
 
     plt = pyplot()
     ok = table[table["status"] == "ok"]
-    td = ok[ok["in.kind"] == "time-domain"].sort_values("in.flap1_deg")
+    tds = ok[ok["in.kind"] == "time-domain"].sort_values("in.flap1_deg")
+    preset = tds["in.preset"].fillna("default") if "in.preset" in tds else None
+    main = preset.iloc[0] if preset is not None and (preset != "paper").sum() == 0 else "default"
+    td = tds if preset is None else tds[preset == main]
+    td_paper = tds.iloc[0:0] if preset is None or main == "paper" else tds[preset == "paper"]
     st = ok[ok["in.kind"] == "static"].sort_values("in.flap1_deg")
     pub = published()["flap_pitch_modulation"]
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
@@ -154,8 +165,20 @@ def post(table, out: Path) -> dict[str, Any]:
     a2.set(xlabel="flap 1 angle θ1 [deg]", ylabel="pitch torque about platform CoG [MN·m]")
     a2.grid(alpha=0.3)
     a2.legend(fontsize=8)
+    if len(td_paper):
+        a1.plot(
+            column(td_paper, "in.flap1_deg"),
+            column(td_paper, "pitch_mean_deg"),
+            "C2o",
+            label="time domain, paper preset (linear hydrostatics)",
+        )
+        a1.legend(fontsize=8)
     derived: dict[str, Any] = {"figures": [save(fig, out, "flap_pitch")], "published": dict(pub)}
-    for name, t, col in (("time_domain", td, "pitch_mean_deg"), ("static", st, "pitch_deg")):
+    for name, t, col in (
+        ("time_domain", td, "pitch_mean_deg"),
+        ("static", st, "pitch_deg"),
+        ("paper_preset", td_paper, "pitch_mean_deg"),
+    ):
         th = column(t, "in.flap1_deg")
         for end in (-55.0, 55.0):
             if len(th) and np.any(np.isclose(th, end)):
@@ -167,7 +190,51 @@ def post(table, out: Path) -> dict[str, Any]:
             a = column(td, "pitch_mean_deg")[np.isin(column(td, "in.flap1_deg"), m)]
             b = column(st, "pitch_deg")[np.isin(column(st, "in.flap1_deg"), m)]
             derived["max_abs_difference_time_domain_vs_static_deg"] = float(np.max(np.abs(a - b)))
+    if len(td_paper):
+        derived["inline_tables"] = preset_tables(derived, pub)
     return derived
+
+
+def preset_tables(derived: dict[str, Any], pub: dict[str, Any]) -> list[dict[str, Any]]:
+    """The paper, the default preset and the paper preset side by side at theta1 = -/+55 deg,
+    and the modelling choices in which the presets differ (orchestrator.presets)."""
+    from orchestrator.presets import PRESETS
+
+    def f(key: str) -> str:
+        v = derived.get(key)
+        return "—" if v is None else f"{v:+.2f}"
+
+    rows = []
+    for end, word in ((-55, "minus"), (55, "plus")):
+        rows.append(
+            [
+                f"{end:+d}",
+                f"{pub[f'platform_pitch_deg_at_flap1_{word}55']:+.2f}",
+                f(f"paper_preset_pitch_deg_at_flap1_{word}55"),
+                f(f"time_domain_pitch_deg_at_flap1_{word}55"),
+                f(f"static_pitch_deg_at_flap1_{word}55"),
+            ]
+        )
+    pitch = {
+        "title": "Platform pitch [deg] with flap 1 held at θ1: the paper, the paper preset and "
+        "the default (exact hydrostatics, as a flap tilted 55° is fully submerged)",
+        "head": ["θ1 [deg]", "paper", "paper preset", "default (exact)", "static (exact)"],
+        "rows": rows,
+    }
+    why = {
+        "hydro.hydrostatics": "the paper's pitch figures are those of linear restoring",
+        "hydro.viscous_drag": "the paper uses potential flow only (no viscous drag)",
+        "turbine.omega_pc": "the paper's blade-pitch tuning",
+        "turbine.zeta_pc": "the paper's blade-pitch tuning",
+        "turbine.kp_float": "the paper's floating feedback K_v",
+    }
+    choices = {
+        "title": "Modelling choices of the presets (default: the FMUs' defaults; this study's "
+        "default runs set hydro.hydrostatics = 1, the exact hydrostatics)",
+        "head": ["parameter", "paper preset", "why"],
+        "rows": [[k, str(v), why.get(k, "")] for k, v in PRESETS["paper"].items()],
+    }
+    return [pitch, choices]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -203,14 +270,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     cases = static_cases(th, design, free_flaps=args.static_flaps == "free")
     func, settings = flap_pitch_case, dict(vars(args))
     if not args.static_only:
+        td = time_domain_cases(
+            angles(args.td_step or args.step), args.duration, args.average, preset=args.preset
+        )
+        if args.preset == "default":  # the paper preset beside it, at the paper's two angles
+            td += time_domain_cases([-55.0, 55.0], args.duration, args.average, preset="paper")
         cases, func, settings["system"] = with_system(
-            cases
-            + time_domain_cases(
-                angles(args.td_step or args.step),
-                args.duration,
-                args.average,
-                preset=args.preset,
-            ),
+            cases + td,
             flap_pitch_case,
             only=lambda c: c.inputs["kind"] == "time-domain",
         )

@@ -82,3 +82,30 @@ def test_flap_pitch_with_the_paper_preset_matches_the_paper(tmp_path):
     print("paper preset flap-pitch:", got, "paper:", paper)
     for th, ref in paper.items():
         assert got[th] == pytest.approx(ref, abs=1.0)
+
+
+def test_flap_pitch_report_shows_both_presets_beside_the_paper(tmp_path):
+    import pandas as pd
+
+    from orchestrator.studies import flap_pitch as fp
+
+    rows = []
+    for th, default, paper in ((-55.0, 9.9, 6.0), (0.0, 0.1, None), (55.0, 3.9, -5.58)):
+        rows.append({"status": "ok", "in.kind": "time-domain", "in.flap1_deg": th,
+                     "pitch_mean_deg": default})  # fmt: skip
+        if paper is not None:
+            rows.append({"status": "ok", "in.kind": "time-domain", "in.flap1_deg": th,
+                         "in.preset": "paper", "pitch_mean_deg": paper})  # fmt: skip
+    for th in (-55.0, 55.0):
+        rows.append({"status": "ok", "in.kind": "static", "in.flap1_deg": th, "pitch_deg": 1.0,
+                     "flap1_buoyancy_torque_Nm": 1e6, "flap1_weight_torque_Nm": -1e6})  # fmt: skip
+    derived = fp.post(pd.DataFrame(rows), tmp_path)
+    assert derived["time_domain_pitch_deg_at_flap1_minus55"] == 9.9
+    assert derived["paper_preset_pitch_deg_at_flap1_plus55"] == -5.58
+    pitch, choices = derived["inline_tables"]
+    assert pitch["rows"][0][:4] == ["-55", "+5.54", "+6.00", "+9.90"]
+    assert {r[0] for r in choices["rows"]} == set(PRESETS["paper"])
+    # a study run with --preset paper only: its own runs are the main curve, no side table
+    paper_only = [r for r in rows if "in.preset" in r or "pitch_deg" in r]
+    only = fp.post(pd.DataFrame(paper_only), tmp_path)
+    assert only["time_domain_pitch_deg_at_flap1_plus55"] == -5.58 and "inline_tables" not in only
