@@ -210,6 +210,20 @@ class MorisonDrag:
         )
         self._miw = -1j * self.omega
         self.ramp = ramp
+        # per distinct strip point one complex product: V = P z, whose real part is the
+        # horizontal velocity along the heading and imaginary part the vertical one (W's rows
+        # are (d_h - i d_z) times the point's row)
+        pts, self._at = np.unique(self.strips.point, axis=0, return_inverse=True)
+        self._at = self._at.ravel()
+        one = DragStrips(
+            np.zeros(len(pts), dtype=np.int64), pts, np.tile([math.cos(heading),
+            math.sin(heading), 0.0], (len(pts), 1)), np.zeros(len(pts)), np.zeros(len(pts)),
+            [""] * len(pts), 0,
+        )  # fmt: skip
+        self._P = np.ascontiguousarray(wave_velocity_matrix(one, self.omega, amplitude, heading))
+        eb = np.array([math.cos(heading), math.sin(heading)])
+        self._dh = self.strips.direction[:, :2] @ eb
+        self._dz = self.strips.direction[:, 2].copy()
         # inertia correction: rho Ca V d . a_wave, a_wave = Re(-i w W e^{-i w t})
         self._Wa = None
         if self.ca and self.omega.size:
@@ -223,7 +237,8 @@ class MorisonDrag:
         if self.omega.size:
             z = np.exp(self._miw * t) if phasor is None else phasor
             r = 1.0 if self.ramp is None else self.ramp(t)
-            s += r * (self.W @ z).real
+            v = self._P @ z
+            s += r * (self._dh * v.real[self._at] + self._dz * v.imag[self._at])
         return s
 
     def force(self, t: float, u: Array, phasor: CArray | None = None) -> Array:

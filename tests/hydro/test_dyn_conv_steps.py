@@ -28,9 +28,15 @@ def _setup():
         model = _baseline()[0]
         kext = mooring_stiffness(model)
         _CACHE.update(model=model, kext=kext)
-        for r in ("ss", "conv"):
-            opt = Options(radiation=r, external_stiffness=kext)
-            _CACHE[r] = HydroDynamics(model, options=opt).rad
+        from hydro_fmu.bemio import BASELINE_FILE
+        from hydro_fmu.hydro_model import file_key
+        from hydro_fmu.radiation import RadiationModel
+        from tests.hydro.baseline_fit import baseline_radiation_cache
+
+        # the state-space fit as the FMU ships it (cached), the convolution made here
+        _CACHE["ss"] = RadiationModel.load(baseline_radiation_cache(), file_key(BASELINE_FILE))
+        opt = Options(radiation="conv", external_stiffness=kext)
+        _CACHE["conv"] = HydroDynamics(model, options=opt).rad
     return _CACHE
 
 

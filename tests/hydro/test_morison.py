@@ -143,7 +143,7 @@ def test_baseline_sea_state_heave_std_drops_with_drag(rad_cache):
             radiation_cache=rad_cache,
             viscous_drag=drag,
         )
-        rec = dyn.run(400.0, 0.05, f_ext=[0, 0, -float(dyn.model.static_force[2]), 0, 0, 0])
+        rec = dyn.run(300.0, 0.02, f_ext=[0, 0, -float(dyn.model.static_force[2]), 0, 0, 0])
         sel = rec["t"] > 50.0
         std[drag] = (rec["q"][sel, 2].std(), rec["pto_power"][sel].sum(axis=1).mean())
     print(
@@ -154,7 +154,7 @@ def test_baseline_sea_state_heave_std_drops_with_drag(rad_cache):
     assert std[True][0] < std[False][0]
 
 
-@pytest.mark.parametrize("target", [9.6, 7.8])
+@pytest.mark.parametrize("target", [9.6, pytest.param(7.8, marks=pytest.mark.slow)])
 def test_regular_waves_match_the_linearised_frequency_domain(rad_cache, target):
     """Time domain (quadratic drag, stepped) against the frequency-domain solution with the
     drag linearised by its describing function (iterated on the relative-velocity amplitudes):
@@ -187,7 +187,7 @@ def test_regular_waves_match_the_linearised_frequency_domain(rad_cache, target):
         radiation_model=rad,
         morison=drag,
     )
-    t_end = 2 * period + 400.0
+    t_end = 2 * period + 300.0
     rec = dyn.run(t_end, 0.02, f_ext=[0, 0, -float(model.static_force[2]), 0, 0, 0])
     sel = rec["t"] > t_end - 5 * period
     x_td = np.array([_steady(rec["t"][sel], rec["q"][sel, k], w) for k in range(9)])
