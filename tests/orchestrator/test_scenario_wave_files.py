@@ -112,3 +112,23 @@ def test_missing_wave_file_names_the_key_and_the_path(tmp_path, kind):
     no_file = SCENARIO.format(duration=10.0, kind=kind, file="x").replace('file = "x"\n', "")
     with pytest.raises(HexsimInputErrors, match="waves.file.*required"):
         parse_scenario(no_file)
+
+
+@pytest.mark.slow
+def test_spectrum_file_scenario_runs_the_coupled_system(tmp_path):
+    """Through the master (the built three-FMU system): a scenario with a relative spectrum
+    file; the recorded elevation has the file's Hm0 (measured 1.97 m of 2.00 m over 250 s)."""
+    from orchestrator.results import load_results
+    from orchestrator.runner import run_scenario
+    from orchestrator.studies.cases import prepare_system
+
+    system, _ = prepare_system()
+    hm0 = _jonswap_csv(tmp_path / "sea.csv")
+    path = tmp_path / "scen.toml"
+    path.write_text(SCENARIO.format(duration=300.0, kind="spectrum", file="sea.csv"))
+    res = run_scenario(load_scenario(path), tmp_path / "r.h5", system=system)
+    assert res.complete, res.stop_reason
+    df = load_results(tmp_path / "r.h5")
+    t = np.asarray(df["time"] if "time" in df else df.index, dtype=float)
+    eta = np.asarray(df["hydro.wave_elevation"], dtype=float)[t > 50.0]
+    assert 4 * eta.std() == pytest.approx(hm0, rel=0.1)
