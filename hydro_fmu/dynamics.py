@@ -16,7 +16,9 @@ and C = -dQ/dq at rest the linear restoring matrix (default); the nonlinear opti
 Q0 - C q by the exact Q(q) of the statics code (pressure over the wetted surface at the pose)
 and dq/dt = u by the exact Euler-angle rates. F_ext: the external loads (mooring, aero) — 6-vectors
 in the global frame about the platform reference point — act on u_1..u_6; the PTO torque of flap
-i acts on theta_i alone; optional quadratic drag F_drag,k = -c_k u_k |u_k| per DOF.
+i acts on theta_i alone; optional quadratic drag F_drag,k = -c_k u_k |u_k| per DOF; the Morison
+drag of the hull members and flaps (``morison``, hydro_fmu.morison) evaluated at each sub-step's
+start and held over it (so the exact linear step is kept).
 Held flaps (PTO angle mode with ``hold``) are a kinematic constraint: theta_i = theta_set,i,
 no acceleration (M + A_inf inverted over the platform's DOFs only), the PTO torque the reaction
 (M + A_inf) du/dt - F on theta_i that holds the flap.
@@ -52,6 +54,7 @@ from hexsim_common.frames import force_at_point
 from hexsim_common.logs import get_logger
 from hydro_fmu import kinematics as kin
 from hydro_fmu.database import HydroDatabase
+from hydro_fmu.morison import MorisonDrag
 from hydro_fmu.pto import PTOSettings, stop_torque
 from hydro_fmu.radiation import RadiationModel, fit_radiation, reduce, reduce_stack
 from hydro_fmu.waves import ExcitationSeries, WaveField, excitation_coefficients, none_waves
@@ -60,6 +63,7 @@ Array = NDArray[np.float64]
 N = kin.N_Q
 log = get_logger("hydro.dynamics")
 FLAPS = slice(6, 9)
+_NO_STOP = [0.0, 0.0, 0.0]  # the end-stop torques inside the stops
 
 
 @dataclass
@@ -335,8 +339,10 @@ class HydroDynamics:
         options: Options | None = None,
         nonlinear_force: Callable[[Array], Array] | None = None,
         radiation_model: RadiationModel | None = None,
+        morison: MorisonDrag | None = None,
     ):
         self.model = model
+        self.morison = morison
         self.opt = options or Options()
         self.pto = pto or PTOSettings()
         self.nonlinear_force = nonlinear_force
@@ -380,9 +386,32 @@ class HydroDynamics:
             log.warning("state-space radiation destabilises the model: using convolution")
             self.rad = fit(force_convolution=True)
             self._assemble()
-        self.conv = self.rad.convolution(self.opt.dt)
+        self._convs: dict[float, object] = {}  # sub-step -> its Convolution (kernel at that step)
+        self.conv = self._convolution_at(self.opt.dt)
         self.set_waves(waves or none_waves())
         self.reset()
+
+    def _convolution_at(self, h: float):
+        """The radiation convolution whose kernel is matched at the sub-step h (cached; None
+        without convolved pairs)."""
+        key = round(h, 12)
+        if key not in self._convs:
+            self._convs[key] = self.rad.convolution(h)
+        return self._convs[key]
+
+    def _use_substep(self, h: float) -> None:
+        """Switch the convolution to the kernel of sub-step h, its velocity history resampled
+        (linearly) onto the new step's grid: the memory force is right at any sub-step."""
+        old = self.conv
+        if old is None or abs(old.dt - h) <= 1e-12 * h:
+            return
+        new = self._convolution_at(h)
+        m = np.arange(len(new.hist)) * (h / old.dt)
+        src = np.arange(len(old.hist))
+        hist = np.stack([np.interp(m, src, old.hist[:, j]) for j in range(old.hist.shape[1])], 1)
+        hist[m > src[-1]] = 0.0  # beyond the old memory: at rest
+        new.set_state(hist)
+        self.conv = new
 
     # -- assembly ---------------------------------------------------------------------------------
     def _assemble(self) -> None:
@@ -505,6 +534,8 @@ class HydroDynamics:
         self.waves = waves
         self.exc = ExcitationSeries(waves, coeff)
         self._exc_cache = None
+        if self.morison is not None:
+            self.morison.set_waves(waves.omega, waves.amplitude, waves.heading, waves.ramp)
 
     # -- state ------------------------------------------------------------------------------------
     @property
@@ -543,7 +574,7 @@ class HydroDynamics:
         if self._s is not None:
             st["modal"] = (self._basis.serial, self._s.copy(), list(self._s_th))
         if self.conv is not None:
-            st["conv"] = self.conv.get_state()
+            st["conv"] = (self.conv.dt, self.conv.get_state())
         # the excitation reused by the next step and the phasors it will be rotated from
         st["exc"] = (self._exc_cache, self.exc.get_state())
         st["statics"] = self._st_chain
@@ -558,7 +589,9 @@ class HydroDynamics:
         self.f_ext = np.array(st["f_ext"], dtype=float)
         self.out = dict(st["out"])
         if self.conv is not None:
-            self.conv.set_state(st["conv"])
+            h, hist = st["conv"]
+            self.conv = self._convolution_at(h)
+            self.conv.set_state(hist)
         self._st_chain = st.get("statics")
         # the excitation state only if it is of these waves (not after set_waves)
         if "exc" in st and self.exc.set_state(st["exc"][1]):
@@ -653,6 +686,7 @@ class HydroDynamics:
                 self._step_exact1(t, dt, st[1], st[2], f_ext)
             return
         n, h = st[0], st[1]
+        self._use_substep(h)
         fconst = self._const_force(f_ext)
         fexc, eta = self._excitation(t, h, n)
         exact = self.opt.integrator == "auto" and not self._nonlinear
@@ -664,6 +698,10 @@ class HydroDynamics:
             X0 = self.X
             np.add(fconst, fexc[k], out=v[nx : nx + N])
             np.add(fconst, fexc[k + 1], out=v[nx + nf : nx + nf + N])
+            if self.morison is not None:  # the drag at the sub-step's start, held over it
+                fd = self.morison.force(t + k * h, X0[self.iu])
+                v[nx : nx + N] += fd
+                v[nx + nf : nx + nf + N] += fd
             done = False
             if exact:
                 v[:nx] = X0
@@ -694,10 +732,22 @@ class HydroDynamics:
         the step's input vector); returns (``at_t1``, F_exc(t + h), eta(t + h))."""
         fc = self._f_const
         np.add(self._f_base6, f_ext, out=self._f_const6)
+        ph = self.exc._phasor  # exp(-i w t) of the excitation, if it is at t (the drag's)
+        ph = ph[1] if ph is not None and ph[0] == t else None
         (f0, f1), (_, e1) = self._excitation(t, h, 1)
         np.add(fc, f0, out=at_t)
         np.add(fc, f1, out=at_t1)
+        if self.morison is not None:  # the drag at t, held over the sub-step
+            fd = self.morison.force(t, self._u_now(), ph)
+            at_t += fd
+            at_t1 += fd
         return at_t1, f1, e1
+
+    def _u_now(self) -> Array:
+        """The generalised velocity at the current time (from the outputs when they hold it)."""
+        if self._pub is not None:
+            return self._pub[0][N : 2 * N]
+        return self.X[self.iu]
 
     def _step_modal1(self, t: float, dt: float, h: float, ms: ModalStep, f_ext: Array) -> None:
         """One exact sub-step without convolution in the modal coordinates s (see
@@ -796,7 +846,12 @@ class HydroDynamics:
                 e = X[self.ie].tolist()
                 sp, kp, bp, ki = self._pto_lin
                 tau = [sp[i] - kp[i] * th[i] - bp[i] * w[i] - ki[i] * e[i] for i in range(3)]
-        self._pub = (X, acc, tau, [-tau[i] * w[i] for i in range(3)], eta, fexc)
+        stop = _NO_STOP
+        if self._has_stops:
+            ts = self._theta_stop
+            if abs(th[0]) > ts or abs(th[1]) > ts or abs(th[2]) > ts:
+                stop = stop_torque(th, w, self.pto).tolist()
+        self._pub = (X, acc, tau, [-tau[i] * w[i] for i in range(3)], eta, fexc, stop)
         self._out = None
 
     @property
@@ -804,7 +859,7 @@ class HydroDynamics:
         """The outputs of the current state: q, u, acc, pto_torque, pto_power,
         wave_elevation, excitation."""
         if self._out is None:
-            X, acc, tau, power, eta, fexc = self._pub
+            X, acc, tau, power, eta, fexc, stop = self._pub
             self._out = {
                 "q": X[:N].copy(),
                 "u": X[N : 2 * N].copy(),
@@ -813,6 +868,7 @@ class HydroDynamics:
                 "pto_power": np.array(power),
                 "wave_elevation": eta,
                 "excitation": fexc,
+                "stop_torque": np.array(stop),
             }
         return self._out
 
@@ -823,15 +879,16 @@ class HydroDynamics:
 
     def output_values(self) -> list[float]:
         """The FMU outputs as floats: q (9), u (9), acc[:6], PTO torques (3), PTO powers (3),
-        wave elevation — without building :attr:`out`."""
+        wave elevation, end-stop torques (3) — without building :attr:`out`."""
         if self._pub is None:
             o = self._out
             return (
                 o["q"].tolist() + o["u"].tolist() + o["acc"][:6].tolist()
                 + o["pto_torque"].tolist() + o["pto_power"].tolist() + [float(o["wave_elevation"])]
+                + o.get("stop_torque", np.zeros(3)).tolist()
             )  # fmt: skip
-        X, acc, tau, power, eta, _ = self._pub
-        return X[: 2 * N].tolist() + acc[:6].tolist() + tau + power + [eta]
+        X, acc, tau, power, eta, _, stop = self._pub
+        return X[: 2 * N].tolist() + acc[:6].tolist() + tau + power + [eta] + stop
 
     def _substeps(self, dt: float) -> tuple[int, float]:
         """(n, dt / n): the fewest equal sub-steps no longer than the internal step (a ratio a
@@ -886,6 +943,8 @@ class HydroDynamics:
         if fexc is None:
             fexc, eta = self.exc.at(self.t)
         f = self._const_force(f_ext) + fexc
+        if self.morison is not None:
+            f = f + self.morison.force(self.t, X[self.iu])
         if self._nonlinear or self._has_stops:
             f = f + self._nonlinear_force(X)
         self._finish_outputs(X, f, X[6:9].tolist(), fexc, eta)
@@ -905,6 +964,7 @@ class HydroDynamics:
             "pto_torque": [],
             "pto_power": [],
             "wave_elevation": [],
+            "stop_torque": [],
         }
         for k in range(n):
             self.step(self.t, dt, f_ext)

@@ -15,7 +15,12 @@ from hydro_fmu.pto import THETA_STOP, PTOSettings
 from hydro_fmu.waves import make_waves
 
 log = get_logger("hydro.model")
-STOP_STIFFNESS_FACTOR = 20.0  # end-stop stiffness / flap hinge restoring stiffness
+# end stops: a stiff, damped contact sized by its own frequency with the flap's inertia
+# (M + A_inf)_ii: a flap entering at w rad/s overshoots ~0.55 w / STOP_FREQUENCY rad at damping
+# ratio 0.5 (1.0 deg per rad/s; the storm Hm0 10 m, Tp 14 s reaches ~0.9 rad/s). The RK4
+# sub-steps inside the contact follow it (h w_stop <= 0.5).
+STOP_FREQUENCY = 30.0  # rad/s
+STOP_DAMPING_RATIO = 0.5
 
 
 def load_database(path: str | Path) -> HydroDatabase:
@@ -91,11 +96,15 @@ def build_dynamics(
     drag: Sequence[float] = (0.0, 0.0, 0.0),
     internal_step: float = 0.02,
     radiation_cache: str | Path | None = None,
+    viscous_drag: bool = True,
+    drag_ca: float = 0.0,
 ) -> HydroDynamics:
     """The HydroDynamics of the FMU's parameters (see hydro_slave for their meaning).
 
     ``radiation_cache``: an .npz of the state-space fit of this database file (made at FMU build
     time), used if its key is the database file's hash; else the fit is made here.
+    ``viscous_drag``: Morison drag on the design's members and flaps (hydro_fmu.morison; needs
+    the database's design, else none, logged), ``drag_ca`` its optional inertia correction.
     """
     db = database if isinstance(database, HydroDatabase) else load_database(database)
     rad = None
@@ -151,9 +160,10 @@ def build_dynamics(
             kd=2 * 0.7 * np.sqrt((kp + k_hinge) * inert),
         )
     if end_stops:
-        ks = STOP_STIFFNESS_FACTOR * k_hinge
         kw.update(
-            stop_stiffness=ks, stop_damping=2 * 0.3 * np.sqrt(ks * inert), theta_stop=THETA_STOP
+            stop_stiffness=inert * STOP_FREQUENCY**2,
+            stop_damping=2 * STOP_DAMPING_RATIO * inert * STOP_FREQUENCY,
+            theta_stop=THETA_STOP,
         )
     pto = PTOSettings(damping=damping, stiffness=stiffness, **kw)
     if hydrostatics not in (0, 1, 2):
@@ -174,7 +184,31 @@ def build_dynamics(
         drag=np.r_[np.full(3, d_t), np.full(3, d_r), np.full(3, d_f)],
     )
     q_fun = nonlinear_statics(db) if hydrostatics else None
-    return HydroDynamics(model, waves, pto, opt, nonlinear_force=q_fun, radiation_model=rad)
+    drag_model = morison_drag(db, check_positive("drag_ca", drag_ca, allow_zero=True))
+    return HydroDynamics(
+        model,
+        waves,
+        pto,
+        opt,
+        nonlinear_force=q_fun,
+        radiation_model=rad,
+        morison=drag_model if viscous_drag else None,
+    )
+
+
+def morison_drag(db: HydroDatabase, ca: float = 0.0):
+    """The Morison drag of the database's design (None, logged, if it has no design)."""
+    import tomllib
+
+    from hydro_fmu.design import design_from_dict
+    from hydro_fmu.morison import MorisonDrag, drag_strips
+
+    if not db.design_toml:
+        log.info("no design in the hydro database: no Morison drag")
+        return None
+    design = design_from_dict(tomllib.loads(db.design_toml), "database design")
+    strips = drag_strips(design, db.rho)
+    return MorisonDrag(strips, db.reference_points[1:4], db.hinge_axes, db.rho, ca)
 
 
 def _auto_damping(db, model, damping, period, kind):

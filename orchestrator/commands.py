@@ -30,13 +30,14 @@ def _run(args: argparse.Namespace) -> int:
 
     try:
         outcome = run_scenario(
-            scenario, out, fmus_dir=args.fmus, progress=progress if bar else None
+            scenario, out, fmus_dir=args.fmus, progress=progress if bar else None,
+            force=args.force,
         )
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         if bar:
             bar.close()
         print(f"hexsim run: interrupted; {out} is readable and marked incomplete", file=sys.stderr)
-        return 130
+        return 143 if "SIGTERM" in str(exc) else 130
     if bar:
         bar.close()
     print(format_summary(summarize(out)))
@@ -52,10 +53,13 @@ def _summary(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from hexsim_common.errors import HexsimInputError
+    from orchestrator.results import is_result_file
     from orchestrator.summary import format_summary, summarize
 
     if not Path(args.file).is_file():
         raise HexsimInputError(args.file, "no such result file")
+    if not is_result_file(args.file):
+        raise HexsimInputError(args.file, "not a hexsim result file (HDF5 with /timeseries)")
     s = summarize(args.file)
     if args.json:
         print(json.dumps(s, indent=2))
@@ -72,6 +76,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--dt", type=float, help="override the communication step [s]")
     p.add_argument("--fmus", help="folder of the built FMUs and hexplatform.ssp (default: fmus)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--force", action="store_true", help="replace --out even if it is not a hexsim result"
+    )
     p.set_defaults(func=_run)
 
     p = sub.add_parser("summary", help="summarise a result file")

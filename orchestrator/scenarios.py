@@ -3,16 +3,17 @@ settings, parameter overrides by FMU variable name, what to record. Degrees at t
 
 Example (every key optional except ``duration`` and ``step``)::
 
-    name = "baseline-0deg"
+    name = "baseline-0deg"          # names results/<name>.h5: a plain file name, no folders
     system = "hexplatform"          # the built system fmus/hexplatform.ssp, or a path to an .ssp
     duration = 600.0                # s
     step = 0.02                     # communication step h [s]
     algorithm = "gauss-seidel"      # or "jacobi"
     order = ["hydro", "turbine", "mooring"]
-    seed = 1                        # default for waves.seed and wind.seed
+    seed = 1                        # default for waves.seed and wind.seed; 0 .. 2**31 - 1
+    preset = "default"              # modelling choices (orchestrator.presets): or "paper"
     [substeps]                      # per-FMU step multiples (multi-rate)
     hydro = 1
-    [waves]                         # -> hydro.wave_*  (kind: none, regular, jonswap)
+    [waves]                         # -> hydro.wave_*  (none, regular, jonswap, spectrum, elevation)
     kind = "jonswap"
     height = 2.85                   # H or Hm0 [m]
     period = 10.04                  # [s]
@@ -20,6 +21,8 @@ Example (every key optional except ``duration`` and ``step``)::
     heading = 0.0                   # deg, direction the waves travel to
     gamma = 3.3
     ramp = 50.0                     # s
+    # file = "sea.csv"              # spectrum: f [Hz], S [m2/Hz]; elevation: t [s], eta [m]
+                                    # (relative to the scenario file's folder)
     [wind]                          # -> turbine.wind_*  (kind: steady, turbulent, file)
     kind = "turbulent"
     speed = 11.35                   # mean at hub [m/s]
@@ -35,6 +38,8 @@ Example (every key optional except ``duration`` and ``step``)::
 
 Headings and directions are in degrees here and in radians in the FMUs. A JONSWAP period given
 as ``period_type = "Te"`` (energy period) is converted to the peak period the hydro FMU takes.
+Wave files (``kind = "spectrum"`` or ``"elevation"``) are passed to the hydro FMU as an absolute
+path; ``period`` then only sets the automatic PTO damping (K_p,opt at that period).
 """
 
 from __future__ import annotations
@@ -49,19 +54,23 @@ from typing import Any
 import numpy as np
 
 from hexsim_common.errors import HexsimInputError, HexsimInputErrors
+from orchestrator.presets import DEFAULT_PRESET, PRESETS, preset_parameters
 
 BUILTIN = ("still-water", "baseline-0deg", "baseline-60deg")
 DEFAULT_SYSTEM = "hexplatform"
 WAVE_KINDS = {"none": 0, "regular": 1, "jonswap": 2, "spectrum": 3, "elevation": 4}
+FILE_WAVE_KINDS = ("spectrum", "elevation")  # read from waves.file
 WIND_KINDS = {"steady": 0, "turbulent": 1, "file": 2}
 ALGORITHMS = ("jacobi", "gauss-seidel")
 TOP_KEYS = {
     "name", "description", "system", "duration", "step", "start", "algorithm", "order",
     "substeps", "seed", "waves", "wind", "pto", "controller", "parameters", "output",
-    "divergence_limit",
+    "divergence_limit", "preset",
 }  # fmt: skip
 WAVE_KEYS = {"kind", "height", "period", "period_type", "heading", "gamma", "seed", "ramp", "file"}
 WIND_KEYS = {"kind", "speed", "turbulence_intensity", "seed", "direction", "file"}
+SEED_MAX = 2**31 - 1  # the FMUs' seeds are FMI Integer (32-bit signed)
+MAX_STEPS = 10**8  # communication steps of one run (~1 day of wall time at 1 ms a step)
 
 
 def jonswap_te_over_tp(gamma: float) -> float:
@@ -100,6 +109,7 @@ class Scenario:
     output_interval: float | None = None
     divergence_limit: float = 1e15
     base_dir: Path | None = None  # folder a relative ``system`` path is relative to
+    preset: str = DEFAULT_PRESET  # orchestrator.presets: its values first, overridden below
     overrides: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -115,6 +125,11 @@ class Scenario:
         p = Path(self.system)
         return p if p.is_absolute() or self.base_dir is None else self.base_dir / p
 
+    def wave_file_path(self) -> Path:
+        """``waves.file`` as an absolute path (a relative one is relative to the scenario's
+        folder, or to the working directory for a scenario without a file)."""
+        return resolve_path(self.waves["file"], self.base_dir)
+
     def start_values(self) -> dict[str, dict[str, Any]]:
         """{component: {variable: value}} in SI units/radians, for the master."""
         out: dict[str, dict[str, Any]] = {}
@@ -122,6 +137,9 @@ class Scenario:
         def put(full: str, value: Any) -> None:
             comp, var = full.split(".", 1)
             out.setdefault(comp, {})[var] = value
+
+        for full, value in preset_parameters(self.preset).items():
+            put(full, value)
 
         if self.waves is not None:
             w = self.waves
@@ -137,6 +155,8 @@ class Scenario:
                 put("hydro.wave_heading", math.radians(float(w.get("heading", 0.0))))
                 put("hydro.wave_gamma", gamma)
                 put("hydro.wave_seed", int(w.get("seed", self.seed or 0)))
+            if kind in FILE_WAVE_KINDS:
+                put("hydro.wave_file", str(self.wave_file_path()))
             if "ramp" in w:
                 put("hydro.ramp_time", float(w["ramp"]))
         if self.wind is not None:
@@ -161,6 +181,14 @@ class Scenario:
         return out
 
 
+def resolve_path(path: str | Path, base_dir: Path | None) -> Path:
+    """``path`` made absolute against ``base_dir`` (the working directory if None)."""
+    p = Path(path).expanduser()
+    if not p.is_absolute():
+        p = (base_dir or Path.cwd()) / p
+    return p.resolve()
+
+
 def _num(errors, key, value, lo=None, hi=None, positive=False, integer=False):
     ok_type = int if integer else (int, float)
     if isinstance(value, bool) or not isinstance(value, ok_type) or not math.isfinite(value):
@@ -174,6 +202,60 @@ def _num(errors, key, value, lo=None, hi=None, positive=False, integer=False):
     if hi is not None and value > hi:
         errors.append(HexsimInputError(key, f"must be <= {hi}, got {value}"))
     return value
+
+
+def _table(errors, data: dict, key: str) -> dict | None:
+    """``data[key]`` if it is a table (None when absent); else an error and an empty table."""
+    value = data.get(key)
+    if value is None or isinstance(value, dict):
+        return value
+    errors.append(HexsimInputError(key, f"must be a table, got {type(value).__name__} {value!r}"))
+    return {}
+
+
+def _choice(errors, key: str, value, choices) -> None:
+    if not isinstance(value, str) or value not in choices:
+        errors.append(HexsimInputError(key, f"must be one of {list(choices)}, got {value!r}"))
+
+
+def _plain_name(errors, name) -> None:
+    """A scenario name names the result file ``results/<name>.h5``: a plain file name only."""
+    bad = (
+        not isinstance(name, str)
+        or name in ("", ".", "..")
+        or any(c in name for c in "/\\\0")
+        or name != name.strip()
+    )
+    if bad:
+        errors.append(
+            HexsimInputError(
+                "name", f"must be a plain file name (no folders, '/', '\\' or '..'), got {name!r}"
+            )
+        )
+
+
+def _step_count(errors, duration, step, key: str = "duration") -> None:
+    """Refuse a duration that is no whole number of steps, or more than MAX_STEPS of them."""
+    n = duration / step
+    if not math.isfinite(n) or n > MAX_STEPS:
+        errors.append(
+            HexsimInputError(key, f"{duration} s at step {step} s is {n:.3g} steps (> {MAX_STEPS})")
+        )
+    elif abs(n - round(n)) > 1e-6 * max(n, 1.0):
+        errors.append(
+            HexsimInputError(key, f"{duration} s is not a whole number of steps {step} s")
+        )
+
+
+def _wave_file(errors, path, kind: str, base_dir: Path | None) -> None:
+    """waves.file of a spectrum/elevation sea: a path to an existing file."""
+    if not isinstance(path, str) or not path:
+        errors.append(HexsimInputError("waves.file", f"is required (a CSV path) for {kind} waves"))
+        return
+    full = resolve_path(path, base_dir)
+    if not full.is_file():
+        rel = f" (relative to {base_dir})" if base_dir and not Path(path).is_absolute() else ""
+        errors.append(HexsimInputError("waves.file", f"no such file: {full}{rel}"))
 
 
 def _unknown(errors, table: dict, allowed: set, prefix: str) -> None:
@@ -199,12 +281,13 @@ def parse_scenario(text: str, source: str = "scenario", base_dir: Path | None = 
     step = _num(e, "step", data.get("step", 1.0), positive=True)
     start = _num(e, "start", data.get("start", 0.0))
     if duration and step and duration > 0 and step > 0:
-        n = duration / step
-        if abs(n - round(n)) > 1e-6 * max(n, 1.0):
-            e.append(HexsimInputError("duration", f"{duration} s is not a whole number of steps"))
+        _step_count(e, duration, step)
+    _plain_name(e, data.get("name", Path(source).stem))
+    for key in ("system", "description"):
+        if key in data and not isinstance(data[key], str):
+            e.append(HexsimInputError(key, f"must be a string, got {data[key]!r}"))
     algorithm = data.get("algorithm", "gauss-seidel")
-    if algorithm not in ALGORITHMS:
-        e.append(HexsimInputError("algorithm", f"must be one of {ALGORITHMS}, got {algorithm!r}"))
+    _choice(e, "algorithm", algorithm, ALGORITHMS)
     order = data.get("order")
     if order is not None and not (
         isinstance(order, list) and all(isinstance(o, str) for o in order)
@@ -218,14 +301,13 @@ def parse_scenario(text: str, source: str = "scenario", base_dir: Path | None = 
         _num(e, f"substeps.{k}", v, lo=1, integer=True)
     seed = data.get("seed")
     if seed is not None:
-        _num(e, "seed", seed, lo=0, integer=True)
+        _num(e, "seed", seed, lo=0, hi=SEED_MAX, integer=True)
 
-    waves = data.get("waves")
+    waves = _table(e, data, "waves")
     if waves is not None:
         _unknown(e, waves, WAVE_KEYS, "waves.")
         kind = waves.get("kind", "none")
-        if kind not in WAVE_KINDS:
-            e.append(HexsimInputError("waves.kind", f"must be one of {list(WAVE_KINDS)}"))
+        _choice(e, "waves.kind", kind, WAVE_KINDS)
         if kind in ("regular", "jonswap"):
             for key in ("height", "period"):
                 if key not in waves:
@@ -234,23 +316,23 @@ def parse_scenario(text: str, source: str = "scenario", base_dir: Path | None = 
         _num(e, "waves.period", waves.get("period", 10.0), positive=True, hi=60.0)
         _num(e, "waves.heading", waves.get("heading", 0.0), lo=-360.0, hi=360.0)
         _num(e, "waves.gamma", waves.get("gamma", 3.3), lo=1.0, hi=20.0)
-        _num(e, "waves.seed", waves.get("seed", 0), lo=0, integer=True)
+        _num(e, "waves.seed", waves.get("seed", 0), lo=0, hi=SEED_MAX, integer=True)
         _num(e, "waves.ramp", waves.get("ramp", 0.0), lo=0.0)
-        if waves.get("period_type", "Tp") not in ("Tp", "Te"):
-            e.append(HexsimInputError("waves.period_type", "must be 'Tp' or 'Te'"))
-    wind = data.get("wind")
+        if kind in FILE_WAVE_KINDS:
+            _wave_file(e, waves.get("file"), kind, base_dir)
+        _choice(e, "waves.period_type", waves.get("period_type", "Tp"), ("Tp", "Te"))
+    wind = _table(e, data, "wind")
     if wind is not None:
         _unknown(e, wind, WIND_KEYS, "wind.")
         kind = wind.get("kind", "steady")
-        if kind not in WIND_KINDS:
-            e.append(HexsimInputError("wind.kind", f"must be one of {list(WIND_KINDS)}"))
+        _choice(e, "wind.kind", kind, WIND_KINDS)
         if kind == "file" and not isinstance(wind.get("file"), str):
             e.append(HexsimInputError("wind.file", "is required (a path) for kind = 'file'"))
         _num(e, "wind.speed", wind.get("speed", 0.0), lo=0.0, hi=70.0)
         _num(e, "wind.turbulence_intensity", wind.get("turbulence_intensity", 0.0), lo=0.0, hi=1.0)
-        _num(e, "wind.seed", wind.get("seed", 0), lo=0, integer=True)
+        _num(e, "wind.seed", wind.get("seed", 0), lo=0, hi=SEED_MAX, integer=True)
         _num(e, "wind.direction", wind.get("direction", 0.0), lo=-360.0, hi=360.0)
-    pto = data.get("pto")
+    pto = _table(e, data, "pto")
     if pto is not None:
         _unknown(e, pto, {"damping", "stiffness"}, "pto.")
         for key in ("damping", "stiffness"):
@@ -264,11 +346,11 @@ def parse_scenario(text: str, source: str = "scenario", base_dir: Path | None = 
     controller = data.get("controller")
     if controller is not None and not isinstance(controller, dict):
         e.append(HexsimInputError("controller", "must be a table of turbine parameters"))
-    params = data.get("parameters", {})
+    params = _table(e, data, "parameters") or {}
     for full in params:
         if "." not in full:
             e.append(HexsimInputError(f"parameters.{full}", "must be 'component.variable'"))
-    output = data.get("output", {})
+    output = _table(e, data, "output") or {}
     _unknown(e, output, {"variables", "interval"}, "output.")
     variables = output.get("variables", ["*"])
     if not (isinstance(variables, list) and all(isinstance(v, str) for v in variables)):
@@ -279,6 +361,9 @@ def parse_scenario(text: str, source: str = "scenario", base_dir: Path | None = 
         if n < 1 - 1e-9 or abs(n - round(n)) > 1e-6 * n:
             e.append(HexsimInputError("output.interval", f"must be a multiple of step {step}"))
     limit = _num(e, "divergence_limit", data.get("divergence_limit", 1e15), positive=True)
+    preset = data.get("preset", DEFAULT_PRESET)
+    if preset not in PRESETS:
+        e.append(HexsimInputError("preset", f"must be one of {list(PRESETS)}, got {preset!r}"))
     if e:
         raise HexsimInputErrors(e, context=f"scenario {source}")
     return Scenario(
@@ -302,6 +387,7 @@ def parse_scenario(text: str, source: str = "scenario", base_dir: Path | None = 
         output_interval=interval,
         divergence_limit=float(limit),
         base_dir=base_dir,
+        preset=preset,
     )
 
 
@@ -340,13 +426,8 @@ def with_overrides(scen: Scenario, duration: float | None = None, step: float | 
             scen.overrides["step"] = float(step)
             if scen.output_interval and scen.output_interval < scen.step:
                 scen.output_interval = scen.step
-    n = scen.duration / scen.step
-    if not errors and abs(n - round(n)) > 1e-6 * max(n, 1.0):
-        errors.append(
-            HexsimInputError(
-                "duration", f"{scen.duration} s is not a whole number of steps {scen.step} s"
-            )
-        )
+    if not errors:
+        _step_count(errors, scen.duration, scen.step)
     if errors:
         raise HexsimInputErrors(errors, context=f"scenario {scen.name}")
     return scen

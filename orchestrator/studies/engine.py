@@ -43,6 +43,9 @@ from hexsim_common.logs import get_logger
 log = get_logger("studies.engine")
 
 CASE_FORMAT = "hexsim-study-case-1"
+# outputs that measure the run, not the case: kept out of the (byte-identical) study table,
+# in ``<study>-timing.csv`` beside it
+TIMING_OUTPUTS = ("wall_time_s", "realtime_factor")
 CaseFunction = Callable[[dict[str, Any]], Mapping[str, Any]]
 MAX_EXPANDED = 12  # list/array outputs up to this length get one table column per element
 
@@ -157,15 +160,36 @@ def error_path(out: str | Path, key: str) -> Path:
     return case_dir(out) / f"{key}.error.json"
 
 
+def _content_digest(f: h5py.File) -> str:
+    """SHA-256 of what a case file says: its key, inputs and every output (names, types, values)."""
+    h = hashlib.sha256()
+    for k in ("key", "inputs_json"):
+        h.update(f"{k}={f.attrs.get(k, '')}\n".encode())
+    g = f["outputs"]
+    for name in sorted(g):
+        arr = np.ascontiguousarray(g[name][()])
+        h.update(f"{name}:{arr.dtype.str}:{arr.shape}\n".encode())
+        h.update(arr.tobytes())
+    for name in sorted(g.attrs):
+        h.update(f"{name}={g.attrs[name]}\n".encode())
+    return h.hexdigest()
+
+
 def is_done(out: str | Path, key: str) -> bool:
-    """True iff the case's result file exists, opens, and is marked complete."""
+    """True iff the case's result file exists, opens, is marked complete and matches its content
+    hash (a file edited by hand is not done: a warning, and the case runs again)."""
     path = result_path(out, key)
     if not path.exists():
         return False
     try:
         with h5py.File(path, "r") as f:
-            return bool(f.attrs.get("complete", False))
-    except OSError:
+            if not f.attrs.get("complete", False):
+                return False
+            if f.attrs.get("content_sha256", "") != _content_digest(f):
+                log.warning("case file %s does not match its content hash: run again", path)
+                return False
+            return True
+    except (OSError, KeyError):
         return False
 
 
@@ -210,6 +234,7 @@ def write_result(out: str | Path, case: Case, outputs: Mapping[str, Any], meta: 
                     if arr.dtype.kind not in "biuf":
                         raise HexsimInputError(f"output {name}", f"not numeric: {arr.dtype}")
                     g.create_dataset(name, data=arr, compression="gzip" if arr.size > 64 else None)
+            f.attrs["content_sha256"] = _content_digest(f)
             f.attrs["complete"] = True
             f.flush()
 
@@ -469,8 +494,13 @@ def _flatten(prefix: str, value: Any, row: dict[str, Any]) -> None:
         row[prefix] = value
 
 
-def case_rows(out: str | Path, cases: Iterable[Case]) -> list[dict[str, Any]]:
-    """One flat row per case (inputs as ``in.<path>``, then outputs), sorted by case key."""
+def case_rows(
+    out: str | Path, cases: Iterable[Case], timing: list[dict[str, Any]] | None = None
+) -> list[dict[str, Any]]:
+    """One flat row per case (inputs as ``in.<path>``, then outputs), sorted by case key.
+
+    The :data:`TIMING_OUTPUTS` go to ``timing`` (a row per done case) when given, never to the
+    rows."""
     rows = []
     for c in sorted(cases, key=lambda c: c.key):
         row: dict[str, Any] = {"key": c.key, "label": c.label}
@@ -479,6 +509,9 @@ def case_rows(out: str | Path, cases: Iterable[Case]) -> list[dict[str, Any]]:
             row["status"] = "ok"
             row["error"] = ""
             outputs = read_result(out, c.key)
+            times = {k: outputs.pop(k) for k in TIMING_OUTPUTS if k in outputs}
+            if timing is not None and times:
+                timing.append({"key": c.key, "label": c.label, **dict(sorted(times.items()))})
             for name in sorted(outputs):
                 _flatten(name, outputs[name], row)
         elif error_path(out, c.key).exists():
@@ -493,11 +526,17 @@ def case_rows(out: str | Path, cases: Iterable[Case]) -> list[dict[str, Any]]:
 
 
 def aggregate(study: str, cases: Sequence[Case], out: str | Path):
-    """Write ``<out>/<study>.csv`` (and ``.parquet`` when pyarrow is there); return the table."""
+    """Write ``<out>/<study>.csv`` (and ``.parquet`` when pyarrow is there); return the table.
+
+    The table holds what the cases computed, so a resumed study's is byte-identical to an
+    uninterrupted one's; how long each case took goes to ``<out>/<study>-timing.csv``."""
     import pandas as pd
 
     out = Path(out)
-    rows = case_rows(out, cases)
+    timing: list[dict[str, Any]] = []
+    rows = case_rows(out, cases, timing)
+    if timing:
+        pd.DataFrame(timing).to_csv(out / f"{study}-timing.csv", index=False)
     columns: list[str] = []
     for row in rows:  # first-seen order over key-sorted rows: deterministic
         columns.extend(k for k in row if k not in columns)
