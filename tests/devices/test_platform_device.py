@@ -1,5 +1,7 @@
 """Our platform through its generated device file: the general device time-domain model gives
-today's hydro dynamics (hydro_fmu.dynamics) on the baseline, to round-off."""
+today's hydro dynamics (hydro_fmu.dynamics) on the baseline, to round-off — for today's linear
+model (linear hydrostatics, no Morison drag, end stops not reached); the device model has no
+Morison drag, nonlinear hydrostatics or held/PI flap modes yet."""
 
 import numpy as np
 import pytest
@@ -25,6 +27,7 @@ def test_platform_device_reproduces_todays_dynamics(period):
         pto_damping=damping,
         end_stops=False,
         internal_step=0.02,
+        viscous_drag=False,
     )
     model = build_device_model(platform_device(db, BASELINE_FILE, damping), db)
     np.testing.assert_allclose(model.static_force, today.model.static_force, rtol=1e-12, atol=1e-9)
