@@ -78,6 +78,17 @@ def build_device_fmu(device: str | Path, dest: str | Path | None = None) -> Path
         )
 
 
+def is_device_scenario(name_or_path: str) -> bool:
+    """A built-in device scenario name, or a TOML file with a top-level ``device`` key."""
+    p = Path(name_or_path)
+    if p.suffix == ".toml" and p.exists():
+        try:
+            return "device" in tomllib.loads(p.read_text())
+        except tomllib.TOMLDecodeError:
+            return False
+    return name_or_path in tomllib.loads(SCENARIOS_FILE.read_text())
+
+
 def load_device_scenario(name_or_path: str) -> dict:
     """A device scenario: a built-in name (``rm3-regular``) or a TOML file; checked."""
     p = Path(name_or_path)

@@ -14,15 +14,22 @@ def _build(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    return run_device(args.scenario, args.fmus, args.out, args.fmu)
+
+
+def run_device(
+    scenario: str, fmus: str = "fmus", out: str | None = None, fmu: str | None = None
+) -> int:
+    """Run a device scenario (its FMU built into ``fmus`` if missing); CSV of every output."""
     import numpy as np
 
     from hydro_fmu.device_build import build_device_fmu, load_device_scenario, run_device_scenario
 
-    scen = load_device_scenario(args.scenario)
-    fmu = Path(args.fmu) if args.fmu else Path(args.fmus) / f"{scen['device']}.fmu"
+    scen = load_device_scenario(scenario)
+    fmu = Path(fmu) if fmu else Path(fmus) / f"{scen['device']}.fmu"
     if not fmu.exists():
         fmu = build_device_fmu(scen["device"], fmu)
-    out = Path(args.out) if args.out else Path("results") / f"{scen['name']}.csv"
+    out = Path(out) if out else Path("results") / f"{scen['name']}.csv"
     res = run_device_scenario(scen, fmu, out)
     t = res["time"]
     last = t >= t[-1] - 5 * float(scen["wave_period"])

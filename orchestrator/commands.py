@@ -9,10 +9,15 @@ import sys
 def _run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from hydro_fmu.device_build import is_device_scenario
     from orchestrator.runner import run_scenario
     from orchestrator.scenarios import load_scenario
     from orchestrator.summary import format_summary, summarize
 
+    if is_device_scenario(args.scenario):  # a device alone (rm3-regular, ...): CSV results
+        from hydro_fmu.device_commands import run_device
+
+        return run_device(args.scenario, args.fmus or "fmus", args.out)
     scenario = load_scenario(args.scenario, duration=args.duration, step=args.dt)
     out = Path(args.out or f"results/{scenario.name}.h5")
     bar = None
@@ -70,7 +75,11 @@ def _summary(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("run", help="run a coupled scenario (built-in name or TOML file)")
-    p.add_argument("scenario", help="still-water, baseline-0deg, baseline-60deg, or a TOML file")
+    p.add_argument(
+        "scenario",
+        help="still-water, baseline-0deg, baseline-60deg, a device scenario (rm3-regular, "
+        "oswec-regular), or a TOML file",
+    )
     p.add_argument("--out", help="result HDF5 file (default: results/<scenario>.h5)")
     p.add_argument("--duration", type=float, help="override the duration [s]")
     p.add_argument("--dt", type=float, help="override the communication step [s]")
