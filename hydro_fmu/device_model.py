@@ -22,7 +22,8 @@ Frequency domain (capytaine's exp(-i w t), x(t) = Re(X e^{-i w t}) per unit wave
 written and solved here independently of the time-domain code (``response``). Natural periods:
 undamped eigen-analysis with A(w) iterated to w = w_n (``natural_periods``).
 A database that carries an exact ``generalized_stiffness`` for these coordinates (ours, from the
-nonlinear hydrostatics, hinge reactions included) gives C_q directly.
+nonlinear hydrostatics, hinge reactions included) gives C_q directly (its rows and columns of
+the held joints, locked at 0, removed).
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hexsim_common.errors import HexsimInputError, HexsimInputErrors
+from hexsim_common.frames import skew as _skew
 from hydro_fmu.bem import rigid_mass_matrix
 from hydro_fmu.database import HydroDatabase
 from hydro_fmu.device import Device, load_device
@@ -98,6 +100,9 @@ class DeviceModel:
     K_pto: Array
     B_pto: Array
     static_force: Array | None = None  # (n_q,) Q0 = J^T (buoyancy at cb + weight at cog)
+    body_stiffness: Array | None = None  # (6 N_db, 6 N_db) C_b, corrected to the real masses
+    body_mass: Array | None = None  # (6 nb, 6 nb) device bodies' mass matrices
+    net_up: Array | None = None  # (nb,) rho g V - m g [N] of each device body
 
     @property
     def n_q(self) -> int:
@@ -139,6 +144,65 @@ class DeviceModel:
             + self.K_pto
         )
         return np.linalg.solve(z, self.excitation(omega, heading))
+
+    def joint_reaction(
+        self, joint: str, omega: float, heading: float = 0.0
+    ) -> NDArray[np.complex128]:
+        """Complex amplitude (per unit wave amplitude) of the wrench (F, M about the joint point,
+        global) that ``joint`` transmits from its parent to the child's subtree: the sum over
+        the subtree of M a - F (inertia minus hydrodynamic, restoring and static-force-turning
+        loads), so its moment about a revolute axis is the PTO torque. Linear, dynamic part."""
+        dev = self.device
+        k = next((i for i, j in enumerate(dev.joints) if j.name == joint), None)
+        if k is None:
+            raise HexsimInputError("joint", f"{joint!r} is not a joint of {dev.name}")
+        j = dev.joints[k]
+        p = j.point if j.point is not None else self.kin.reference_points[dev.body_index(j.child)]
+        x = self.response(omega, heading)
+        xi = self.J @ x  # database body DOFs
+        xi_dev = self.kin.body_map() @ x
+        a = self._interp(self.db.added_mass, omega)
+        b = self._interp(self.db.radiation_damping, omega)
+        f_hyd = (
+            self._interp(self.db.excitation_at(heading), omega)
+            + (omega**2 * a + 1j * omega * b) @ xi
+            - self.body_stiffness @ xi
+        )
+        out = np.zeros(6, dtype=complex)
+        for i in self._subtree(j.child):
+            rows = slice(6 * i, 6 * i + 6)
+            w = -(omega**2) * self.body_mass[rows, rows] @ xi_dev[rows]
+            kdb = self.db_index[i]
+            if kdb is not None:
+                w = w - f_hyd[6 * kdb : 6 * kdb + 6]
+            else:  # a body without hydrodynamics: its weight's restoring only
+                from hydro_fmu.device_model import gravity_stiffness as gs
+
+                w = (
+                    w
+                    + gs(self.masses[i], dev.bodies[i].cog, self.kin.reference_points[i], self.db.g)
+                    @ xi_dev[rows]
+                )
+            r = self.kin.reference_points[i] - p
+            t = np.eye(6, dtype=complex)
+            t[3:6, 0:3] = _skew(r)
+            w = t @ w
+            # the net static force (rho g V - m g) z at the moved reference point
+            w[3:6] -= np.cross(xi_dev[6 * i : 6 * i + 3], [0.0, 0.0, self.net_up[i]])
+            out += w
+        return out
+
+    def _subtree(self, body: str) -> list[int]:
+        dev = self.device
+        parent = {jt.child: jt.parent for jt in dev.joints}
+        out = []
+        for i, b in enumerate(dev.bodies):
+            cur = b.name
+            while cur != body and cur in parent:
+                cur = parent[cur]
+            if cur == body:
+                out.append(i)
+        return out
 
     def natural_periods(self, iterations: int = 100) -> Array:
         """Undamped natural periods [s] of the n_q modes, sorted, A(w) taken at each mode's own
@@ -312,12 +376,28 @@ def build_device_model(device: Device | str, db: HydroDatabase | None = None) ->
             )
     C += geometric_stiffness(kin, (db.rho * g * vols - masses * g))
     gen = np.asarray(db.generalized_stiffness, dtype=float)
-    if gen.shape == C.shape and np.any(gen != 0):  # our platform's exact hydrostatics
-        C = gen.copy()
+    unlocked = device_kinematics(_unlocked(dev), refs).coordinate_names
+    at_rest = all(j.pto.held_position == 0 for j in dev.joints if j.pto and j.pto.held)
+    if gen.shape == (len(unlocked),) * 2 and np.any(gen != 0) and at_rest:  # exact statics
+        keep = [unlocked.index(c) for c in kin.coordinate_names]  # held joints: at 0, removed
+        C = gen[np.ix_(keep, keep)].copy()
     model = DeviceModel(dev, db, kin, idx, masses, J, M, C, np.zeros_like(M), np.zeros_like(M))
     model.static_force = _static_force(dev, db, idx, J_dev, refs, masses, vols)
+    model.body_stiffness, model.body_mass = k_b, m_dev
+    model.net_up = db.rho * g * vols - masses * g
     _apply_pto(model)
     return model
+
+
+def _unlocked(dev: Device) -> Device:
+    """The device with no joint held (for the coordinates of a full generalized stiffness)."""
+    import copy
+
+    out = copy.deepcopy(dev)
+    for j in out.joints:
+        if j.pto is not None:
+            j.pto.held = False
+    return out
 
 
 def _static_force(dev, db, idx, J_dev, refs, masses, vols) -> Array:

@@ -229,3 +229,54 @@ def test_rotation_about_axis_sign():
     """Positive revolute angle turns by the right-hand rule (what the pose FD relies on)."""
     R = rotation_about_axis([0.0, 1.0, 0.0], 0.1)
     assert (R @ [0, 0, 1.0])[0] > 0
+
+
+def test_fixed_joint_zero_motion_and_reaction():
+    """RM3's float on a fixed joint: no coordinates, and the ground's reaction is minus the
+    wave excitation force (nothing moves, so no radiation)."""
+    dev = copy.deepcopy(load_device("rm3"))
+    dev.bodies = [dev.bodies[0]]
+    dev.joints = [copy.deepcopy(dev.joints[0])]
+    dev.joints[0].type, dev.joints[0].child, dev.joints[0].point = "fixed", "float", None
+    model = build_device_model(dev)
+    assert model.n_q == 0
+    db = model.db
+    for i in (40, 80, 120):
+        w = db.omega[i]
+        np.testing.assert_allclose(
+            model.joint_reaction("spar_floating", w), -db.excitation[i, 0, 0:6], rtol=1e-12
+        )
+
+
+def test_joint_reactions_carry_the_pto_load(rm3, oswec):
+    """The wrench a PTO joint transmits, from the subtree's Newton-Euler balance (inertia,
+    hydrodynamic, restoring and static loads summed over the child's bodies), has the PTO load
+    as its component along the joint axis: -B v (prismatic RM3, revolute OSWEC)."""
+    for period in (6.0, 8.0, 12.0):
+        w = 2 * np.pi / period
+        x = rm3.response(w)
+        r = rm3.joint_reaction("pto", w)
+        assert r[2] == pytest.approx(-1.2e6 * (-1j * w * x[3]), rel=1e-9)
+        x = oswec.response(w)
+        r = oswec.joint_reaction("pto", w)
+        # A, B of the netCDF are symmetric to ~1e-5 only: 1e-4 here
+        assert r[4] == pytest.approx(-12000.0 * (-1j * w * x[0]), rel=1e-4)
+
+
+def test_platform_alone_recovers_todays_6dof_response(platform):
+    """The platform on its free joint with the flaps held (hinges locked: 6 coordinates) gives
+    today's 9-DOF frequency response with the flaps clamped by a very stiff PTO."""
+    from hydro_fmu.pto import PTOSettings
+
+    db, _ = platform
+    dev = platform_device(db, BASELINE_FILE, pto_damping=[0.0, 0.0, 0.0])
+    for j in dev.joints[1:]:
+        j.pto.held = True
+    held = build_device_model(dev, db)
+    assert held.n_q == 6
+    today = ReducedModel.from_database(db)
+    clamp = PTOSettings(stiffness=np.full(3, 1e16))
+    for w in (0.3, 0.6, 1.0):
+        x6 = held.response(w, 0.5)
+        x9 = frequency_response(today, w, 0.5, pto=clamp)
+        np.testing.assert_allclose(x6, x9[:6], rtol=1e-6, atol=1e-9 * np.abs(x9).max())
