@@ -123,6 +123,8 @@ class DeviceDynamics:
         self.q0 = np.zeros(n) if model.static_force is None else model.static_force
         self.X = np.zeros(self.nx)
         self.t = 0.0
+        self.eta = 0.0  # wave elevation at the origin at self.t
+        self._f_last: tuple[float, Array] | None = None  # (t, F_exc(t)) of the last step's end
         self.set_waves(waves or none_waves())
 
     @property
@@ -140,6 +142,7 @@ class DeviceDynamics:
         db, J = self.model.db, self.model.J
         exc_q = np.einsum("wbk,kj->wbj", db.excitation, J)
         self.waves = waves
+        self._f_last = None
         self.exc = ExcitationSeries(
             waves, excitation_coefficients(waves, db.omega, db.headings, exc_q)
         )
@@ -202,9 +205,11 @@ class DeviceDynamics:
         nx, n = self.nx, self.n
         f_ext = self.external_force(loads) + self.q0
         conv = self._convolution(h)
-        f0, _ = self.exc.at(t)
+        last = self._f_last
+        f0 = last[1] if last is not None and last[0] == t else self.exc.at(t)[0]
+        eta = 0.0
         for i in range(k):
-            f1, _ = self.exc.at_next(t + i * h, h)
+            f1, eta = self.exc.at_next(t + i * h, h)
             extra = f_ext + self.stop_force()
             if conv is not None:
                 extra = extra - conv.force()
@@ -217,6 +222,8 @@ class DeviceDynamics:
                 conv.push(self.u)
             f0 = f1
         self.t = t + dt
+        self._f_last = (self.t, f0)
+        self.eta = eta
 
     # -- outputs ------------------------------------------------------------------------------
     def body_motion(self) -> Array:
@@ -250,6 +257,7 @@ class DeviceDynamics:
     def set_state(self, state: dict) -> None:
         self.X = state["X"].copy()
         self.t = state["t"]
+        self._f_last = None
         self.exc.set_state(state["exc"])
         for k, hist in state.get("conv", {}).items():
             self._conv[k].set_state(hist)

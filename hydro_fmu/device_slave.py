@@ -8,8 +8,9 @@ the device: per generalized coordinate ``<coordinate>`` and ``<coordinate>_rate`
 ``<joint>_force`` and ``<joint>_power`` (absorbed), parameters ``<joint>_damping`` and
 ``<joint>_stiffness`` (default: the file's); per load point the inputs ``<point>_Fx .. _Mz``
 (global, about the point) and the outputs ``<point>_x .. _yaw`` and ``<point>_vx .. _wz``.
-Waves: ``wave_kind`` 0 none / 1 regular, ``wave_height``, ``wave_period``, ``wave_heading``
-[rad], ``ramp_time``; ``internal_step``.
+Waves: ``wave_kind`` 0 none / 1 regular / 2 JONSWAP (``wave_gamma`` 1: Pierson-Moskowitz,
+``wave_seed``, ``wave_components``), ``wave_height``, ``wave_period``, ``wave_heading`` [rad],
+``ramp_time``; ``internal_step``.
 """
 
 from __future__ import annotations
@@ -50,9 +51,12 @@ class HexsimDevice(HexsimSlave):
         self._device = dev = load_device(self._dir / DEVICE_FILE)
         kin = device_kinematics(dev, np.zeros((len(dev.bodies), 3)))  # names only
         d = self.declare
-        d("wave_kind", "parameter", 0, "", "0 none, 1 regular", kind="integer")
-        d("wave_height", "parameter", 0.0, "m", "regular wave height H")
-        d("wave_period", "parameter", 0.0, "s", "regular wave period T")
+        d("wave_kind", "parameter", 0, "", "0 none, 1 regular, 2 JONSWAP", kind="integer")
+        d("wave_height", "parameter", 0.0, "m", "regular: height H; JONSWAP: Hm0")
+        d("wave_period", "parameter", 0.0, "s", "regular: period T; JONSWAP: Tp")
+        d("wave_gamma", "parameter", 3.3, "1", "JONSWAP peak factor (1: Pierson-Moskowitz)")
+        d("wave_seed", "parameter", 1, "", "random seed of the irregular phases", kind="integer")
+        d("wave_components", "parameter", 200, "", "irregular wave components", kind="integer")
         d("wave_heading", "parameter", 0.0, "rad", "direction the waves travel to, from +x ccw")
         d("ramp_time", "parameter", 20.0, "s", "cosine ramp of the waves")
         d("internal_step", "parameter", 0.1, "s", "fixed internal integration step")
@@ -109,7 +113,7 @@ class HexsimDevice(HexsimSlave):
         from hydro_fmu.device_dynamics import DeviceDynamics
         from hydro_fmu.device_model import build_device_model
         from hydro_fmu.radiation import RadiationModel
-        from hydro_fmu.waves import none_waves, regular_waves
+        from hydro_fmu.waves import make_waves
 
         check_positive("internal_step", self.internal_step)
         dev = self._device
@@ -120,14 +124,20 @@ class HexsimDevice(HexsimSlave):
             j.pto.stiffness = float(getattr(self, f"{j.name}_stiffness"))
         model = build_device_model(dev)
         kind = int(self.wave_kind)
-        if kind == 0:
-            waves = none_waves()
-        elif kind == 1:
-            waves = regular_waves(
-                self.wave_height, self.wave_period, self.wave_heading, self.ramp_time
-            )
-        else:
-            raise HexsimInputError("wave_kind", f"0 (none) or 1 (regular), got {kind}")
+        if kind not in (0, 1, 2):
+            raise HexsimInputError("wave_kind", f"0 none, 1 regular or 2 JONSWAP, got {kind}")
+        w = model.db.omega
+        waves = make_waves(
+            kind,
+            self.wave_height,
+            self.wave_period,
+            self.wave_heading,
+            self.wave_gamma,
+            int(self.wave_seed),
+            self.ramp_time,
+            int(self.wave_components),
+            w_range=(float(w[0]), float(w[-1])) if kind == 2 else None,
+        )
         rad = None
         cache = self._dir / RADIATION_FILE
         if cache.exists():  # the fit made at build time (None if for another device)
@@ -135,7 +145,7 @@ class HexsimDevice(HexsimSlave):
         self._dyn = DeviceDynamics(model, waves, self.internal_step, radiation=rad)
         self._dyn.X[: model.n_q] = [getattr(self, f"{c}_start") for c in self._coords]
         self._model = model
-        self._lp_maps = list(self._dyn.load_maps.values())
+        self._out_matrix = self._output_matrix()
         self._publish()
 
     def step(self, t: float, dt: float) -> None:
@@ -148,18 +158,28 @@ class HexsimDevice(HexsimSlave):
         self._dyn.step(t, dt, loads)
         self._publish()
 
+    def _output_matrix(self):
+        """(n_out, 2 n_q) of the outputs linear in (q, u); PTO rows filled per step."""
+        dyn = self._dyn
+        n = dyn.n
+        rows = [np.eye(2 * n)]
+        rows.append(np.hstack([dyn.body_maps, np.zeros_like(dyn.body_maps)]))
+        rows.append(np.zeros((2 * len(self._ptos), 2 * n)))
+        for m in dyn.load_maps.values():
+            rows.append(np.block([[m, np.zeros_like(m)], [np.zeros_like(m), m]]))
+        return np.vstack(rows)
+
     def _publish(self) -> None:
         dyn = self._dyn
-        q, u = dyn.q, dyn.u
-        vals = [*q, *u, *dyn.body_motion().ravel()]
-        force, power = dyn.pto_force(), dyn.pto_power()
-        for k in range(len(self._ptos)):
-            vals += [force[k], power[k]]
-        for m in self._lp_maps:
-            vals += [*(m @ q), *(m @ u)]
-        vals.append(dyn.waves.elevation(dyn.t) if dyn.waves.omega.size else 0.0)
+        vals = self._out_matrix @ dyn.X[: 2 * dyn.n]
+        k0 = 2 * dyn.n + dyn.body_maps.shape[0]
+        if self._ptos:
+            vals[k0 : k0 + 2 * len(self._ptos) : 2] = dyn.pto_force()
+            vals[k0 + 1 : k0 + 2 * len(self._ptos) : 2] = dyn.pto_power()
+        vals = vals.tolist()
+        vals.append(float(dyn.eta))
         for name, v in zip(self._outputs, vals, strict=True):
-            setattr(self, name, float(v))
+            setattr(self, name, v)
 
     def get_state(self):
         return {} if self._dyn is None else self._dyn.get_state()
