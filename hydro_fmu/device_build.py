@@ -47,14 +47,20 @@ def _local_device_text(path: Path, db_name: str) -> str:
 
 def build_device_fmu(device: str | Path, dest: str | Path | None = None) -> Path:
     """Build the FMU of ``device`` (a device file or a shipped name) at ``dest``
-    (default ``fmus/<name>.fmu``)."""
+    (default ``fmus/<name>.fmu``). Our platform's device file (``hexsim device platform``) gives
+    today's hydro FMU with that database (today's variable names, its full model)."""
     from hydro_fmu.device_dynamics import DeviceDynamics
     from hydro_fmu.device_model import build_device_model
     from hydro_fmu.device_slave import DEVICE_FILE, RADIATION_FILE
+    from hydro_fmu.platform_device import is_platform_device
     from orchestrator.fmu_build import build_fmu
 
     dev = load_device(device)
     dest = Path(dest) if dest is not None else Path("fmus") / f"{dev.name}.fmu"
+    if is_platform_device(dev):  # our platform: today's hydro FMU, its names and results
+        from hydro_fmu.build import build_hydro_fmu
+
+        return build_hydro_fmu(dest, dev.database_file)
     src = Path(dev.source)
     with tempfile.TemporaryDirectory(prefix="hexsim_device_") as tmp:
         tmp = Path(tmp)

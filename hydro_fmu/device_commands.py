@@ -1,8 +1,9 @@
-"""``hexsim device build|run|info``: device FMUs from device files (docs/devices.md)."""
+"""``hexsim device build|run|info|platform``: device FMUs from device files (docs/devices.md)."""
 
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 
@@ -57,6 +58,19 @@ def _info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _platform(args: argparse.Namespace) -> int:
+    from hydro_fmu.bemio import BASELINE_FILE, read_database
+    from hydro_fmu.platform_device import platform_device_toml
+
+    db_file = Path(args.database) if args.database else BASELINE_FILE
+    out = Path(args.out)
+    rel = Path(os.path.relpath(db_file.resolve(), out.resolve().parent))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(platform_device_toml(read_database(db_file), rel))
+    print(f"wrote {out} (database {db_file})")
+    return 0
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("device", help="device FMUs from device files (RM3, OSWEC, yours)")
     dsub = p.add_subparsers(dest="device_command", metavar="ACTION", required=True)
@@ -70,6 +84,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--fmus", default="fmus", help="folder of the FMUs (default fmus)")
     r.add_argument("--out", default=None, help="CSV of the outputs (default results/NAME.csv)")
     r.set_defaults(func=_run)
+    g = dsub.add_parser("platform", help="write our platform's device file from its database")
+    g.add_argument("--database", default=None, help="hexsim BEMIO h5 (default: the baseline)")
+    g.add_argument("--out", default="platform.toml")
+    g.set_defaults(func=_platform)
     i = dsub.add_parser("info", help="coordinates, natural periods, frequency-domain RAOs")
     i.add_argument("device")
     i.add_argument("--periods", type=float, nargs="+", default=[5, 6, 8, 10, 12, 14])

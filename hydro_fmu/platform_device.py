@@ -109,3 +109,29 @@ def platform_device(
     path = Path(database_file)
     data = tomllib.loads(platform_device_toml(db, path.name, pto_damping))
     return device_from_dict(data, path.parent, source="generated platform device")
+
+
+def is_platform_device(device: Device) -> bool:
+    """Is ``device`` our platform over one of our databases, as ``platform_device`` makes it
+    (same bodies, joints and masses to 1e-9)? Then today's hydro FMU is its FMU."""
+    import numpy as np
+
+    from hydro_fmu.bemio import read_database
+    from hydro_fmu.device_model import build_device_model
+
+    if device.database_format != "bemio" or [b.name for b in device.bodies] != list(BODIES):
+        return False
+    try:
+        db = read_database(device.database_file)
+    except (OSError, ValueError, KeyError):
+        return False
+    ref = build_device_model(platform_device(db, device.database_file), db)
+    mine = build_device_model(device, db)
+    if mine.coordinate_names != ref.coordinate_names or any(
+        j.pto is not None for j in device.joints
+    ):
+        return False
+    return bool(
+        np.array_equal(mine.J, ref.J)
+        and np.allclose(mine.M, ref.M, rtol=0, atol=1e-9 * np.abs(ref.M).max())
+    )

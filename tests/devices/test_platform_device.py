@@ -43,3 +43,19 @@ def test_platform_device_reproduces_todays_dynamics(period):
         scale = max(scale, float(np.abs(today.X[:18]).max()))
     assert scale > 0.1  # the platform and flaps really move
     assert worst < 1e-9 * scale
+
+
+def test_generated_platform_file_is_recognised(tmp_path):
+    """``hexsim device platform`` writes a file that reads back as our platform (so its FMU is
+    today's hydro FMU); a changed mass is not."""
+    from hydro_fmu.device import load_device
+    from hydro_fmu.platform_device import is_platform_device
+    from orchestrator.cli import main
+
+    out = tmp_path / "platform.toml"
+    assert main(["device", "platform", "--out", str(out)]) == 0
+    assert is_platform_device(load_device(out))
+
+    dev = load_device(out)
+    dev.bodies[2].mass *= 1.01
+    assert not is_platform_device(dev)
