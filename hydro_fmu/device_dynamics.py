@@ -13,8 +13,8 @@ A(w) too, today's platform choice, makes RM3 diverge), the excitation
 F_exc = J^T X(w) per wave component (``waves``), and the external loads (6-vectors at the
 device's load points, global) carried by the load points' Jacobian. The linear part is
 stepped exactly (matrix exponential of the first-order-hold augmented system) at the internal
-step; PTO end stops — a stiff one-sided spring-damper past the stops — are evaluated at the
-start of each internal step and held over it.
+step; PTO end stops — a stiff one-sided spring-damper past the stops — and the quadratic drag
+of the bodies' drag members are evaluated at the start of each internal step and held over it.
 """
 
 from __future__ import annotations
@@ -120,6 +120,15 @@ class DeviceDynamics:
             for lp in dev.load_points
         }
         self.body_maps = model.kin.body_map()
+        self.drag = [  # (translational map at the point (3, n), directions (k, 3), 1/2 rho Cd A)
+            (
+                load_point_map(model, i, m.point)[0:3],
+                m.directions,
+                0.5 * model.db.rho * m.cd * m.area,
+            )
+            for i, b in enumerate(dev.bodies)
+            for m in b.drag
+        ]
         self.q0 = np.zeros(n) if model.static_force is None else model.static_force
         self.X = np.zeros(self.nx)
         self.t = 0.0
@@ -188,6 +197,17 @@ class DeviceDynamics:
                 f[p.index] = max(-p.stop_stiffness * (x - lo) - p.stop_damping * v, 0.0)
         return f
 
+    def drag_force(self) -> Array:
+        """Generalized quadratic drag of the bodies' drag members at the current velocity:
+        -1/2 rho Cd A |v.d| (v.d) d per member direction d (the member point's own velocity,
+        still water, as WEC-Sim's quadratic drag), held over the internal step."""
+        u = self.u
+        f = np.zeros(self.n)
+        for g, dirs, c in self.drag:
+            vd = dirs @ (g @ u)
+            f -= g.T @ (dirs.T @ (c * np.abs(vd) * vd))
+        return f
+
     def external_force(self, loads: dict[str, Array] | None) -> Array:
         """Q_ext = sum over load points of J_p^T (F, M) (global, about the point)."""
         f = np.zeros(self.n)
@@ -211,6 +231,8 @@ class DeviceDynamics:
         for i in range(k):
             f1, eta = self.exc.at_next(t + i * h, h)
             extra = f_ext + self.stop_force()
+            if self.drag:
+                extra = extra + self.drag_force()
             if conv is not None:
                 extra = extra - conv.force()
             self.X = (

@@ -116,3 +116,34 @@ def test_free_decay_periods_match_the_eigen_analysis(rm3, oswec):
     k = int(np.argmax(periods))  # the heave of both bodies together, zeta 0.37
     assert zetas[k] > 0.3
     assert crossing_period(t, q[:, heave]) == pytest.approx(periods[k], rel=0.01)
+
+
+def test_quadratic_drag_member_against_the_describing_function(oswec):
+    """A drag member on the flap (Cd 2, 90 m^2, surge, 2 m below the water line): the steady
+    regular-wave pitch against the frequency-domain solution with the equivalent linear
+    damping 8/(3 pi) (1/2 rho Cd A) w |X_point| (first harmonic of |v| v), iterated."""
+    import copy
+
+    from hydro_fmu.device import DragMember
+    from hydro_fmu.device_dynamics import load_point_map
+
+    model, rad = oswec
+    dev = copy.deepcopy(model.device)
+    point, cd, area = np.array([0.0, 0.0, -2.0]), 2.0, 90.0
+    dev.bodies[0].drag = [DragMember(point, area, cd, np.array([[1.0, 0.0, 0.0]]))]
+    m = build_device_model(dev)
+    g = load_point_map(m, 0, point)[0]  # surge velocity of the point per coordinate rate
+    c = 0.5 * 1000.0 * cd * area
+    b0 = m.B_pto.copy()
+    for period in (8.0, 12.0):
+        w, a = 2 * np.pi / period, H / 2
+        x = m.response(w) * a
+        for _ in range(60):
+            m.B_pto = b0 + 8 / (3 * np.pi) * c * w * abs(g @ x) * np.outer(g, g)
+            x = m.response(w) * a
+        m.B_pto = b0.copy()
+        t, q, _ = run(m, rad, period)
+        td = steady_amplitude(t, q, period, int(150 / period))[0]
+        assert abs(m.response(w)[0] * a) > 1.05 * abs(x[0])  # the drag matters
+        assert abs(td) == pytest.approx(abs(x[0]), rel=0.02)
+        assert abs(np.degrees(np.angle(td / x[0]))) < 2.0
