@@ -109,3 +109,25 @@ def test_bad_device_scenario(tmp_path):
     text = str(e.value)
     for k in ("sea: unknown key", "wave_height: missing", "duration: missing", "wave_period"):
         assert k in text
+
+
+def test_fmus_validate_and_oswec_free_decay_through_the_fmu(fmus):
+    """fmpy's validation passes; the flap released from 0.1 rad (``pto_angle_start``) swings
+    with the damped period of the eigen-analysis (within 0.5 %)."""
+    from fmpy.validation import validate_fmu
+
+    for fmu in fmus.values():
+        assert validate_fmu(str(fmu)) == []
+    res = simulate_fmu(
+        str(fmus["oswec"]),
+        stop_time=120.0,
+        output_interval=DT,
+        start_values={"pto_angle_start": 0.1, "internal_step": DT},
+    )
+    t, y = res["time"], res["pto_angle"]
+    z = np.where((y[:-1] > 0) & (y[1:] <= 0))[0]
+    tz = t[z] + DT * y[z] / (y[z] - y[z + 1])
+    period = float(np.mean(np.diff(tz)[1:4]))
+    t_d = build_device_model("oswec").damped_modes()[0][0]
+    assert period == pytest.approx(t_d, rel=0.005)
+    assert y[0] == pytest.approx(0.1)
