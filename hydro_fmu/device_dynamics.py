@@ -70,6 +70,10 @@ class DeviceDynamics:
         self.model = model
         self.h = check_positive("internal_step", internal_step)
         n = self.n = model.n_q
+        if n == 0:
+            raise HexsimInputError(
+                f"device {model.device.name}", "nothing moves: every joint is fixed or held"
+            )
         db, J = model.db, model.J
         self.a_inf = reduce(J, db.added_mass_inf)
         minf = model.M + self.a_inf
