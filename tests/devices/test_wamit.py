@@ -178,3 +178,41 @@ def test_capytaine_resolve_of_the_float_stl(db):
         assert abs(dph) < 5.0, (w, dof)
         if dof != "Pitch":
             assert abs(rb - 1) < tol, (w, dof)
+
+
+def test_several_headings(tmp_path):
+    """A second heading block (here: 90 deg, the 0-deg values with surge and sway swapped and
+    phases shifted by 10 deg) is read as a second heading, in radians."""
+    lines = RM3.read_text().splitlines()
+    out, block = [], None
+    for line in lines:
+        out.append(line)
+        if line.strip().startswith("Wave Heading (deg) :"):
+            block = []
+        elif block is not None:
+            parts = line.split()
+            if len(parts) == 3 and parts[0].isdigit():
+                block.append(parts)
+            elif block and not line.strip():
+                i_map = {1: 2, 2: 1, 7: 8, 8: 7}
+                out += [
+                    "  Wave Heading (deg) :     90",
+                    "",
+                    "     I     Mod[Xh(I)]     Pha[Xh(I)]",
+                    "",
+                ]
+                for i, mod, pha in block:
+                    j = i_map.get(int(i), int(i))
+                    out.append(f"    {j:2d}   {mod}   {int(pha) + 10:4d}")
+                out.append("")
+                block = None
+    path = tmp_path / "two_headings.out"
+    path.write_text("\n".join(out))
+    db = read_wamit_out(path)
+    np.testing.assert_allclose(db.headings, [0.0, np.pi / 2])
+    ref = read_wamit_out(RM3)
+    swap = [1, 0, 2, 3, 4, 5, 7, 6, 8, 9, 10, 11]
+    np.testing.assert_allclose(db.excitation[:, 0], ref.excitation[:, 0])
+    np.testing.assert_allclose(
+        db.excitation[:, 1], ref.excitation[:, 0][:, swap] * np.exp(-1j * np.radians(10.0))
+    )
