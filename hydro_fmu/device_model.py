@@ -176,13 +176,10 @@ class DeviceModel:
             if kdb is not None:
                 w = w - f_hyd[6 * kdb : 6 * kdb + 6]
             else:  # a body without hydrodynamics: its weight's restoring only
-                from hydro_fmu.device_model import gravity_stiffness as gs
-
-                w = (
-                    w
-                    + gs(self.masses[i], dev.bodies[i].cog, self.kin.reference_points[i], self.db.g)
-                    @ xi_dev[rows]
+                g6 = gravity_stiffness(
+                    self.masses[i], dev.bodies[i].cog, self.kin.reference_points[i], self.db.g
                 )
+                w = w + g6 @ xi_dev[rows]
             r = self.kin.reference_points[i] - p
             t = np.eye(6, dtype=complex)
             t[3:6, 0:3] = _skew(r)
