@@ -147,3 +147,25 @@ def test_quadratic_drag_member_against_the_describing_function(oswec):
         assert abs(m.response(w)[0] * a) > 1.05 * abs(x[0])  # the drag matters
         assert abs(td) == pytest.approx(abs(x[0]), rel=0.02)
         assert abs(np.degrees(np.angle(td / x[0]))) < 2.0
+
+
+def test_end_stop_static_balance(oswec):
+    """A constant moment at the hinge pushes the flap past its end stop at 0.2 rad: it settles
+    where C theta + k_s (theta - 0.2) = M (an external load through the load point)."""
+    import copy
+
+    from hydro_fmu.device_dynamics import DeviceDynamics
+
+    model, rad = oswec
+    dev = copy.deepcopy(model.device)
+    pto = dev.joints[1].pto
+    pto.damping, pto.end_stops, pto.end_stop_stiffness = 5e6, (-0.2, 0.2), 2e7
+    m = build_device_model(dev)
+    dyn = DeviceDynamics(m, internal_step=DT, radiation=rad)
+    c, ks, moment = m.C[0, 0], 2e7, 0.3 * m.C[0, 0]
+    for k in range(3000):
+        dyn.step(k * DT, DT, {"hinge": [0.0, 0.0, 0.0, 0.0, moment, 0.0]})
+    expected = (moment + 0.2 * ks) / (c + ks)
+    assert expected > 0.2
+    assert dyn.q[0] == pytest.approx(expected, rel=1e-3)
+    assert dyn.pto_force()[0] == pytest.approx(-ks * (expected - 0.2), rel=1e-2)
