@@ -32,10 +32,10 @@ def _hexsim_logs_reach_caplog(monkeypatch):
 
 
 def linearised_table():
-    from mooring_fmu.interp import TableInterpolator
+    from mooring_fmu.interp import table_interpolator
     from mooring_fmu.table import DEFAULT_TABLE, load_table
 
-    interp = TableInterpolator(load_table(DEFAULT_TABLE))
+    interp = table_interpolator(load_table(DEFAULT_TABLE))
     zero = interp([0.0] * 6)[0]
     params = {f"mooring.F0_{f}": float(zero[i]) for i, f in enumerate(LOADS)}
     for i, (q, d) in enumerate(zip(POSE, STEPS, strict=True)):
