@@ -1,17 +1,26 @@
-"""Base class for hexsim's pythonfmu slaves: units in the model description, errors as FMI status.
+"""Base class for hexsim's pythonfmu slaves: units, a Real value store, errors as FMI status.
 
 pythonfmu 0.7 writes no ``unit`` attributes, so :class:`HexsimSlave` records a unit per variable
 and adds it (with ``<UnitDefinitions>``) in :meth:`to_xml`. Outputs default to
 ``initial="exact"`` so ``fmpy validate`` needs no ``<InitialUnknowns>``. Subclasses implement
 :meth:`step`, and optionally :meth:`initialize`, :meth:`get_state` and :meth:`set_state`; any
 exception there is logged with its message and turned into an FMI error status — the host lives.
+
+Real variables live in one value store, an ``array('d')`` indexed by value reference: the
+attribute ``self.x`` of a declared Real is a descriptor over its slot, :attr:`real_values` is a
+numpy view of the whole store (for a slave's vectorised reads and writes, by value-reference
+arrays from :meth:`value_references`), and hexsim's FMI runtime (``fmi_runtime/``) copies
+``fmi2GetReal``/``fmi2SetReal`` values straight between the caller's array and the store, in C.
+The ``_fmi_*`` methods are that runtime's entry points (one Python call per FMI call).
 """
 
 from __future__ import annotations
 
-import copy
-import operator
+import math
+import pickle
 import traceback
+from array import array
+from collections.abc import Sequence
 from typing import Any
 from xml.etree.ElementTree import Element, SubElement
 
@@ -29,6 +38,7 @@ from pythonfmu.enums import Fmi2Status
 
 from hexsim_common.errors import HexsimInputError
 
+STATE_FORMAT = 1  # version of the pickled state of _fmi_get_state
 _KINDS = {"real": Real, "integer": Integer, "boolean": Boolean, "string": String}
 _CAUSALITY = {
     "parameter": Fmi2Causality.parameter,
@@ -38,20 +48,50 @@ _CAUSALITY = {
 }
 
 
+class _RealSlot:
+    """Class attribute of a declared Real: reads and writes its slot of the value store."""
+
+    __slots__ = ("vr", "name")
+
+    def __init__(self, vr: int, name: str):
+        self.vr, self.name = vr, name
+
+    def __get__(self, obj, cls=None):
+        return self if obj is None else obj._real[self.vr]
+
+    def __set__(self, obj, value) -> None:
+        obj._real[self.vr] = value
+
+
+def _fmi_kind(var) -> str:
+    """One letter per value reference for the C runtime (see fmi_runtime/hexsim_fmi2.c)."""
+    if isinstance(var, Real):
+        if var.variability == Fmi2Variability.constant:
+            return "r"
+        if var.causality == Fmi2Causality.input or (
+            var.causality == Fmi2Causality.parameter
+            and var.variability == Fmi2Variability.tunable
+        ):
+            return "i"  # settable at any time
+        if var.causality == Fmi2Causality.parameter:
+            return "p"  # settable until fmi2ExitInitializationMode
+        return "r"  # output or local: read only
+    return {Integer: "I", Boolean: "B", String: "S"}.get(type(var), "?")
+
+
 class HexsimSlave(Fmi2Slave):
-    """pythonfmu slave with units, declared variables, and exception-safe stepping."""
+    """pythonfmu slave with units, a Real value store, and exception-safe stepping."""
 
     author = "hexsim"
     license = "Apache-2.0"
 
     def __init__(self, **kwargs):
+        self._real = array("d")  # the Real value store, by value reference
+        self._rv = None  # numpy view of it (real_values)
+        self._fmi_logger = None  # set by the FMI runtime: logger(status, category, message)
         super().__init__(**kwargs)
         self._units: dict[str, str] = {}
         self._initialized = False
-        self._real_attr: dict[int, str] = {}  # value reference -> attribute, Real variables
-        self._real_getters: dict[tuple[int, ...], Any] = {}
-        self._real_settable: dict[int, str] = {}  # the same, without constants
-        self._real_setters: dict[tuple[int, ...], list[str]] = {}
 
     # -- variables ------------------------------------------------------------------------------
     def declare(
@@ -69,7 +109,6 @@ class HexsimSlave(Fmi2Slave):
         causality: parameter | input | output | local. Parameters are ``fixed`` unless
         ``variability="tunable"``; outputs are ``initial="exact"``.
         """
-        setattr(self, name, start)
         caus = _CAUSALITY[causality]
         kw: dict[str, Any] = {"causality": caus, "description": description or name}
         if causality == "parameter":
@@ -80,14 +119,46 @@ class HexsimSlave(Fmi2Slave):
             kw["variability"] = getattr(Fmi2Variability, variability)
         if causality == "output":
             kw["initial"] = Fmi2Initial.exact
-        var = _KINDS[kind](name, **kw)
-        self.register_variable(var)
         if kind == "real":
-            self._real_attr[var.value_reference] = name
-            if variability != "constant":
-                self._real_settable[var.value_reference] = name
+            self._real_slot(len(self.vars), name)
+        setattr(self, name, start)
+        self.register_variable(_KINDS[kind](name, **kw))
         if unit:
             self._units[name] = unit
+
+    def _real_slot(self, vr: int, name: str) -> None:
+        if "." in name:
+            raise ValueError(f"Real variable {name!r}: nested names are not supported")
+        cls = type(self)
+        slot = cls.__dict__.get(name)
+        if isinstance(slot, _RealSlot):
+            if slot.vr != vr:
+                raise ValueError(f"{cls.__name__}.{name}: declared at value reference {vr}, "
+                                 f"an earlier instance had {slot.vr}")  # fmt: skip
+        else:
+            setattr(cls, name, _RealSlot(vr, name))
+        if len(self._real) <= vr:
+            self._real.extend([math.nan] * (vr + 1 - len(self._real)))
+
+    @property
+    def real_values(self):
+        """numpy float64 view of the Real value store (index: value reference; writes are the
+        variables' values). Take it after the last declaration: it locks the store's size."""
+        if self._rv is None:
+            import numpy as np
+
+            self._rv = np.frombuffer(self._real, dtype=np.float64)
+        return self._rv
+
+    def value_references(self, names: Sequence[str]):
+        """The value references of Real variables ``names`` (numpy intp array)."""
+        import numpy as np
+
+        slots = [type(self).__dict__.get(n) for n in names]
+        bad = [n for n, s in zip(names, slots, strict=True) if not isinstance(s, _RealSlot)]
+        if bad:
+            raise KeyError(f"not declared Real variables: {bad}")
+        return np.array([s.vr for s in slots], dtype=np.intp)
 
     def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
         root = super().to_xml(model_options or {})
@@ -105,32 +176,25 @@ class HexsimSlave(Fmi2Slave):
                         real.set("unit", u)
         return root
 
-    # -- fast Real access (pythonfmu's get_real/set_real look up one getter lambda per value) -----
+    # -- pythonfmu's Real access, on the store --------------------------------------------------
+    def _real_var(self, vr: int, setting: bool = False) -> Real:
+        var = self.vars.get(vr)
+        if not isinstance(var, Real):
+            raise TypeError(f"Variable with valueReference={vr} is not of type Real!")
+        if setting and _fmi_kind(var) == "r":
+            raise TypeError(f"Variable {var.name} (valueReference={vr}) cannot be set")
+        return var
+
     def get_real(self, vrs: list[int]) -> list[float]:
-        key = tuple(vrs)
-        getter = self._real_getters.get(key)
-        if getter is None:
-            if not key or any(vr not in self._real_attr for vr in key):
-                return super().get_real(vrs)  # pythonfmu's checks and messages
-            names = [self._real_attr[vr] for vr in key]
-            getter = operator.attrgetter(*names)
-            if len(names) == 1:
-                one = getter
-                getter = lambda obj: (one(obj),)  # noqa: E731 - attrgetter of 1 is a scalar
-            self._real_getters[key] = getter
-        return list(map(float, getter(self)))
+        for vr in vrs:
+            self._real_var(vr)
+        return [self._real[vr] for vr in vrs]
 
     def set_real(self, vrs: list[int], values: list[float]) -> None:
-        key = tuple(vrs)
-        names = self._real_setters.get(key)
-        if names is None:
-            if any(vr not in self._real_settable for vr in key):
-                return super().set_real(vrs, values)  # pythonfmu's checks and messages
-            names = self._real_setters[key] = [self._real_settable[vr] for vr in key]
-        if len(values) != len(names):
-            return super().set_real(vrs, values)
-        for name, value in zip(names, values, strict=True):
-            setattr(self, name, value)
+        for vr in vrs:
+            self._real_var(vr, setting=True)
+        for vr, value in zip(vrs, values, strict=True):
+            self._real[vr] = value
 
     # -- hooks for subclasses -------------------------------------------------------------------
     def initialize(self) -> None:
@@ -141,13 +205,24 @@ class HexsimSlave(Fmi2Slave):
         raise NotImplementedError
 
     def get_state(self) -> dict[str, Any]:
-        """Internal state beyond the FMU variables (for fmi2GetFMUstate)."""
+        """Internal state beyond the FMU variables (for fmi2GetFMUstate); picklable."""
         return {}
 
     def set_state(self, state: dict[str, Any]) -> None:
         """Restore what :meth:`get_state` returned."""
 
     # -- FMI plumbing ---------------------------------------------------------------------------
+    def log(self, msg: str, status: Fmi2Status = Fmi2Status.ok, category: str | None = None,
+            debug=None) -> None:  # fmt: skip
+        """Log through the FMU's logger callback (pythonfmu's queue outside the runtime)."""
+        if self._fmi_logger is None:
+            return super().log(msg, status, category)
+        if category is None:
+            category = f"logStatus{status.name.capitalize()}"
+            if category not in self.log_categories:
+                category = "logAll"
+        self._fmi_logger(int(status), category, str(msg))
+
     def _fail(self, where: str, exc: BaseException) -> bool:
         if isinstance(exc, HexsimInputError):
             msg = f"{where}: bad input: {exc}"
@@ -158,7 +233,7 @@ class HexsimSlave(Fmi2Slave):
         self.last_error = msg
         return False
 
-    def exit_initialization_mode(self):
+    def exit_initialization_mode(self) -> bool:
         try:
             self.initialize()
             self._initialized = True
@@ -175,13 +250,114 @@ class HexsimSlave(Fmi2Slave):
             return self._fail(f"t={current_time:.6g} s", exc)
         return True
 
-    def _get_fmu_state(self) -> dict[str, Any]:
-        state = super()._get_fmu_state()
-        state["__hexsim__"] = copy.deepcopy(self.get_state())
-        return state
+    # -- entry points of hexsim's FMI runtime (fmi_runtime/hexsim_fmi2.c) -----------------------
+    def _fmi_bind(self, logger) -> tuple[array, int, bytes, tuple[str, ...]]:
+        """(store, its address, a kind letter per value reference, the variables' names)."""
+        for vr, var in self.vars.items():
+            if isinstance(var, Real) and not isinstance(type(self).__dict__.get(var.name),
+                                                        _RealSlot):  # fmt: skip
+                value = var.getter()  # registered by hand: move it into the store
+                self.__dict__.pop(var.name, None)
+                self._real_slot(vr, var.name)
+                self._real[vr] = value
+        if list(self.vars) != list(range(len(self.vars))):
+            raise ValueError("value references must be 0..n-1")
+        if len(self._real) < len(self.vars):
+            self._real.extend([math.nan] * (len(self.vars) - len(self._real)))
+        self.real_values  # noqa: B018 - locks the store's size: the runtime keeps its address
+        self._fmi_logger = logger
+        kinds = "".join(_fmi_kind(v) for v in self.vars.values()).encode("ascii")
+        names = tuple(v.name for v in self.vars.values())
+        return self._real, self._real.buffer_info()[0], kinds, names
 
-    def _set_fmu_state(self, state: dict[str, Any]) -> None:
-        state = dict(state)
-        inner = state.pop("__hexsim__", {})
-        super()._set_fmu_state(state)
-        self.set_state(copy.deepcopy(inner))
+    def _fmi_unbind(self) -> None:
+        self._fmi_logger = None
+
+    def _fmi_setup_experiment(self, start: float, stop: float) -> None:
+        self.setup_experiment(start, None if math.isnan(stop) else stop, None)
+
+    def _fmi_var(self, vr: int, kind: type, setting: bool):
+        var = self.vars.get(vr)
+        if not isinstance(var, kind):
+            raise TypeError(f"value reference {vr} is not a {kind.__name__}")
+        if setting:
+            fixed = var.variability in (Fmi2Variability.fixed, Fmi2Variability.constant)
+            if var.causality not in (Fmi2Causality.parameter, Fmi2Causality.input) or (
+                var.variability == Fmi2Variability.constant
+            ):
+                raise TypeError(f"{var.name!r} (value reference {vr}) cannot be set")
+            if fixed and self._initialized:
+                raise TypeError(f"{var.name!r} (value reference {vr}) is a fixed parameter: "
+                                "set it before fmi2ExitInitializationMode")  # fmt: skip
+        return var
+
+    def _fmi_get_integer(self, vrs: memoryview, out: memoryview) -> None:
+        out = out.cast("i")
+        for k, vr in enumerate(vrs.cast("I")):
+            out[k] = int(self._fmi_var(vr, Integer, False).getter())
+
+    def _fmi_set_integer(self, vrs: memoryview, values: memoryview) -> None:
+        pairs = list(zip(vrs.cast("I"), values.cast("i"), strict=True))
+        for vr, _ in pairs:
+            self._fmi_var(vr, Integer, True)
+        for vr, value in pairs:
+            setattr(self, self.vars[vr].name, value)
+
+    def _fmi_get_boolean(self, vrs: memoryview, out: memoryview) -> None:
+        out = out.cast("i")
+        for k, vr in enumerate(vrs.cast("I")):
+            out[k] = 1 if self._fmi_var(vr, Boolean, False).getter() else 0
+
+    def _fmi_set_boolean(self, vrs: memoryview, values: memoryview) -> None:
+        pairs = list(zip(vrs.cast("I"), values.cast("i"), strict=True))
+        for vr, _ in pairs:
+            self._fmi_var(vr, Boolean, True)
+        for vr, value in pairs:
+            setattr(self, self.vars[vr].name, bool(value))
+
+    def _fmi_get_string(self, vrs: memoryview) -> tuple[str, ...]:
+        return tuple(str(self._fmi_var(vr, String, False).getter()) for vr in vrs.cast("I"))
+
+    def _fmi_set_string(self, vrs: memoryview, values: tuple[str, ...]) -> None:
+        pairs = list(zip(vrs.cast("I"), values, strict=True))
+        for vr, _ in pairs:
+            self._fmi_var(vr, String, True)
+        for vr, value in pairs:
+            setattr(self, self.vars[vr].name, value)
+
+    def _fmi_get_state(self) -> bytes:
+        """The whole state, pickled: every variable's value, the model's state, the mode."""
+        values = {v.name: v.getter() for v in self.vars.values()}
+        state = {"format": STATE_FORMAT, "class": type(self).__qualname__, "values": values,
+                 "initialized": self._initialized, "model": self.get_state()}  # fmt: skip
+        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+
+    def _fmi_set_state(self, blob: bytes) -> bool:
+        """Restore :meth:`_fmi_get_state`'s bytes (also into a fresh instance: then the model is
+        initialised from the state's parameters first). Returns whether it is initialised."""
+        state = pickle.loads(blob)
+        if not isinstance(state, dict) or state.get("format") != STATE_FORMAT:
+            raise ValueError("not a state of this FMU (unknown format)")
+        if state["class"] != type(self).__qualname__:
+            raise ValueError(f"a state of {state['class']}, not of {type(self).__qualname__}")
+        by_name = {v.name: v for v in self.vars.values()}
+        values = state["values"]
+        if set(values) != set(by_name):
+            raise ValueError("the state's variables differ from this FMU's")
+
+        def restore() -> None:
+            for name, value in values.items():
+                var = by_name[name]
+                if isinstance(var, Real):
+                    self._real[var.value_reference] = value
+                else:
+                    setattr(self, name, value)
+
+        restore()
+        if state["initialized"] and not self._initialized:
+            self.initialize()
+            self._initialized = True
+        if state["initialized"]:
+            self.set_state(state["model"])
+        restore()  # outputs exactly as they were
+        return self._initialized

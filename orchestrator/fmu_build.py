@@ -6,8 +6,11 @@ installed development copy instead of its own. The builder therefore copies the 
 and the shared ``hexsim_common`` into a private package (``_hexsim_<name>``, with ``hexsim_common``
 as its subpackage ``_common``) and rewrites their absolute imports to it — the way pip vendors its
 dependencies. The FMU's Python requirements are written to ``resources/requirements.txt``.
-The Linux binary that pythonfmu puts in the FMU gets one fix (see
-:mod:`orchestrator.pythonfmu_exit_fix`): without it a host process may abort at exit.
+
+pythonfmu writes the model description and the resources; the binaries are hexsim's own FMI
+runtime (:mod:`fmi_runtime`, prebuilt per platform) in place of pythonfmu's export library, with
+``resources/hexsim_python.txt`` naming the building Python for native hosts. The model
+description declares ``canGetAndSetFMUstate`` and ``canSerializeFMUstate``.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ import tempfile
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
+from fmi_runtime import python_hints
 from hexsim_common.logs import get_logger
 
 log = get_logger("build")
@@ -55,7 +59,7 @@ def build_fmu(
     package: str,
     slave_module: str,
     dest: str | Path,
-    requirements: Iterable[str] = ("numpy", "scipy"),
+    requirements: Iterable[str] = ("numpy>=2", "scipy"),
     resources: Mapping[str, str | Path] | None = None,
     root: str | Path = ROOT,
 ) -> Path:
@@ -88,44 +92,54 @@ def build_fmu(
         extra = tmp / "extra"
         extra.mkdir()
         (extra / "requirements.txt").write_text("\n".join(requirements) + "\n")
+        (extra / "hexsim_python.txt").write_text(python_hints())
         for name, path in (resources or {}).items():
             shutil.copy2(path, extra / name)
         project_files = [pkg_dst, *sorted(extra.iterdir())]
         _forget_modules(bundle, slave_module)  # a bundle loaded earlier must not be reused
         try:
-            out = FmuBuilder.build_FMU(script, dest=dest, project_files=project_files)
+            out = FmuBuilder.build_FMU(
+                script,
+                dest=dest,
+                project_files=project_files,
+                canGetAndSetFMUstate=True,
+                canSerializeFMUstate=True,
+            )
         finally:
             # the build imported the bundle from a temporary folder: forget it, so that loading
             # the FMU later in this process imports the FMU's own copy
             _forget_modules(bundle, slave_module)
-    fix_linux_binaries(Path(out))
+    use_hexsim_runtime(Path(out))
     log.info("built %s", out)
     return Path(out)
 
 
-def fix_linux_binaries(fmu: Path) -> list[str]:
-    """Apply pythonfmu's exit fix to the FMU's ``binaries/linux64/*.so``; what was done."""
+def use_hexsim_runtime(fmu: Path) -> list[str]:
+    """Replace the FMU's ``binaries/`` by hexsim's prebuilt FMI runtime; the names written."""
     import zipfile
 
-    from orchestrator.pythonfmu_exit_fix import patch_exit_destructor
+    from fmi_runtime import prebuilt
 
-    done: list[str] = []
+    libs = prebuilt()
+    if "linux64" not in libs:
+        raise FileNotFoundError("fmi_runtime/binaries/linux64/hexsim_fmi2.so is missing "
+                                "(python fmi_runtime/build.py)")  # fmt: skip
     with zipfile.ZipFile(fmu) as zin:
-        infos = zin.infolist()
+        infos = [i for i in zin.infolist() if not i.filename.startswith("binaries/")]
         blobs = {i.filename: zin.read(i) for i in infos}
-    changed = False
-    for name, blob in blobs.items():
-        if name.startswith("binaries/linux64/") and name.endswith(".so"):
-            new, what = patch_exit_destructor(blob)
-            done.append(f"{name}: {what}")
-            if new is not blob:
-                blobs[name], changed = new, True
-    if changed:
-        tmp = fmu.with_name(fmu.name + ".tmp")
-        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zout:
-            for info in infos:
-                zout.writestr(info, blobs[info.filename])
-        tmp.replace(fmu)
-    for line in done:
-        log.debug("%s: %s", fmu.name, line)
-    return done
+        model_id = next(
+            i.filename.rsplit("/", 1)[1].rsplit(".", 1)[0]
+            for i in zin.infolist()
+            if i.filename.startswith("binaries/") and not i.filename.endswith("/")
+        )
+    written = []
+    tmp = fmu.with_name(fmu.name + ".tmp")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zout:
+        for info in infos:
+            zout.writestr(info, blobs[info.filename])
+        for platform, lib in sorted(libs.items()):
+            name = f"binaries/{platform}/{model_id}{lib.suffix}"
+            zout.write(lib, name)
+            written.append(name)
+    tmp.replace(fmu)
+    return written

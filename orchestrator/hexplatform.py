@@ -54,7 +54,7 @@ def _sources(name: str) -> Iterable[Path]:
     for pkg in (f"{name}_fmu", "hexsim_common"):
         yield from (ROOT / pkg).rglob("*")
     yield ROOT / "orchestrator" / "fmu_build.py"
-    yield ROOT / "orchestrator" / "pythonfmu_exit_fix.py"
+    yield from (ROOT / "fmi_runtime").rglob("*")
 
 
 def is_stale(fmus_dir: str | Path, names: Sequence[str] = NAMES) -> list[str]:

@@ -44,15 +44,29 @@ def test_simulates_exact_lag(toy_fmu):
     np.testing.assert_allclose(r["x"], 1 - np.exp(-r["time"] / 2.0), atol=1e-12)
 
 
-def test_bad_input_is_logged_and_stops_the_fmu(toy_fmu):
+def test_bad_input_is_logged_and_an_fmi_error(toy_fmu):
+    from fmpy.fmi1 import FMICallException
+
     messages = []
-    r = simulate_fmu(
-        str(toy_fmu),
-        stop_time=4.0,
-        output_interval=0.5,
-        input=_inp(np.nan),
-        logger=lambda *a: messages.append(a[-1].decode()),
-        debug_logging=True,
-    )
+    with pytest.raises(FMICallException, match="fmi2DoStep failed with status 3"):
+        simulate_fmu(
+            str(toy_fmu),
+            stop_time=4.0,
+            output_interval=0.5,
+            input=_inp(np.nan),
+            logger=lambda *a: messages.append(a[-1].decode()),
+        )
     assert any("u: must be finite" in m for m in messages)
-    assert r["time"][-1] < 4.0  # the step was refused, the host lives
+
+
+def test_binaries_are_hexsim_runtime_and_state_declared(toy_fmu):
+    import zipfile
+
+    from fmi_runtime import prebuilt
+
+    z = zipfile.ZipFile(toy_fmu)
+    bins = [n for n in z.namelist() if n.startswith("binaries/")]
+    assert bins == ["binaries/linux64/HexsimToy.so"]
+    assert z.read(bins[0]) == prebuilt()["linux64"].read_bytes()
+    cs = read_model_description(str(toy_fmu)).coSimulation
+    assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
