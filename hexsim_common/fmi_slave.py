@@ -233,8 +233,15 @@ class HexsimSlave(Fmi2Slave):
         self.last_error = msg
         return False
 
+    def _check_parameters(self) -> None:
+        for vr, var in self.vars.items():
+            if isinstance(var, Real) and var.causality == Fmi2Causality.parameter:
+                if math.isnan(self._real[vr]):
+                    raise HexsimInputError(var.name, "must be a number, got nan")
+
     def exit_initialization_mode(self) -> bool:
         try:
+            self._check_parameters()
             self.initialize()
             self._initialized = True
         except Exception as exc:  # noqa: BLE001 - every error becomes an FMI status

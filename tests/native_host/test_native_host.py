@@ -1,11 +1,10 @@
 """Our FMUs outside our master: a plain C FMI 2.0 host (fmi2_host.c) runs them like fmpy does.
 
-pythonfmu 0.7 FMUs embed CPython through symbols of the *process's* libpython: their
-``binaries/linux64/<id>.so`` has no ``NEEDED libpython``. A native host therefore preloads the
-libpython of the Python that has the FMU's requirements (``LD_PRELOAD``), and points the embedded
-interpreter at that Python with ``PYTHONHOME`` (else CPython locates its stdlib from the first
-``python3`` on ``PATH``). The host's outputs must equal fmpy's for the same inputs; bad inputs must
-give a logged message, a non-OK status and the host's own error code (no crash). See
+The FMUs' binary is hexsim's FMI runtime (fmi_runtime/): it links no libpython; with no Python in
+the host it loads the libpython named in the FMU's ``resources/hexsim_python.txt`` (the Python that
+built it) and sets that Python's home, so a native host needs neither ``LD_PRELOAD`` nor
+``PYTHONHOME``. The host's outputs must equal fmpy's for the same inputs; bad inputs must give a
+logged message, fmi2Error and the host's own error code (no crash), also at exit. See
 docs/using-fmus-elsewhere.md.
 """
 
@@ -13,9 +12,7 @@ from __future__ import annotations
 
 import importlib
 import os
-import re
 import shutil
-import signal
 import subprocess
 import sys
 import sysconfig
@@ -84,7 +81,7 @@ def libpython() -> Path:
     return lib
 
 
-def native_env(preload: bool = True, home: bool = True) -> dict[str, str]:
+def native_env(preload: bool = False, home: bool = False) -> dict[str, str]:
     """Environment for the native host: LD_PRELOAD=libpython, PYTHONHOME, PYTHONPATH (venv)."""
     env = {k: v for k, v in os.environ.items()
            if k not in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH")}  # fmt: skip
@@ -246,79 +243,75 @@ def test_hydro_native_equals_fmpy(host, fmus, tmp_path):
     compare("hydro", host, fmus, tmp_path)
 
 
-def test_mooring_nan_pose_is_a_logged_non_ok_status(host, fmus, tmp_path):
+def test_mooring_nan_pose_is_a_logged_fmi_error(host, fmus, tmp_path):
     u = fmus("mooring")
     pose = dict(CASES["mooring"].inputs, roll=float("nan"))
     p = run_host(host, host_args(u, CASES["mooring"], inputs=pose), tmp_path)
     assert p.returncode == EXIT_STATUS, (p.returncode, p.stderr)  # our code, not a signal
     assert "[fmi2Error]" in p.stderr and "roll: must be finite" in p.stderr
-    assert "fmi2DoStep returned fmi2Discard at t=0" in p.stderr
-    assert len(parse_csv(p.stdout)) == 1  # only the t=0 row; no step was accepted
+    assert "fmi2ExitInitializationMode returned fmi2Error at t=0" in p.stderr
+    assert parse_csv(p.stdout).size == 0  # no row: initialisation failed
 
 
-def test_turbine_negative_wind_is_a_logged_non_ok_status(host, fmus, tmp_path):
+def test_turbine_negative_wind_is_a_logged_fmi_error(host, fmus, tmp_path):
     u = fmus("turbine")
     p = run_host(host, host_args(u, CASES["turbine"], start={"wind_speed": -3.0}), tmp_path)
     assert p.returncode == EXIT_STATUS, (p.returncode, p.stderr)
     assert "initialisation: bad input: wind_speed: must be >= 0" in p.stderr
-    assert "fmi2DoStep returned fmi2Discard" in p.stderr
+    assert "fmi2ExitInitializationMode returned fmi2Error" in p.stderr
 
 
-def test_messages_need_logging_on(host, fmus, tmp_path):
-    """pythonfmu 0.7 calls the logger only if the instance was created with loggingOn=true."""
+def test_errors_are_logged_even_with_logging_off(host, fmus, tmp_path):
+    """loggingOn=false silences only fmi2OK messages: errors always reach the logger."""
     u = fmus("mooring")
     pose = dict(CASES["mooring"].inputs, roll=float("nan"))
     p = run_host(host, [*host_args(u, CASES["mooring"], inputs=pose), "-q"], tmp_path)
     assert p.returncode == EXIT_STATUS
-    assert "must be finite" not in p.stderr and "fmi2Discard" in p.stderr
+    assert "roll: must be finite" in p.stderr
 
 
-def test_without_ld_preload_the_library_does_not_load(host, fmus, tmp_path):
-    u = fmus("mooring")
-    p = run_host(host, host_args(u, CASES["mooring"]), tmp_path, env=native_env(preload=False))
-    assert p.returncode == EXIT_LOAD
-    # e.g. "dlopen failed: .../HexsimMooring.so: undefined symbol: _Py_NoneStruct"
-    assert re.search(r"dlopen failed: .*\.so: undefined symbol: _?Py\w+", p.stderr), p.stderr
-
-
-def _foreign_python3(path: str) -> str | None:
-    """The prefix of the first python3 on ``path`` if it has our version but another prefix."""
-    exe = shutil.which("python3", path=path)
-    if exe is None:
-        return None
-    want = tuple(sys.version_info[:2])
-    probe = f"import sys; print(sys.version_info[:2] == {want!r}, sys.base_prefix)"
-    out = subprocess.run([exe, "-I", "-c", probe], capture_output=True, text=True).stdout.split()
-    if len(out) == 2 and out[0] == "True" and out[1] != sys.base_prefix:
-        return out[1]
-    return None
-
-
-def test_without_pythonhome_the_first_python3_on_path_decides(host, fmus, tmp_path):
-    """CPython embedded without a program name takes its prefix from ``python3`` on PATH: a
-    system python3 first on PATH gives its stdlib and no numpy; PYTHONHOME fixes it."""
-    system_path = "/usr/bin:/bin"
-    if _foreign_python3(system_path) is None:
-        pytest.skip(f"no other python3 {sys.version_info[:2]} on {system_path}")
+def test_bad_value_reference_is_a_logged_fmi_error(host, fmus, tmp_path):
     u = fmus("mooring")
     args = host_args(u, CASES["mooring"])
-    env = dict(native_env(home=False), PATH=system_path)
-    p = run_host(host, args, tmp_path, env=env)
-    assert p.returncode == EXIT_INSTANTIATE, (p.returncode, p.stderr)
-    assert "ModuleNotFoundError" in p.stderr and "fmi2Instantiate returned NULL" in p.stderr
-    p = run_host(host, args, tmp_path, env=dict(native_env(), PATH=system_path))
+    args[args.index("-o") + 1] += ",999"
+    p = run_host(host, args, tmp_path)
+    assert p.returncode == EXIT_STATUS
+    assert "fmi2GetReal: unknown value reference 999" in p.stderr
+
+
+def test_no_ld_preload_no_pythonhome_and_a_foreign_python3_first_on_path(host, fmus, tmp_path):
+    """The runtime loads the building Python's libpython and home itself (hexsim_python.txt):
+    neither LD_PRELOAD nor PYTHONHOME, and a system python3 first on PATH does not matter."""
+    u = fmus("mooring")
+    env = dict(native_env(), PATH="/usr/bin:/bin")
+    p = run_host(host, host_args(u, CASES["mooring"]), tmp_path, env=env)
     assert p.returncode == 0, p.stderr
+    assert len(parse_csv(p.stdout)) == CASES["mooring"].steps + 1
+
+
+def test_teardown_through_exit_handlers(host, fmus, tmp_path):
+    """With -x the host leaves through exit() and every library destructor: the runtime runs
+    nothing at exit (no Py_Finalize, no static destructors), so the exit code is the host's."""
+    u = fmus("mooring")
+    for _ in range(3):
+        p = run_host(host, [*host_args(u, CASES["mooring"]), "-x"], tmp_path)
+        assert len(parse_csv(p.stdout)) == CASES["mooring"].steps + 1  # all rows arrived
+        assert p.returncode == 0, (p.returncode, p.stderr)
 
 
 @pytest.mark.slow
-def test_teardown_through_exit_handlers(host, fmus, tmp_path):
-    """With -x the host leaves through exit(): pythonfmu's Py_Finalize in the library destructor
-    may then abort the process (seen: SIGABRT in numpy's libgfortran, "free(): corrupted unsorted
-    chunks") — after every result was delivered. The default _exit() avoids it."""
+def test_exit_is_clean_under_valgrind(host, fmus, tmp_path):
+    """valgrind finds no invalid read/free in the exit handlers (pythonfmu 0.7 had one)."""
+    if shutil.which("valgrind") is None:
+        pytest.skip("valgrind not installed")
     u = fmus("mooring")
-    p = run_host(host, [*host_args(u, CASES["mooring"]), "-x"], tmp_path)
-    assert len(parse_csv(p.stdout)) == CASES["mooring"].steps + 1  # all rows arrived
-    assert p.returncode in (0, -signal.SIGABRT), (p.returncode, p.stderr)
+    env = dict(native_env(), PYTHONMALLOC="malloc")
+    cmd = ["valgrind", "--error-exitcode=99", "--errors-for-leak-kinds=none", str(host),
+           *host_args(u, CASES["mooring"]), "-x"]  # fmt: skip
+    p = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+    exit_errors = [b for b in p.stderr.split("\n\n") if "exit" in b and "Invalid" in b]
+    assert not exit_errors, "\n\n".join(exit_errors)
+    assert p.returncode in (0, 99), p.stderr[-2000:]
 
 
 def main() -> None:
