@@ -19,7 +19,8 @@
  * 5 an FMI call returned fmi2Discard, fmi2Error, fmi2Fatal or fmi2Pending (run stopped).
  *
  * Teardown (pythonfmu 0.7 FMUs; hexsim's own runtime runs nothing at exit): pythonfmu
- * finalises its embedded CPython (Py_Finalize) in a destructor of the FMU library, i.e. inside exit(). With numpy/scipy loaded, glibc then aborts the process in
+ * finalises its embedded CPython (Py_Finalize) in a destructor of the FMU library,
+ * i.e. inside exit(). With numpy/scipy loaded, glibc then aborts the process in
  * numpy's bundled libgfortran destructor ("free(): corrupted unsorted chunks", SIGABRT) after
  * all FMI work is done. So by default this host frees the instance, flushes its output and
  * ends with _exit(), which runs no library destructors; -x shows the abort.
