@@ -37,6 +37,7 @@
 __asm__(".symver dlopen,dlopen@GLIBC_2.2.5");
 __asm__(".symver dlsym,dlsym@GLIBC_2.2.5");
 __asm__(".symver dlclose,dlclose@GLIBC_2.2.5");
+__asm__(".symver dladdr,dladdr@GLIBC_2.2.5");
 __asm__(".symver memcpy,memcpy@GLIBC_2.2.5");
 #endif
 #define HX_EXPORT __attribute__((visibility("default")))
@@ -359,6 +360,24 @@ static int ensure_python(const char *resources) {
     return 1;
 }
 
+/* Keep this library loaded for good once Python holds pointers into it (the logger's method
+ * definition): a host that unloads the FMU (FMPy's simulate_fmu does) must not unmap code the
+ * interpreter may still call. */
+static void pin_self(void) {
+    static int pinned;
+    if (pinned) return;
+    pinned = 1;
+#ifdef _WIN32
+    HMODULE h;
+    GetModuleHandleExA(GET_MODULE_HANDLE_EX_FLAG_FROM_ADDRESS | GET_MODULE_HANDLE_EX_FLAG_PIN,
+                       (LPCSTR)(void *)pin_self, &h);
+#else
+    Dl_info info;
+    if (dladdr((void *)pin_self, &info) && info.dli_fname)
+        dlopen(info.dli_fname, RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
+#endif
+}
+
 /* OpenBLAS/MKL already in the process (a Python host imported numpy): one thread. */
 #ifndef _WIN32
 static int limit_one(struct dl_phdr_info *info, size_t size, void *data) {
@@ -571,6 +590,7 @@ HX_EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuTyp
         fail(in, "fmi2Instantiate: this FMU supports co-simulation only");
         goto fail;
     }
+    pin_self();
     if (!ensure_python(in->resources)) {
         fail(in, "fmi2Instantiate: %s", py_problem);
         goto fail;

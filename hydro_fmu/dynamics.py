@@ -37,7 +37,6 @@ stages use Q(q_k) - C (q - q_k) (``Options.statics_update`` "step"; "stage": exa
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -54,7 +53,13 @@ from hydro_fmu import kinematics as kin
 from hydro_fmu.database import HydroDatabase
 from hydro_fmu.pto import PTOSettings, stop_torque
 from hydro_fmu.radiation import RadiationModel, fit_radiation, reduce, reduce_stack
-from hydro_fmu.waves import ExcitationSeries, WaveField, excitation_coefficients, none_waves
+from hydro_fmu.waves import (
+    ExcitationSeries,
+    WaveField,
+    content_serial,
+    excitation_coefficients,
+    none_waves,
+)
 
 Array = NDArray[np.float64]
 N = kin.N_Q
@@ -178,7 +183,6 @@ def frequency_response(
     return np.linalg.solve(z, f)
 
 
-_BASES = itertools.count()
 
 
 @dataclass
@@ -196,7 +200,7 @@ class ModalBasis:
     t11: Array  # (ns, ns) the slow block of A
     rec: Array  # (nx, ns + 2 m)
     proj: Array  # (ns + 2 m, nx)
-    serial: int = field(default_factory=lambda: next(_BASES))  # tells a state's basis
+    serial: str = ""  # tells a state's basis (content_serial of rec and proj)
 
 
 def modal_basis(A: Array, slow: float = 1e-6) -> ModalBasis | None:
@@ -233,7 +237,7 @@ def modal_basis(A: Array, slow: float = 1e-6) -> ModalBasis | None:
     proj[:ns] = Z1.T - Y @ Z2.T
     proj[ns::2] = qb.real
     proj[ns + 1 :: 2] = qb.imag
-    return ModalBasis(ns, lam[keep], t11, rec, proj)
+    return ModalBasis(ns, lam[keep], t11, rec, proj, content_serial(rec, proj))
 
 
 @dataclass
@@ -552,6 +556,8 @@ class HydroDynamics:
     def set_state(self, st: dict) -> None:
         self.X = np.array(st["X"], dtype=float)
         md = st.get("modal")
+        if md is not None and self._basis is False:  # a fresh instance: the same basis
+            self._basis = modal_basis(self.A)
         if md is not None and isinstance(self._basis, ModalBasis) and md[0] == self._basis.serial:
             self._s, self._s_th = md[1].copy(), list(md[2])
         self.t = float(st["t"])

@@ -21,7 +21,7 @@ phases and frequencies jittered randomly inside equal bins (no repetition period
 from __future__ import annotations
 
 import functools
-import itertools
+import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -339,7 +339,13 @@ def interpolate_excitation(
     return out
 
 
-_SERIALS = itertools.count()
+def content_serial(*arrays: np.ndarray) -> str:
+    """A digest of arrays' bytes: equal for equal content, in any process (tells a saved
+    state's series or basis from another's, and accepts it in a fresh process)."""
+    h = hashlib.blake2b(digest_size=16)
+    for a in arrays:
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
 
 
 class ExcitationSeries:
@@ -364,7 +370,7 @@ class ExcitationSeries:
         self._rows = np.ascontiguousarray(np.vstack([self.coeff, self.amp[None, :]]))
         self._miw = -1j * self.omega
         self._phasor: tuple[float, NDArray[np.complex128], int] | None = None  # (t, z, age)
-        self.serial = next(_SERIALS)  # tells a saved state of this series from another's
+        self.serial = content_serial(self.omega, self._rows)  # tells a saved state's series
         self._rot: tuple[float, NDArray[np.complex128]] | None = None  # (h, exp(-i w h))
 
     def _values(self, t: float, z: NDArray[np.complex128]) -> tuple[Array, float]:
