@@ -24,6 +24,7 @@ from collections.abc import Sequence
 from typing import Any
 from xml.etree.ElementTree import Element, SubElement
 
+import numpy as np
 from pythonfmu import (
     Boolean,
     Fmi2Causality,
@@ -145,20 +146,24 @@ class HexsimSlave(Fmi2Slave):
         """numpy float64 view of the Real value store (index: value reference; writes are the
         variables' values). Take it after the last declaration: it locks the store's size."""
         if self._rv is None:
-            import numpy as np
-
             self._rv = np.frombuffer(self._real, dtype=np.float64)
         return self._rv
 
     def value_references(self, names: Sequence[str]):
         """The value references of Real variables ``names`` (numpy intp array)."""
-        import numpy as np
-
         slots = [type(self).__dict__.get(n) for n in names]
         bad = [n for n, s in zip(names, slots, strict=True) if not isinstance(s, _RealSlot)]
         if bad:
             raise KeyError(f"not declared Real variables: {bad}")
         return np.array([s.vr for s in slots], dtype=np.intp)
+
+    def real_block(self, names: Sequence[str]):
+        """numpy view of the store over Real variables ``names`` declared one after another
+        (reads see the current values, writes set them); a slave's vectorised inputs/outputs."""
+        vr = self.value_references(names)
+        if len(vr) and not (vr == vr[0] + np.arange(len(vr))).all():
+            raise ValueError(f"not consecutive value references: {names}")
+        return self.real_values[vr[0] : vr[0] + len(vr)] if len(vr) else self.real_values[:0]
 
     def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
         root = super().to_xml(model_options or {})
@@ -237,7 +242,7 @@ class HexsimSlave(Fmi2Slave):
         for vr, var in self.vars.items():
             if isinstance(var, Real) and var.causality == Fmi2Causality.parameter:
                 if math.isnan(self._real[vr]):
-                    raise HexsimInputError(var.name, "must be a number, got nan")
+                    raise HexsimInputError(var.name, "must be finite, got nan")
 
     def exit_initialization_mode(self) -> bool:
         try:

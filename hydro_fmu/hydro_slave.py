@@ -11,7 +11,6 @@ K_p,opt of flap i for ``wave_period`` (0 = no damping).
 from __future__ import annotations
 
 import math
-import operator
 from pathlib import Path
 
 import numpy as np
@@ -155,7 +154,6 @@ class HexsimHydro(HexsimSlave):
         d("wave_elevation", "output", 0.0, "m", "incident wave elevation at the origin")
         self._dyn = None
         self._inputs = [f"aero_{n}" for n in LOADS] + [f"moor_{n}" for n in LOADS]
-        self._get_inputs = operator.attrgetter(*self._inputs)
         # in the order of HydroDynamics.output_values
         flaps = [f"flap{i}_" for i in (1, 2, 3)]
         self._outputs = (
@@ -164,6 +162,8 @@ class HexsimHydro(HexsimSlave):
             + [f + "pto_power" for f in flaps]
             + ["wave_elevation"]
         )
+        self._in = self.real_block(self._inputs)  # views of the value store (no copies)
+        self._out_vr = self.value_references(self._outputs)
 
     # -- set-up ---------------------------------------------------------------------------------
     def _database_path(self) -> Path:
@@ -207,17 +207,16 @@ class HexsimHydro(HexsimSlave):
 
     # -- stepping -------------------------------------------------------------------------------
     def step(self, t: float, dt: float) -> None:
-        f = self._get_inputs(self)
-        if not math.isfinite(sum(f)):
-            for name, v in zip(self._inputs, f, strict=True):
+        f = self._in
+        if not math.isfinite(np.add.reduce(f)):
+            for name, v in zip(self._inputs, f.tolist(), strict=True):
                 if not math.isfinite(v):
                     raise HexsimInputError(name, f"must be finite, got {v}")
-        self._dyn.step(t, dt, np.array([f[i] + f[i + 6] for i in range(6)]))
+        self._dyn.step(t, dt, f[:6] + f[6:])
         self._publish()
 
     def _publish(self) -> None:
-        for name, v in zip(self._outputs, self._dyn.output_values(), strict=True):
-            setattr(self, name, v)
+        self.real_values[self._out_vr] = self._dyn.output_values()
 
     def get_state(self):
         return {} if self._dyn is None else self._dyn.get_state()

@@ -10,7 +10,6 @@ table, empty for the shipped default. Optional linear damping F -= C (vx … wz)
 """
 
 import math
-import operator
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +17,7 @@ from pythonfmu.enums import Fmi2Status
 
 from hexsim_common.errors import HexsimInputError, check_finite, check_positive
 from hexsim_common.fmi_slave import HexsimSlave
-from mooring_fmu.interface import POSE, VEL, declare_mooring_io
+from mooring_fmu.interface import LOADS, POSE, VEL, declare_mooring_io
 from mooring_fmu.interp import TableInterpolator
 from mooring_fmu.table import load_table, shipped_table
 
@@ -43,7 +42,8 @@ class HexsimMooring(HexsimSlave):
             "master records it)",
         )  # fmt: skip
         self._interp = None
-        self._get_inputs = operator.attrgetter(*POSE, *VEL)
+        self._in = self.real_block((*POSE, *VEL))  # views of the value store (no copies)
+        self._out = self.real_block((*LOADS, "tension1", "tension2", "tension3", "out_of_table"))
         self._damping = np.zeros((6, 6))
         self._damped = False
         self._warned = False
@@ -62,22 +62,19 @@ class HexsimMooring(HexsimSlave):
         self._update()
 
     def _update(self) -> None:
-        vals = self._get_inputs(self)
-        try:
-            finite = math.isfinite(sum(vals))
-        except TypeError:
-            finite = False
-        if not finite:  # name the culprit (a sum overflowing to inf passes here)
-            vals = [check_finite(n, v) for n, v in zip(POSE + VEL, vals, strict=True)]
-        pose = list(vals[:6])
+        vals = self._in
+        if not math.isfinite(np.add.reduce(vals)):  # name the culprit
+            for n, v in zip(POSE + VEL, vals.tolist(), strict=True):
+                check_finite(n, v)
+        pose = vals[:6].tolist()
         values, clamped = self._interp(pose)
+        out = self._out
+        n = min(len(values), 9)
+        out[:n] = values[:n]
+        out[n:9] = 0.0
         if self._damped:
-            values = np.r_[values[:6] - self._damping @ np.array(vals[6:]), values[6:]]
-        out = values.tolist()
-        self.Fx, self.Fy, self.Fz, self.Mx, self.My, self.Mz = out[:6]
-        tens = out[6:9] + [0.0] * (3 - len(out[6:9]))
-        self.tension1, self.tension2, self.tension3 = tens
-        self.out_of_table = 1.0 if clamped else 0.0
+            out[:6] -= self._damping @ vals[6:]
+        out[9] = 1.0 if clamped else 0.0
         if clamped and not self._warned:
             self._warned = True
             lo, hi = self._interp.table.bounds()

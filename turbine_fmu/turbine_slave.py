@@ -116,6 +116,8 @@ class HexsimTurbine(HexsimSlave):
             d(name, "output", 0.0, unit, desc)
         self.model: Turbine | None = None
         self._in_names = [n for n, _, _ in _POSE]
+        self._in = self.real_block(self._in_names)  # views of the value store (no copies)
+        self._out_vr = self.value_references([n for n, _ in _LOADS] + [n for n, _, _ in _OUT])
 
     # -- set-up ---------------------------------------------------------------------------------
     def _resolve(self, name: str, value: str) -> Path:
@@ -196,33 +198,20 @@ class HexsimTurbine(HexsimSlave):
         self.model = Turbine(tables, spec, wind, params, controller)
         if self.initial_rotor_speed >= 0:
             self.model.rotor_speed = float(self.initial_rotor_speed)
-        self.model.set_inputs([getattr(self, n) for n in self._in_names])
+        self.model.set_inputs(self._in.tolist())
         self.model.evaluate()
         self._publish()
 
     def _publish(self) -> None:
         m = self.model
-        self.Fx, self.Fy, self.Fz, self.Mx, self.My, self.Mz = m.loads
-        self.rotor_speed = m.rotor_speed
-        self.gen_torque = m.gen_torque
-        self.blade_pitch = m.pitch
-        self.power_elec = m.power_elec
-        self.thrust = m.thrust
-        self.wind_hub = m.wind_hub
-        self.wind_rotor_effective = m.wind_eff
-        self.tower_base_moment = m.tower_base_moment
-        self.tower_base_stress = m.tower_base_stress
+        self.real_values[self._out_vr] = (*m.loads, m.rotor_speed, m.gen_torque, m.pitch,
+                                          m.power_elec, m.thrust, m.wind_hub, m.wind_eff,
+                                          m.tower_base_moment, m.tower_base_stress)  # fmt: skip
 
     # -- stepping -------------------------------------------------------------------------------
     def step(self, t: float, dt: float) -> None:
         m = self.model
-        m.set_inputs(
-            (
-                self.x, self.y, self.z, self.roll, self.pitch, self.yaw,
-                self.vx, self.vy, self.vz, self.wx, self.wy, self.wz,
-                self.ax, self.ay, self.az, self.alphax, self.alphay, self.alphaz,
-            )
-        )  # fmt: skip
+        m.set_inputs(self._in.tolist())
         m.step(dt)
         if not math.isfinite(m.rotor_speed) or m.rotor_speed > 10.0:
             raise RuntimeError(f"rotor_speed runaway or non-finite: {m.rotor_speed} rad/s")

@@ -94,14 +94,15 @@ def test_moordyn_fmu_validates_and_holds_the_calibrated_pull(md_fmu):
 
 
 def test_moordyn_fmu_nan_pose_is_logged(md_fmu):
+    from fmpy.fmi1 import FMICallException
+
     messages = []
-    r = simulate_fmu(
-        md_fmu,
-        stop_time=1.0,
-        output_interval=0.02,
-        input=_inputs([0.0, 0.5, 0.51, 1.0], yaw=[0.0, 0.0, np.nan, np.nan]),
-        logger=lambda *a: messages.append(a[-1].decode()),
-        debug_logging=True,
-    )
+    with pytest.raises(FMICallException, match="fmi2DoStep failed with status 3"):
+        simulate_fmu(
+            md_fmu,
+            stop_time=1.0,
+            output_interval=0.02,
+            input=_inputs([0.0, 0.5, 0.51, 1.0], yaw=[0.0, 0.0, np.nan, np.nan]),
+            logger=lambda *a: messages.append(a[-1].decode()),
+        )
     assert any("yaw: must be finite" in m for m in messages), messages
-    assert r["time"][-1] < 1.0

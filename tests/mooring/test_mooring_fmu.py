@@ -29,12 +29,12 @@ def _inputs(t, **signals):
 
 def _run(fmu, inp, stop=2.0, **kw):
     messages = []
+    kw.setdefault("logger", lambda *a: messages.append(a[-1].decode()))
     r = simulate_fmu(
         fmu,
         stop_time=stop,
         output_interval=0.1,
         input=inp,
-        logger=lambda *a: messages.append(a[-1].decode()),
         debug_logging=True,
         **kw,
     )
@@ -88,11 +88,15 @@ def test_linear_damping(fmu):
     assert r1["Fx"][-1] - r0["Fx"][-1] == pytest.approx(-1.0e5, rel=1e-9)
 
 
-def test_nan_pose_is_logged_and_stops_the_fmu(fmu):
+def test_nan_pose_is_logged_and_an_fmi_error(fmu):
+    from fmpy.fmi1 import FMICallException
+
     t = np.array([0.0, 2.0])
-    r, messages = _run(fmu, _inputs(t, roll=[np.nan, np.nan]))
+    messages = []
+    with pytest.raises(FMICallException, match="status 3"):  # fmi2Error; the host lives
+        _run(fmu, _inputs(t, roll=[np.nan, np.nan]),
+             logger=lambda *a: messages.append(a[-1].decode()))  # fmt: skip
     assert any("roll: must be finite" in m for m in messages)
-    assert r["time"][-1] < 2.0  # the step was refused, the host lives
 
 
 @pytest.mark.parametrize("kind", ["missing", "corrupt"])
@@ -100,11 +104,14 @@ def test_missing_or_corrupt_table_is_an_fmi_error(fmu, tmp_path, kind):
     path = tmp_path / "table.h5"
     if kind == "corrupt":
         path.write_bytes(b"\x89HDF\r\n garbage")
-    r, messages = _run(fmu, _inputs(np.array([0.0, 1.0])), stop=1.0,
-                       start_values={"table_file": str(path)})  # fmt: skip
+    from fmpy.fmi1 import FMICallException
+
+    messages = []
+    with pytest.raises(FMICallException, match="fmi2ExitInitializationMode"):  # host lives
+        _run(fmu, _inputs(np.array([0.0, 1.0])), stop=1.0, start_values={"table_file": str(path)},
+             logger=lambda *a: messages.append(a[-1].decode()))  # fmt: skip
     assert any(m.startswith("initialisation: bad input: table_file") and str(path) in m
                for m in messages), messages  # fmt: skip
-    assert r["time"][-1] < 1.0  # no step is taken, the host lives
 
 
 def test_default_table_fmu_runs_twice_in_one_process(tmp_path):

@@ -36,7 +36,7 @@ def fmus(tmp_path_factory) -> dict[str, Path]:
 
 BAD = [
     ("turbine", "wind_speed", "-3", "wind_speed: must be >= 0, got -3.0"),
-    ("hydro", "wave_height", "nan", "wave_height: must be a number, got nan"),
+    ("hydro", "wave_height", "nan", "wave_height: must be finite, got nan"),
     ("hydro", "database_file", "/no/such/db.h5", "database_file: hydro database not found"),
 ]
 

@@ -114,6 +114,10 @@ def test_bad_parameters_are_logged_host_lives(fmu, start, text):
 
 
 def test_nan_pose_stops_the_run_with_a_message(fmu):
-    r, messages = _run(fmu, 5.0, inp=_inp(pitch=np.nan))
+    from fmpy.fmi1 import FMICallException
+
+    messages = []
+    with pytest.raises(FMICallException, match="status 3"):  # fmi2Error; the host lives
+        simulate_fmu(fmu, stop_time=5.0, output_interval=0.02, input=_inp(pitch=np.nan),
+                     logger=lambda *a: messages.append(a[-1].decode()))  # fmt: skip
     assert any("pitch: must be finite" in m for m in messages)
-    assert r["time"][-1] < 5.0

@@ -1,0 +1,213 @@
+"""FMI runtime benchmarks: per-call costs, and where each FMU's step time goes in the baseline.
+
+    python tests/benchmarks/bench_fmi_runtime.py [--duration 100] [--skip-coupled]
+
+1. A trivial FMU (12 Real inputs, 18 Real outputs, empty step) built twice — with hexsim's runtime
+   and with pythonfmu 0.7's export library — called through raw ctypes as the master calls it:
+   microseconds per fmi2SetReal(12), fmi2GetReal(18), fmi2DoStep; before/after in one run.
+2. The coupled baseline (baseline-0deg, Jacobi, h = 0.02 s) in this process, with timers put
+   around each slave's ``do_step`` and its model's own step: per FMU per step, the FMI calls as the
+   master measures them, the slave's Python step, and the model; overhead = FMI - model. The
+   timers themselves add about 0.2 us to each figure they wrap.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import gc
+import sys
+import tempfile
+import time
+import zipfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+TRIVIAL = '''
+from hexsim_common.fmi_slave import HexsimSlave
+
+
+class HexsimTrivial(HexsimSlave):
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        for i in range(12):
+            self.declare(f"u{i}", "input", 0.0)
+        for i in range(18):
+            self.declare(f"y{i}", "output", 0.0)
+
+    def step(self, t, dt):
+        pass
+'''
+
+
+def _trivial_fmus(tmp: Path) -> dict[str, Path]:
+    from pythonfmu.builder import HERE as PYTHONFMU
+
+    from orchestrator.fmu_build import build_fmu
+
+    pkg = tmp / "trivial_fmu"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "trivial_slave.py").write_text(TRIVIAL)
+    ours = build_fmu("trivial_fmu", "trivial_slave", tmp / "ours" / "trivial.fmu", (), root=tmp)
+    stock = tmp / "stock" / "trivial.fmu"
+    stock.parent.mkdir()
+    lib = PYTHONFMU / "resources" / "binaries" / "linux64" / "libpythonfmu-export.so"
+    with zipfile.ZipFile(ours) as zin, zipfile.ZipFile(stock, "w") as zout:
+        for info in zin.infolist():
+            if info.filename.startswith("binaries/linux64/"):
+                zout.write(lib, info.filename)
+            elif not info.filename.startswith("binaries/"):
+                zout.writestr(info, zin.read(info))
+    return {"pythonfmu 0.7 export library": stock, "hexsim runtime": ours}
+
+
+def _per_call(fmu: Path, n: int = 20000) -> dict[str, float]:
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(str(fmu))
+    d = extract(str(fmu))
+    s = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName=f"trivial{id(fmu)}")  # fmt: skip
+    s.instantiate()
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    uvr = (ctypes.c_uint * 12)(*[vr[f"u{i}"] for i in range(12)])
+    yvr = (ctypes.c_uint * 18)(*[vr[f"y{i}"] for i in range(18)])
+    u, y = (ctypes.c_double * 12)(*range(12)), (ctypes.c_double * 18)()
+    dll, c = s.dll, s.component
+    f_set, f_get, f_step = dll.fmi2SetReal, dll.fmi2GetReal, dll.fmi2DoStep
+    f_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
+    out = {}
+    for name, call in (("fmi2SetReal(12)", lambda: f_set(c, uvr, 12, u)),
+                       ("fmi2GetReal(18)", lambda: f_get(c, yvr, 18, y)),
+                       ("fmi2DoStep", lambda: f_step(c, 0.0, 0.01, 1))):  # fmt: skip
+        best = float("inf")
+        for _ in range(3):
+            t0 = time.perf_counter()
+            for _ in range(n):
+                call()
+            best = min(best, (time.perf_counter() - t0) / n)
+        out[name] = best
+    t0 = time.perf_counter()
+    for _ in range(n):
+        pass
+    loop = (time.perf_counter() - t0) / n
+    return {k: (v - loop) * 1e6 for k, v in out.items()}
+
+
+def bench_calls() -> dict[str, dict[str, float]]:
+    print("== trivial FMU (12 in, 18 out, empty step) through raw ctypes, us per call (best of 3)")
+    res = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for label, fmu in _trivial_fmus(Path(tmp)).items():
+            res[label] = r = _per_call(fmu)
+            print(f"  {label:30s}: " + ", ".join(f"{k} {v:5.2f}" for k, v in r.items())
+                  + f"; per step {sum(r.values()):5.2f}")  # fmt: skip
+    a, b = res.values()
+    print(f"  per step: {sum(a.values()) / sum(b.values()):.1f}x faster with hexsim's runtime")
+    return res
+
+
+# -- coupled baseline --------------------------------------------------------------------------
+class _Timer:
+    """Callable wrapper adding its call's duration to ``total``."""
+
+    def __init__(self, fn):
+        self.fn, self.total, self.calls = fn, 0.0, 0
+
+    def __call__(self, *a):
+        t0 = time.perf_counter()
+        try:
+            return self.fn(*a)
+        finally:
+            self.total += time.perf_counter() - t0
+            self.calls += 1
+
+    def __getattr__(self, name):  # e.g. the mooring interpolator's .table
+        return getattr(self.fn, name)
+
+
+_MODEL = {"HexsimHydro": ("_dyn", "step"), "HexsimTurbine": ("model", "step"),
+          "HexsimMooring": (None, "_interp")}  # fmt: skip
+
+
+def _slaves() -> dict[str, object]:
+    found = {}
+    for obj in gc.get_objects():
+        name = type(obj).__name__
+        if name in _MODEL and any(c.__name__ == "HexsimSlave" for c in type(obj).__mro__):
+            found[name] = obj
+    return found
+
+
+def bench_coupled(duration: float) -> None:
+    from orchestrator.master import Master
+    from orchestrator.runner import settings_for
+    from orchestrator.scenarios import load_scenario
+    from orchestrator.ssp import read_ssp
+
+    print(f"== coupled baseline-0deg, {duration:g} s at h = 0.02 s (Jacobi), in this process: "
+          "us per FMU per step")  # fmt: skip
+    ssp = ROOT / "fmus" / "hexplatform.ssp"
+    if not ssp.is_file():
+        print("  fmus/hexplatform.ssp missing: run `hexsim build-fmus`")
+        return
+    s = load_scenario("baseline-0deg", duration=duration)
+    timers: dict[str, tuple[_Timer, _Timer]] = {}
+    start: dict[str, float] = {}
+    steps0 = [0]
+
+    with tempfile.TemporaryDirectory() as w:
+        desc = read_ssp(ssp, w)
+        master = Master(desc, settings_for(s), s.start_values(), Path(w) / "run")
+
+        def install(t: float) -> None:
+            if timers:
+                return
+            for name, slave in _slaves().items():
+                owner_attr, fn = _MODEL[name]
+                owner = slave if owner_attr is None else getattr(slave, owner_attr)
+                model = _Timer(getattr(owner, fn))
+                setattr(owner, fn, model)
+                step = _Timer(slave.do_step)
+                slave.do_step = step
+                timers[name] = (step, model)
+            start.update(master.fmu_times())
+            steps0[0] = master.steps_done
+
+        with master:
+            master.run(progress=install, progress_every=50)
+            fmi = {k: v - start[k] for k, v in master.fmu_times().items()}
+            n = master.steps_done - steps0[0]
+            wall = master.wall_time_s
+    names = {"hydro": "HexsimHydro", "turbine": "HexsimTurbine", "mooring": "HexsimMooring"}
+    print(f"  wall {wall:.2f} s for {duration:g} s ({duration / wall:.0f}x real time)")
+    for comp, cls in names.items():
+        if cls not in timers:
+            continue
+        step, model = timers[cls]
+        f, p, m = (1e6 * fmi[comp] / n, 1e6 * step.total / step.calls,
+                   1e6 * model.total / step.calls)  # fmt: skip
+        print(f"  {comp:8s}: FMI calls {f:6.1f} = runtime+ctypes {f - p:5.1f} + slave step "
+              f"{p:6.1f} (of which model {m:6.1f}, slave code {p - m:5.1f}); "
+              f"overhead (FMI - model) {f - m:5.1f}")  # fmt: skip
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--duration", type=float, default=100.0, help="coupled run length [s]")
+    p.add_argument("--skip-coupled", action="store_true")
+    a = p.parse_args()
+    bench_calls()
+    if not a.skip_coupled:
+        bench_coupled(a.duration)
+
+
+if __name__ == "__main__":
+    main()
