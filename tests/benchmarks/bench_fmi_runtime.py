@@ -7,8 +7,8 @@
    microseconds per fmi2SetReal(12), fmi2GetReal(18), fmi2DoStep; before/after in one run.
 2. The coupled baseline (baseline-0deg, Jacobi, h = 0.02 s) in this process, with timers put
    around each slave's ``do_step`` and its model's own step: per FMU per step, the FMI calls as the
-   master measures them, the slave's Python step, and the model; overhead = FMI - model. The
-   timers themselves add about 0.2 us to each figure they wrap.
+   master makes them (set, step, get), the slave's Python do_step, and the model; overhead =
+   FMI - model. Medians over the steps; each timer adds about 0.2 us to what it wraps.
 """
 
 from __future__ import annotations
@@ -116,18 +116,22 @@ def bench_calls() -> dict[str, dict[str, float]]:
 
 # -- coupled baseline --------------------------------------------------------------------------
 class _Timer:
-    """Callable wrapper adding its call's duration to ``total``."""
+    """Callable wrapper recording each call's duration (medians resist a busy machine)."""
 
     def __init__(self, fn):
-        self.fn, self.total, self.calls = fn, 0.0, 0
+        self.fn, self.times = fn, []
 
     def __call__(self, *a):
         t0 = time.perf_counter()
         try:
             return self.fn(*a)
         finally:
-            self.total += time.perf_counter() - t0
-            self.calls += 1
+            self.times.append(time.perf_counter() - t0)
+
+    def median_us(self) -> float:
+        import statistics
+
+        return 1e6 * statistics.median(self.times) if self.times else 0.0
 
     def __getattr__(self, name):  # e.g. the mooring interpolator's .table
         return getattr(self.fn, name)
@@ -160,8 +164,7 @@ def bench_coupled(duration: float) -> None:
         return
     s = load_scenario("baseline-0deg", duration=duration)
     timers: dict[str, tuple[_Timer, _Timer]] = {}
-    start: dict[str, float] = {}
-    steps0 = [0]
+    calls: dict[str, list[_Timer]] = {}
 
     with tempfile.TemporaryDirectory() as w:
         desc = read_ssp(ssp, w)
@@ -178,13 +181,12 @@ def bench_coupled(duration: float) -> None:
                 step = _Timer(slave.do_step)
                 slave.do_step = step
                 timers[name] = (step, model)
-            start.update(master.fmu_times())
-            steps0[0] = master.steps_done
+            for inst in master.instances:  # the master looks these up at every call
+                calls[inst.name] = [_Timer(getattr(inst, f)) for f in ("f_set", "f_step", "f_get")]
+                inst.f_set, inst.f_step, inst.f_get = calls[inst.name]
 
         with master:
             master.run(progress=install, progress_every=50)
-            fmi = {k: v - start[k] for k, v in master.fmu_times().items()}
-            n = master.steps_done - steps0[0]
             wall = master.wall_time_s
     names = {"hydro": "HexsimHydro", "turbine": "HexsimTurbine", "mooring": "HexsimMooring"}
     print(f"  wall {wall:.2f} s for {duration:g} s ({duration / wall:.0f}x real time)")
@@ -192,11 +194,12 @@ def bench_coupled(duration: float) -> None:
         if cls not in timers:
             continue
         step, model = timers[cls]
-        f, p, m = (1e6 * fmi[comp] / n, 1e6 * step.total / step.calls,
-                   1e6 * model.total / step.calls)  # fmt: skip
-        print(f"  {comp:8s}: FMI calls {f:6.1f} = runtime+ctypes {f - p:5.1f} + slave step "
-              f"{p:6.1f} (of which model {m:6.1f}, slave code {p - m:5.1f}); "
-              f"overhead (FMI - model) {f - m:5.1f}")  # fmt: skip
+        c_set, c_step, c_get = (t.median_us() for t in calls[comp])
+        f, p, m = c_set + c_step + c_get, step.median_us(), model.median_us()
+        print(f"  {comp:8s}: FMI calls {f:6.1f} (set {c_set:4.1f}, step {c_step:6.1f}, get "
+              f"{c_get:4.1f}) = ctypes+runtime {f - p:5.1f} + slave do_step {p:6.1f} (model "
+              f"{m:6.1f} + slave code {p - m:5.1f}); overhead FMI - model {f - m:5.1f}"
+              )  # fmt: skip
 
 
 def main() -> None:
