@@ -668,6 +668,7 @@ HX_EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     fmi2Status st =
         call_bool(in, "fmi2ExitInitializationMode", "exit_initialization_mode", NULL, NULL);
     p_PyGILState_Release(g);
+    limit_blas_threads(); /* libraries the set-up loaded (e.g. scipy's own OpenBLAS) */
     in->mode = st == fmi2OK ? MODE_STEP : MODE_ERROR;
     return st;
 }
