@@ -5,15 +5,16 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-REQUIREMENTS = ["numpy", "scipy", "h5py"]
+REQUIREMENTS = ["numpy>=2", "scipy>=1.11", "h5py>=3.10"]  # np.trapezoid: numpy 2
 
 
 def build_hydro_fmu(
     dest: str | Path = "fmus/hydro.fmu", database: str | Path | None = None
 ) -> Path:
     """Build ``fmus/hydro.fmu`` with ``database`` (default: the shipped baseline) as its
-    resource ``baseline_hydro.h5``, and that database's radiation fit (so that the FMU
-    initialises in about a second) as ``baseline_radiation.npz``."""
+    resource ``baseline_hydro.h5`` (the only copy in the FMU: the package's own data files
+    stay out of its bundle), and that database's radiation fit (so that the FMU initialises in
+    about a second) as ``baseline_radiation.npz``."""
     from hydro_fmu.bemio import BASELINE_FILE
     from hydro_fmu.hydro_model import file_key, fit_for, load_database
     from orchestrator.fmu_build import build_fmu
@@ -30,6 +31,7 @@ def build_hydro_fmu(
             dest,
             requirements=REQUIREMENTS,
             resources={"baseline_hydro.h5": db, "baseline_radiation.npz": cache},
+            exclude=("baseline_hydro.h5", "baseline_hydro.nc"),  # one copy: the resource
         )
 
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from mooring_fmu.table import DEFAULT_TABLE
 
-REQUIREMENTS = ("numpy", "scipy", "h5py")
+REQUIREMENTS = ("numpy>=2", "scipy>=1.11", "h5py>=3.10")
 MOORDYN_PACKAGE = "mooring_md_fmu"
 
 
@@ -51,7 +51,7 @@ def build_moordyn_fmu(dest: str | Path = "fmus/mooring_moordyn.fmu") -> Path:
             MOORDYN_PACKAGE,
             "moordyn_slave",
             dest,
-            (*REQUIREMENTS, "moordyn"),
+            (*REQUIREMENTS, "moordyn>=2.7"),
             {SPEC_RESOURCE: spec_file},
             root=tmp,
         )

@@ -40,8 +40,10 @@ def _rewrite_imports(source: str, package: str, bundle: str) -> str:
     return re.sub(rf"(?<![\w.]){package}\b", bundle, source)
 
 
-def _copy_tree(src: Path, dst: Path, package: str, bundle: str) -> None:
-    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "tests")
+def _copy_tree(
+    src: Path, dst: Path, package: str, bundle: str, exclude: Iterable[str] = ()
+) -> None:
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "tests", *exclude)
     shutil.copytree(src, dst, ignore=ignore)
     for py in dst.rglob("*.py"):
         py.write_text(_rewrite_imports(py.read_text(), package, bundle))
@@ -62,13 +64,16 @@ def build_fmu(
     requirements: Iterable[str] = ("numpy>=2", "scipy"),
     resources: Mapping[str, str | Path] | None = None,
     root: str | Path = ROOT,
+    exclude: Iterable[str] = (),
 ) -> Path:
     """Build ``dest`` (an ``.fmu`` path) from ``<package>/<slave_module>.py``.
 
     ``resources`` maps file names inside the FMU's resources folder to files to copy there (e.g.
     a default database). ``root`` is the folder holding ``package`` and ``hexsim_common``'s
     sibling layout (the project root by default). The slave module's name must be unique across
-    FMUs (``hydro_slave``, not ``slave``): pythonfmu imports it by that name. Returns the FMU path.
+    FMUs (``hydro_slave``, not ``slave``): pythonfmu imports it by that name. ``exclude``: file
+    name patterns of the package left out of the bundle (e.g. data shipped as a resource
+    instead). Returns the FMU path.
     """
 
     from pythonfmu.builder import FmuBuilder
@@ -84,7 +89,7 @@ def build_fmu(
     with tempfile.TemporaryDirectory(prefix="hexsim_fmu_") as tmp:
         tmp = Path(tmp)
         pkg_dst = tmp / bundle
-        _copy_tree(src_pkg, pkg_dst, package, bundle)
+        _copy_tree(src_pkg, pkg_dst, package, bundle, exclude)
         _copy_tree(ROOT / COMMON, pkg_dst / "_common", package, bundle)
         (pkg_dst / slave.name).unlink()
         script = tmp / slave.name  # beside the bundle: pythonfmu imports it from its folder

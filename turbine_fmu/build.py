@@ -15,7 +15,7 @@ def build_turbine_fmu(dest: str | Path = "fmus/turbine.fmu") -> Path:
         "turbine_fmu",
         "turbine_slave",
         dest,
-        requirements=["numpy", "scipy"],
+        requirements=["numpy>=2", "scipy>=1.11"],
         resources={DEFAULT_TABLES.name: DEFAULT_TABLES},
     )
 

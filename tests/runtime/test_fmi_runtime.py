@@ -150,3 +150,13 @@ def test_fixed_parameter_after_initialisation_is_an_error(fmus):
         assert math.isfinite(run.fmu.getReal([run.vr["rotor_speed"].valueReference])[0])
     finally:
         run.close()
+
+
+def test_one_database_and_pinned_requirements(fmus):
+    import zipfile
+
+    names = zipfile.ZipFile(fmus["hydro"]).namelist()
+    assert [n for n in names if n.endswith(".h5")] == ["resources/baseline_hydro.h5"]
+    for name, fmu in fmus.items():
+        req = zipfile.ZipFile(fmu).read("resources/requirements.txt").decode().split()
+        assert "numpy>=2" in req, (name, req)
