@@ -1,6 +1,6 @@
 """FMI runtime benchmarks: per-call costs, and where each FMU's step time goes in the baseline.
 
-    python tests/benchmarks/bench_fmi_runtime.py [--duration 100] [--skip-coupled]
+    python tests/benchmarks/bench_fmi_runtime.py [--duration 100] [--skip-coupled] [--ecos 600]
 
 1. A trivial FMU (12 Real inputs, 18 Real outputs, empty step) built twice — with hexsim's runtime
    and with pythonfmu 0.7's export library — called through raw ctypes as the master calls it:
@@ -9,6 +9,7 @@
    around each slave's ``do_step`` and its model's own step: per FMU per step, the FMI calls as the
    master makes them (set, step, get), the slave's Python do_step, and the model; overhead =
    FMI - model. Medians over the steps; each timer adds about 0.2 us to what it wraps.
+3. ``--ecos T``: the same .ssp for T s in hexsim's master and in ecos's CLI, wall times.
 """
 
 from __future__ import annotations
@@ -202,14 +203,41 @@ def bench_coupled(duration: float) -> None:
               )  # fmt: skip
 
 
+def bench_vs_ecos(duration: float) -> None:
+    """The same .ssp (FMU defaults) for ``duration`` s at 0.02 s: hexsim's master (in this
+    process, recording every output) and ecos's CLI (a child process, CSV of every variable)."""
+    from tests.runtime.ecos_run import ecos_binary, run_ecos, run_master
+
+    ssp = ROOT / "fmus" / "hexplatform.ssp"
+    print(f"== fmus/hexplatform.ssp, {duration:g} s at h = 0.02 s: hexsim master vs ecos CLI")
+    if ecos_binary() is None or not ssp.is_file():
+        print("  skipped: needs ecos (pip install ecospy; libtbb12) and fmus/hexplatform.ssp")
+        return
+    t0 = time.perf_counter()
+    _, stepping = run_master(ssp, duration, 0.02)
+    ours = time.perf_counter() - t0
+    with tempfile.TemporaryDirectory() as w:
+        t0 = time.perf_counter()
+        df, p = run_ecos(ssp, duration, 0.02, Path(w))
+        theirs = time.perf_counter() - t0
+    ok = "" if p.returncode == 0 else f" (ecos failed: {p.returncode})"
+    print(f"  hexsim master {ours:.2f} s wall ({stepping:.2f} s init + stepping, "
+          f"{duration / ours:.0f}x real time); ecos {theirs:.2f} s wall{ok} -> hexsim / ecos = "
+          f"{ours / theirs:.2f}")  # fmt: skip
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--duration", type=float, default=100.0, help="coupled run length [s]")
     p.add_argument("--skip-coupled", action="store_true")
+    p.add_argument("--ecos", type=float, default=0.0, metavar="SECONDS",
+                   help="also compare with ecos on the .ssp for this long (e.g. 600)")  # fmt: skip
     a = p.parse_args()
     bench_calls()
     if not a.skip_coupled:
         bench_coupled(a.duration)
+    if a.ecos:
+        bench_vs_ecos(a.ecos)
 
 
 if __name__ == "__main__":
