@@ -83,6 +83,8 @@ CASES = {
                      "wind_duration": 120.0}, pose_inputs=POSE_NAMES),  # fmt: skip
     # table interpolation with linear damping on a moving platform
     "mooring": Case({"damping_x": 1.0e5, "damping_pitch": 1.0e8}, pose_inputs=POSE_NAMES),
+    # MoorDyn lines (their nodes' positions and velocities) on a moving platform
+    "mooring_moordyn": Case({}, pose_inputs=POSE_NAMES),
 }
 
 

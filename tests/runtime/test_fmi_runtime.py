@@ -116,6 +116,14 @@ def test_rollback_and_serialised_state_are_bit_identical(fmus, name, tmp_path):
     rollback_and_serialise(fmus[name], name, N1, N2, tmp_path)
 
 
+def test_moordyn_rollback_and_serialised_state_are_bit_identical(tmp_path):
+    pytest.importorskip("moordyn")
+    from mooring_fmu.build import build_moordyn_fmu
+
+    fmu = build_moordyn_fmu(tmp_path / "mooring_moordyn.fmu")
+    rollback_and_serialise(fmu, "mooring_moordyn", 25, 25, tmp_path)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["hydro", "turbine", "mooring"])
 def test_rollback_at_100_s_to_200_s(fmus, name, tmp_path):
