@@ -9,7 +9,8 @@
    around each slave's ``do_step`` and its model's own step: per FMU per step, the FMI calls as the
    master makes them (set, step, get), the slave's Python do_step, and the model; overhead =
    FMI - model. Medians over the steps; each timer adds about 0.2 us to what it wraps.
-3. ``--ecos T``: the same .ssp for T s in hexsim's master and in ecos's CLI, wall times.
+3. ``--ecos T [--before OLD.ssp]``: the same .ssp for T s in hexsim's master and in ecos's CLI
+   (and an earlier build's .ssp in the same master), wall times of child processes.
 """
 
 from __future__ import annotations
@@ -203,27 +204,43 @@ def bench_coupled(duration: float) -> None:
               )  # fmt: skip
 
 
-def bench_vs_ecos(duration: float) -> None:
-    """The same .ssp (FMU defaults) for ``duration`` s at 0.02 s: hexsim's master (in this
-    process, recording every output) and ecos's CLI (a child process, CSV of every variable)."""
-    from tests.runtime.ecos_run import ecos_binary, run_ecos, run_master
+def _master_wall(ssp: Path, duration: float) -> float:
+    """Wall time of hexsim's master on ``ssp`` in a child process (its own interpreter)."""
+    import subprocess
+
+    code = (f"import sys, time; sys.path.insert(0, {str(ROOT)!r}); "
+            "from tests.runtime.ecos_run import run_master; t0 = time.perf_counter(); "
+            f"run_master(__import__('pathlib').Path({str(ssp)!r}), {duration!r}, 0.02); "
+            "print(time.perf_counter() - t0)")  # fmt: skip
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    return float(p.stdout.split()[-1]) if p.returncode == 0 else float("nan")
+
+
+def bench_vs_ecos(duration: float, before: Path | None = None) -> None:
+    """The same .ssp (FMU defaults) for ``duration`` s at 0.02 s: hexsim's master (child
+    process, recording every output) and ecos's CLI (child process, CSV of every variable);
+    ``before``: the .ssp of another build (e.g. of the main branch) in the same master."""
+    from tests.runtime.ecos_run import ecos_binary, run_ecos
 
     ssp = ROOT / "fmus" / "hexplatform.ssp"
     print(f"== fmus/hexplatform.ssp, {duration:g} s at h = 0.02 s: hexsim master vs ecos CLI")
     if ecos_binary() is None or not ssp.is_file():
         print("  skipped: needs ecos (pip install ecospy; libtbb12) and fmus/hexplatform.ssp")
         return
-    t0 = time.perf_counter()
-    _, stepping = run_master(ssp, duration, 0.02)
-    ours = time.perf_counter() - t0
+    if before is not None:
+        old = _master_wall(before, duration)
+    ours = _master_wall(ssp, duration)
     with tempfile.TemporaryDirectory() as w:
         t0 = time.perf_counter()
         df, p = run_ecos(ssp, duration, 0.02, Path(w))
         theirs = time.perf_counter() - t0
     ok = "" if p.returncode == 0 else f" (ecos failed: {p.returncode})"
-    print(f"  hexsim master {ours:.2f} s wall ({stepping:.2f} s init + stepping, "
-          f"{duration / ours:.0f}x real time); ecos {theirs:.2f} s wall{ok} -> hexsim / ecos = "
-          f"{ours / theirs:.2f}")  # fmt: skip
+    if before is not None:
+        print(f"  before ({before}): hexsim master {old:.2f} s wall ({duration / old:.0f}x real "
+              f"time); now / before = {ours / old:.2f}")  # fmt: skip
+    print(f"  hexsim master {ours:.2f} s wall ({duration / ours:.0f}x real time, incl. start and "
+          f"initialisation); ecos {theirs:.2f} s wall{ok} -> hexsim / ecos = {ours / theirs:.2f}"
+          )  # fmt: skip
 
 
 def main() -> None:
@@ -232,12 +249,13 @@ def main() -> None:
     p.add_argument("--skip-coupled", action="store_true")
     p.add_argument("--ecos", type=float, default=0.0, metavar="SECONDS",
                    help="also compare with ecos on the .ssp for this long (e.g. 600)")  # fmt: skip
+    p.add_argument("--before", type=Path, help="with --ecos: the .ssp of an earlier build")
     a = p.parse_args()
     bench_calls()
     if not a.skip_coupled:
         bench_coupled(a.duration)
     if a.ecos:
-        bench_vs_ecos(a.ecos)
+        bench_vs_ecos(a.ecos, a.before)
 
 
 if __name__ == "__main__":
