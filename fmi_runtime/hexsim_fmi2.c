@@ -473,7 +473,11 @@ static int load_slave(Instance *in) {
     PyObject *tmp[] = {load, res, name, vis};
     for (size_t i = 0; i < 4; i++)
         if (tmp[i]) p_Py_DecRef(tmp[i]);
-    if (out == NULL) return fail_python(in, "fmi2Instantiate"), 0;
+    if (out == NULL) {
+        fail_python(in, "fmi2Instantiate");
+        unbind(in);
+        return 0;
+    }
     in->slave = p_PySequence_GetItem(out, 0);
     in->store = p_PySequence_GetItem(out, 1);
     PyObject *addr = p_PySequence_GetItem(out, 2);

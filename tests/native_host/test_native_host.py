@@ -289,6 +289,14 @@ def test_no_ld_preload_no_pythonhome_and_a_foreign_python3_first_on_path(host, f
     assert len(parse_csv(p.stdout)) == CASES["mooring"].steps + 1
 
 
+def test_a_libpython_that_cannot_be_loaded_is_a_logged_null_instance(host, fmus, tmp_path):
+    u = fmus("mooring")
+    env = dict(native_env(), HEXSIM_LIBPYTHON="/no/such/libpython3.so")
+    p = run_host(host, host_args(u, CASES["mooring"]), tmp_path, env=env)
+    assert p.returncode == EXIT_INSTANTIATE, (p.returncode, p.stderr)
+    assert "fmi2Instantiate: cannot load libpython /no/such/libpython3.so" in p.stderr
+
+
 def test_teardown_through_exit_handlers(host, fmus, tmp_path):
     """With -x the host leaves through exit() and every library destructor: the runtime runs
     nothing at exit (no Py_Finalize, no static destructors), so the exit code is the host's."""
