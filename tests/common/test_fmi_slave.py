@@ -54,3 +54,39 @@ def test_wrong_type_and_constant_refused_as_pythonfmu_does():
     with pytest.raises(TypeError):  # a constant has no setter in pythonfmu
         s.set_real([_vr(s, "k")], [2.0])
     assert s.k == 1.0
+
+
+def test_value_store_views_are_the_attributes():
+    s = _slave()
+    block = s.real_block(["a", "b", "c"])  # declared one after another
+    block[:] = [7.0, 8.0, 9.0]
+    assert (s.a, s.b, s.c) == (7.0, 8.0, 9.0)
+    s.b = -1.5
+    assert block[1] == -1.5 and s.real_values[_vr(s, "b")] == -1.5
+    with pytest.raises(ValueError, match="not consecutive"):
+        s.real_block(["a", "c"])
+    with pytest.raises(KeyError):
+        s.value_references(["n"])  # an Integer
+
+
+def test_runtime_kinds_say_what_may_be_set_when():
+    s = _slave()
+    store, address, kinds, names = s._fmi_bind(logger=None)
+    assert address == store.buffer_info()[0] and len(kinds) == len(names) == len(s.vars)
+    kind = dict(zip(names, kinds.decode(), strict=True))
+    assert kind == {"a": "p", "b": "i", "c": "r", "k": "r", "n": "I"}
+
+
+def test_state_pickle_restores_every_value_and_refuses_another_class():
+    s = _slave()
+    s.b, s.n = 4.25, 11
+    blob = s._fmi_get_state()
+    s.b, s.n = 0.0, 0
+    assert s._fmi_set_state(blob) is False  # not initialised
+    assert (s.b, s.n) == (4.25, 11)
+
+    class _Other(_Slave):
+        pass
+
+    with pytest.raises(ValueError, match="a state of _Slave"):
+        _Other(instance_name="o", resources="", visible=False, logger=None)._fmi_set_state(blob)
