@@ -26,32 +26,32 @@ def _collect(env, instance, status, category, message) -> None:
 
 def _callbacks():
     """FMI callbacks whose logger lives as long as the process. FMPy's logger proxy keeps the
-    last logger given to any instance in one global slot: a logger freed after an earlier
-    ``simulate_fmu(logger=...)`` would be called by later instances' messages."""
-    global _CALLBACKS
-    if _CALLBACKS is None:
-        from fmpy import calloc, free
-        from fmpy.fmi2 import (
-            fmi2CallbackAllocateMemoryTYPE,
-            fmi2CallbackFreeMemoryTYPE,
-            fmi2CallbackFunctions,
-            fmi2CallbackLoggerTYPE,
-        )
-
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(_collect)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        _CALLBACKS = cb
+    last logger given to any instance in one global slot (and leaves it alone for a struct that
+    already holds the proxy): a logger freed after an earlier ``simulate_fmu(logger=...)`` would
+    be called by later messages. So each instance gets a fresh struct with our lasting logger."""
     from ctypes import byref
 
+    from fmpy import calloc, free
+    from fmpy.fmi2 import (
+        fmi2CallbackAllocateMemoryTYPE,
+        fmi2CallbackFreeMemoryTYPE,
+        fmi2CallbackFunctions,
+        fmi2CallbackLoggerTYPE,
+    )
     from fmpy.logging import addLoggerProxy
 
-    addLoggerProxy(byref(_CALLBACKS))  # (re)points the global proxy at our logger
-    return _CALLBACKS
+    if not _KEEP:
+        _KEEP.append(fmi2CallbackLoggerTYPE(_collect))
+        _KEEP.append(fmi2CallbackAllocateMemoryTYPE(calloc))
+        _KEEP.append(fmi2CallbackFreeMemoryTYPE(free))
+    cb = fmi2CallbackFunctions()
+    cb.logger, cb.allocateMemory, cb.freeMemory = _KEEP[:3]
+    addLoggerProxy(byref(cb))  # points the global proxy at our logger
+    _KEEP.append(cb)
+    return cb
 
 
-_CALLBACKS = None
+_KEEP: list = []  # the logger, allocators and every callbacks struct handed out
 
 
 def _pose(t: float) -> list[float]:

@@ -19,13 +19,6 @@ pytestmark = pytest.mark.skipif(ecos_binary() is None, reason="ecos (ecospy) not
 
 
 @pytest.fixture(scope="module")
-def ssp(tmp_path_factory) -> Path:
-    from orchestrator.hexplatform import build_all
-
-    return build_all(tmp_path_factory.mktemp("fmus"))
-
-
-@pytest.fixture(scope="module")
 def master_60(ssp):
     return run_master(ssp, 60.0, H)[0]
 

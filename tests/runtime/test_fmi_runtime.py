@@ -1,6 +1,6 @@
 """hexsim's FMI runtime in other tools: honest errors, fmpy validate, FMU state get/set/serialise.
 
-The three FMUs are built once per module (about 20 s). Rollback: state at t1, step to t2, set the
+The FMUs come from conftest.py (built once per session). Rollback: state at t1, step to t2, set the
 state, step to t2 again -> the same outputs bit for bit; the serialised state continued in a new
 process -> bit for bit the uninterrupted run.
 """
@@ -20,18 +20,6 @@ from tests.runtime.fmi_run import CASES, MESSAGES, H, Run
 
 ROOT = Path(__file__).resolve().parents[2]
 N1, N2 = 100, 100  # steps to t1 = 2 s, then on to t2 = 4 s (the slow test: 100 s and 200 s)
-
-
-@pytest.fixture(scope="module")
-def fmus(tmp_path_factory) -> dict[str, Path]:
-    from hydro_fmu.build import build_hydro_fmu
-    from mooring_fmu.build import build_mooring_fmu
-    from turbine_fmu.build import build_turbine_fmu
-
-    d = tmp_path_factory.mktemp("fmus")
-    return {"hydro": build_hydro_fmu(d / "hydro.fmu"),
-            "turbine": build_turbine_fmu(d / "turbine.fmu"),
-            "mooring": build_mooring_fmu(d / "mooring.fmu")}  # fmt: skip
 
 
 BAD = [
