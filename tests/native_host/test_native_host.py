@@ -309,7 +309,8 @@ def test_teardown_through_exit_handlers(host, fmus, tmp_path):
 
 @pytest.mark.slow
 def test_exit_is_clean_under_valgrind(host, fmus, tmp_path):
-    """valgrind finds no invalid read/free in the exit handlers (pythonfmu 0.7 had one)."""
+    """valgrind finds no invalid read/free in the exit handlers (pythonfmu 0.7 had one; the
+    known false positives of ld.so's and CPython's own code during the run are not counted)."""
     if shutil.which("valgrind") is None:
         pytest.skip("valgrind not installed")
     u = fmus("mooring")
@@ -317,9 +318,13 @@ def test_exit_is_clean_under_valgrind(host, fmus, tmp_path):
     cmd = ["valgrind", "--error-exitcode=99", "--errors-for-leak-kinds=none", str(host),
            *host_args(u, CASES["mooring"]), "-x"]  # fmt: skip
     p = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
-    exit_errors = [b for b in p.stderr.split("\n\n") if "exit" in b and "Invalid" in b]
-    assert not exit_errors, "\n\n".join(exit_errors)
-    assert p.returncode in (0, 99), p.stderr[-2000:]
+    text = "\n".join(line.split("== ", 1)[-1] for line in p.stderr.splitlines())
+    records = text.split("\n\n")  # one valgrind error record each
+    at_exit = [r for r in records if "Invalid" in r
+               and any(f in r for f in ("__run_exit_handlers", "_dl_fini", "exit ("))]  # fmt: skip
+    assert not at_exit, "\n\n".join(at_exit)
+    assert len(parse_csv(p.stdout)) == CASES["mooring"].steps + 1
+    assert p.returncode in (0, 99), p.stderr[-2000:]  # 99: errors elsewhere (ld.so, CPython)
 
 
 def main() -> None:
