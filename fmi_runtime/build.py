@@ -5,7 +5,8 @@ Linux (tested, gcc; the result is the prebuilt ``binaries/linux64/hexsim_fmi2.so
     gcc -std=c11 -O2 -Wall -Wextra -fPIC -shared -fvisibility=hidden \
         -o binaries/linux64/hexsim_fmi2.so hexsim_fmi2.c -Wl,--no-as-needed -l:libdl.so.2
 
-Windows (same source, NOT tested here). MSVC from a "x64 Native Tools" prompt::
+Windows (same source; compiles with mingw-w64 gcc 12, never run on Windows). MSVC from a
+"x64 Native Tools" prompt::
 
     cl /O2 /LD hexsim_fmi2.c /Fe:binaries\\win64\\hexsim_fmi2.dll
 

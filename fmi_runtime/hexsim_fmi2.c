@@ -315,8 +315,13 @@ static int ensure_python(const char *resources) {
     snprintf(path, sizeof path, "%s/hexsim_python.txt", resources ? resources : ".");
     char *hints = read_text(path);
 #ifdef _WIN32
-    h = GetModuleHandleA("python3.dll");
-    if (h == NULL || GetProcAddress(h, "Py_IsInitialized") == NULL) h = NULL;
+    for (int minor = 20; h == NULL && minor >= 8; minor--) { /* a Python host's python3X.dll */
+        char dll[32];
+        snprintf(dll, sizeof dll, "python3%d.dll", minor);
+        h = GetModuleHandleA(dll);
+    }
+    if (h == NULL) h = GetModuleHandleA("python3.dll");
+    if (h != NULL && GetProcAddress(h, "Py_IsInitialized") == NULL) h = NULL;
 #else
     if (dlsym(RTLD_DEFAULT, "Py_IsInitialized") != NULL) h = RTLD_DEFAULT;
 #endif
