@@ -11,6 +11,9 @@
    FMI - model. Medians over the steps; each timer adds about 0.2 us to what it wraps.
 3. ``--ecos T [--before OLD.ssp]``: the same .ssp for T s in hexsim's master and in ecos's CLI
    (and an earlier build's .ssp in the same master), wall times of child processes.
+4. ``--before OLD.ssp``: baseline-0deg (waves, wind) for 600 s on the earlier build's FMUs and on
+   fmus/, alternating, in child processes: wall and CPU time (e.g. OLD = the FMUs of the branch
+   point, built with ``git archive <commit> | tar -x -C /tmp/base`` and ``hexsim build-fmus``).
 """
 
 from __future__ import annotations
@@ -243,19 +246,64 @@ def bench_vs_ecos(duration: float, before: Path | None = None) -> None:
           )  # fmt: skip
 
 
+_SCENARIO_CHILD = """
+import json, sys, time
+sys.path.insert(0, {root!r})
+from orchestrator.runner import run_scenario
+from orchestrator.scenarios import load_scenario
+s = load_scenario("baseline-0deg", duration={duration!r})
+c0 = time.process_time()
+o = run_scenario(s, {out!r}, system={ssp!r})
+print(json.dumps({{"wall": o.wall_time_s, "cpu": time.process_time() - c0,
+                  "fmu": o.fmu_time_s, "complete": o.complete}}))
+"""
+
+
+def bench_baseline_before_after(before: Path, duration: float = 600.0, rounds: int = 2) -> None:
+    """baseline-0deg (waves, wind) through this branch's master on an earlier build's .ssp and
+    on fmus/hexplatform.ssp, alternating, each in a child process: wall and CPU time."""
+    import json
+    import subprocess
+
+    print(f"== baseline-0deg {duration:g} s at h = 0.02 s: earlier build vs now (alternating)")
+    res: dict[str, list[dict]] = {"before": [], "now": []}
+    with tempfile.TemporaryDirectory() as w:
+        for _ in range(rounds):
+            for label, ssp in (("before", before), ("now", ROOT / "fmus" / "hexplatform.ssp")):
+                code = _SCENARIO_CHILD.format(root=str(ROOT), duration=duration,
+                                              out=f"{w}/{label}.h5", ssp=str(ssp))  # fmt: skip
+                p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+                if p.returncode == 0:
+                    res[label].append(json.loads(p.stdout.splitlines()[-1]))
+    for label, runs in res.items():
+        for r in runs:
+            fmu = ", ".join(f"{k} {v:.2f}" for k, v in r["fmu"].items())
+            print(f"  {label:6s}: wall {r['wall']:6.2f} s ({duration / r['wall']:.0f}x real time), "
+                  f"CPU {r['cpu']:6.2f} s; FMU calls {fmu} s")  # fmt: skip
+    if res["before"] and res["now"]:
+        wb = sum(r["wall"] for r in res["before"]) / len(res["before"])
+        wn = sum(r["wall"] for r in res["now"]) / len(res["now"])
+        cb = sum(r["cpu"] for r in res["before"]) / len(res["before"])
+        cn = sum(r["cpu"] for r in res["now"]) / len(res["now"])
+        print(f"  now / before: wall {wn / wb:.2f}, CPU {cn / cb:.2f}")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--duration", type=float, default=100.0, help="coupled run length [s]")
     p.add_argument("--skip-coupled", action="store_true")
     p.add_argument("--ecos", type=float, default=0.0, metavar="SECONDS",
                    help="also compare with ecos on the .ssp for this long (e.g. 600)")  # fmt: skip
-    p.add_argument("--before", type=Path, help="with --ecos: the .ssp of an earlier build")
+    p.add_argument("--before", type=Path,
+                   help="an earlier build's .ssp: baseline-0deg before/after (and --ecos)")
     a = p.parse_args()
     bench_calls()
     if not a.skip_coupled:
         bench_coupled(a.duration)
     if a.ecos:
         bench_vs_ecos(a.ecos, a.before)
+    if a.before:
+        bench_baseline_before_after(a.before)
 
 
 if __name__ == "__main__":
