@@ -8,7 +8,8 @@
 2. The coupled baseline (baseline-0deg, Jacobi, h = 0.02 s) in this process, with timers put
    around each slave's ``do_step`` and its model's own step: per FMU per step, the FMI calls as the
    master makes them (set, step, get), the slave's Python do_step, and the model; overhead =
-   FMI - model. Medians over the steps; each timer adds about 0.2 us to what it wraps.
+   FMI - model. Medians over the steps (means below them: they include the periodic costs and
+   the preemptions of a busy machine); each timer adds about 0.2 us to what it wraps.
 3. ``--ecos T [--before OLD.ssp]``: the same .ssp for T s in hexsim's master and in ecos's CLI
    (and an earlier build's .ssp in the same master), wall times of child processes.
 4. ``--before OLD.ssp``: baseline-0deg (waves, wind) for 600 s on the earlier build's FMUs and on
@@ -138,6 +139,9 @@ class _Timer:
 
         return 1e6 * statistics.median(self.times) if self.times else 0.0
 
+    def mean_us(self) -> float:
+        return 1e6 * sum(self.times) / len(self.times) if self.times else 0.0
+
     def __getattr__(self, name):  # e.g. the mooring interpolator's .table
         return getattr(self.fn, name)
 
@@ -204,6 +208,10 @@ def bench_coupled(duration: float) -> None:
         print(f"  {comp:8s}: FMI calls {f:6.1f} (set {c_set:4.1f}, step {c_step:6.1f}, get "
               f"{c_get:4.1f}) = ctypes+runtime {f - p:5.1f} + slave do_step {p:6.1f} (model "
               f"{m:6.1f} + slave code {p - m:5.1f}); overhead FMI - model {f - m:5.1f}"
+              )  # fmt: skip
+        fm = sum(t.mean_us() for t in calls[comp])
+        print(f"  {'':8s}  means: FMI calls {fm:6.1f}, slave do_step {step.mean_us():6.1f}, model "
+              f"{model.mean_us():6.1f}; overhead FMI - model {fm - model.mean_us():5.1f}"
               )  # fmt: skip
 
 

@@ -30,8 +30,11 @@ def ecos_binary() -> Path | None:
     dst = Path(tempfile.gettempdir()) / f"hexsim_ecos_{os.getuid()}"
     dst.mkdir(exist_ok=True)
     for name in ("ecos", "proxyfmu", "libecosc.so"):
-        if (src / name).is_file() and not (dst / name).is_file():
-            shutil.copy2(src / name, dst / name)
+        if (src / name).is_file() and (
+            not (dst / name).is_file()
+            or (dst / name).stat().st_mtime != (src / name).stat().st_mtime
+        ):
+            shutil.copy2(src / name, dst / name)  # (again after an ecospy upgrade)
     for name in ("ecos", "proxyfmu"):
         if (dst / name).is_file():
             (dst / name).chmod((dst / name).stat().st_mode | stat.S_IXUSR)
