@@ -1,7 +1,8 @@
 """Build a device FMU (``hexsim device build``) and run a device scenario (``hexsim device run``).
 
-The FMU's resources: ``device.toml`` (the device file with its database path made local), the
-database file, any hull meshes it names, and ``device_radiation.npz`` (the radiation fit, keyed
+The FMU's resources: ``device.toml`` (the device file, its ``[database]`` pointing at
+``database.h5``: the device's database, whatever its format, written as our BEMIO h5 so the FMU
+needs only h5py), any hull meshes it names, and ``device_radiation.npz`` (the radiation fit, keyed
 by the device and database bytes, so the FMU initialises without refitting). A device scenario
 (``data/devices/scenarios.toml`` or a TOML file of the same keys) is simulated with FMPy alone.
 """
@@ -17,7 +18,8 @@ from pathlib import Path
 from hexsim_common.errors import HexsimInputError, HexsimInputErrors, check_positive
 from hydro_fmu.device import DEVICES_DIR, load_device
 
-REQUIREMENTS = ["numpy", "scipy", "h5py", "xarray"]
+REQUIREMENTS = ["numpy>=2", "scipy>=1.11", "h5py>=3.10"]
+DATABASE_FILE = "database.h5"  # the device's database in the FMU, as our BEMIO h5
 SCENARIOS_FILE = DEVICES_DIR / "scenarios.toml"
 SCENARIO_KEYS = {
     "device",
@@ -37,11 +39,13 @@ def radiation_key(database: Path) -> str:
 
 
 def _local_device_text(path: Path, db_name: str) -> str:
+    """The device file with its ``[database]`` table replaced by ``db_name`` (our BEMIO h5)."""
     text = path.read_text()
-    pattern = r"(\[database\][^\[]*?\bfile\s*=\s*)(\"[^\"]*\"|'[^']*')"
-    new, n = re.subn(pattern, lambda m: f'{m.group(1)}"{db_name}"', text, count=1, flags=re.S)
+    pattern = r"^\[database\][ \t]*(#.*)?$.*?(?=^\s*\[)"
+    table = f'[database]\nfile = "{db_name}"\nformat = "bemio"\n\n'
+    new, n = re.subn(pattern, lambda m: table, text, count=1, flags=re.S | re.M)
     if n != 1:
-        raise HexsimInputError(f"device file {path}", 'no [database] file = "..." line')
+        raise HexsimInputError(f"device file {path}", "no [database] table followed by others")
     return new
 
 
@@ -49,8 +53,9 @@ def build_device_fmu(device: str | Path, dest: str | Path | None = None) -> Path
     """Build the FMU of ``device`` (a device file or a shipped name) at ``dest``
     (default ``fmus/<name>.fmu``). Our platform's device file (``hexsim device platform``) gives
     today's hydro FMU with that database (today's variable names, its full model)."""
+    from hydro_fmu.bemio import write_bemio_h5
     from hydro_fmu.device_dynamics import DeviceDynamics
-    from hydro_fmu.device_model import build_device_model
+    from hydro_fmu.device_model import build_device_model, load_database
     from hydro_fmu.device_slave import DEVICE_FILE, RADIATION_FILE
     from hydro_fmu.platform_device import is_platform_device
     from orchestrator.fmu_build import build_fmu
@@ -64,23 +69,29 @@ def build_device_fmu(device: str | Path, dest: str | Path | None = None) -> Path
     src = Path(dev.source)
     with tempfile.TemporaryDirectory(prefix="hexsim_device_") as tmp:
         tmp = Path(tmp)
-        text = _local_device_text(src, dev.database_file.name)
+        db_file = write_bemio_h5(load_database(dev), tmp / DATABASE_FILE)
+        text = _local_device_text(src, DATABASE_FILE)
         for b in dev.bodies:  # hull meshes: local names too
             if b.hydrostatics_mesh is not None:
                 text = text.replace(
                     str(b.hydrostatics_mesh.relative_to(src.parent)), b.hydrostatics_mesh.name
                 )
         (tmp / DEVICE_FILE).write_text(text)
-        resources = {DEVICE_FILE: tmp / DEVICE_FILE, dev.database_file.name: dev.database_file}
+        resources = {DEVICE_FILE: tmp / DEVICE_FILE, DATABASE_FILE: db_file}
         for b in dev.bodies:
             if b.hydrostatics_mesh is not None:
                 resources[b.hydrostatics_mesh.name] = b.hydrostatics_mesh
         model = build_device_model(dev)
         rad = DeviceDynamics(model).rad
-        rad.save(tmp / RADIATION_FILE, key=radiation_key(dev.database_file))
+        rad.save(tmp / RADIATION_FILE, key=radiation_key(db_file))
         resources[RADIATION_FILE] = tmp / RADIATION_FILE
         return build_fmu(
-            "hydro_fmu", "device_slave", dest, requirements=REQUIREMENTS, resources=resources
+            "hydro_fmu",
+            "device_slave",
+            dest,
+            requirements=REQUIREMENTS,
+            resources=resources,
+            exclude=("data",),  # the device's own files are resources
         )
 
 

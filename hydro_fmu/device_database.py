@@ -180,6 +180,8 @@ def database_body_names(db: HydroDatabase) -> list[str]:
 
 def gravity_cogs(db: HydroDatabase, fmt: str, path: Path) -> np.ndarray:
     """(N, 3) where the database's stiffness puts the weight rho V of each body."""
+    if "gravity_cogs" in db.attrs:  # WAMIT's header, kept through our h5
+        return np.array(json.loads(db.attrs["gravity_cogs"]), dtype=float)
     if fmt == "wamit":
         from hydro_fmu.wamit import read_wamit_bodies
 

@@ -39,8 +39,31 @@ def resource_dir(resources: str | None) -> Path:
     return base if (base / DEVICE_FILE).exists() else base / "extra"
 
 
+_CLASSES: dict[str, type] = {}
+
+
 class HexsimDevice(HexsimSlave):
     description = "A WEC or floating device from a device file: bodies, joints, PTOs in waves"
+
+    def __new__(cls, **kwargs):
+        """An instance of a subclass per device file: HexsimSlave keeps each class's variable
+        layout, and two device FMUs in one process share this module (pythonfmu imports the
+        slave by its module name)."""
+        import hashlib
+        import tomllib
+
+        path = resource_dir(kwargs.get("resources")) / DEVICE_FILE
+        text = path.read_bytes() if path.exists() else b""
+        key = hashlib.sha1(text).hexdigest()
+        sub = _CLASSES.get(key)
+        if sub is None:
+            try:
+                name = str(tomllib.loads(text.decode()).get("name", "device"))
+            except (tomllib.TOMLDecodeError, UnicodeDecodeError):
+                name = "device"  # __init__ reports the file's problems
+            name = name if name.isidentifier() else "device"
+            sub = _CLASSES[key] = type(name, (cls,), {})  # the FMU's model name
+        return super().__new__(sub)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

@@ -187,8 +187,6 @@ def frequency_response(
     return np.linalg.solve(z, f)
 
 
-
-
 @dataclass
 class ModalBasis:
     """Coordinates s in which the linear system X' = A X is block-diagonal: a small real block

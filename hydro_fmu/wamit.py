@@ -283,6 +283,7 @@ def read_wamit_out(
             "excitation": f"{kind} exciting forces (phases in whole degrees in the file)",
             "froude_krylov": "not in a WAMIT .out file: zeros",
             "length_scale": str(length),
+            "gravity_cogs": json.dumps([bd.center_of_gravity.tolist() for bd in bodies]),
             "irf": "K(t) = (2/pi) int_0^wmax B cos(wt) dw, trapezoid, B(0) = 0",
         },
         displaced_volumes=np.array([bd.volume for bd in bodies]),
