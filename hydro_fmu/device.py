@@ -431,6 +431,8 @@ def device_from_dict(data: dict, base: Path, source: str = "") -> Device:
     ln = [lp.name for lp in loads]
     for n in {n for n in ln if ln.count(n) > 1}:
         c.add(f"load point {n}", "name used twice")
+    for n in set(ln) & (bnames | {j.name for j in joints}):
+        c.add(f"load point {n}", "a body or joint has this name (their FMU variables would clash)")
     if c.errors:
         raise HexsimInputErrors(c.errors, context=f"device file {source or base}")
     return Device(

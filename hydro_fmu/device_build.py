@@ -49,10 +49,13 @@ def _local_device_text(path: Path, db_name: str) -> str:
     return new
 
 
-def build_device_fmu(device: str | Path, dest: str | Path | None = None) -> Path:
+def build_device_fmu(
+    device: str | Path, dest: str | Path | None = None, platform_as_today: bool = True
+) -> Path:
     """Build the FMU of ``device`` (a device file or a shipped name) at ``dest``
     (default ``fmus/<name>.fmu``). Our platform's device file (``hexsim device platform``) gives
-    today's hydro FMU with that database (today's variable names, its full model)."""
+    today's hydro FMU with that database (today's variable names, its full model), unless
+    ``platform_as_today`` is False (then the general device FMU, e.g. to compare their cost)."""
     from hydro_fmu.bemio import write_bemio_h5
     from hydro_fmu.device_dynamics import DeviceDynamics
     from hydro_fmu.device_model import build_device_model, load_database
@@ -62,7 +65,9 @@ def build_device_fmu(device: str | Path, dest: str | Path | None = None) -> Path
 
     dev = load_device(device)
     dest = Path(dest) if dest is not None else Path("fmus") / f"{dev.name}.fmu"
-    if is_platform_device(dev):  # our platform: today's hydro FMU, its names and results
+    if platform_as_today and is_platform_device(
+        dev
+    ):  # our platform: today's hydro FMU, its names and results
         from hydro_fmu.build import build_hydro_fmu
 
         return build_hydro_fmu(dest, dev.database_file)

@@ -5,8 +5,8 @@ ground at the origin (coordinates ``platform_motion_surge`` .. ``_yaw`` = today'
 flap on a revolute joint to the platform through its hinge midpoint along its hinge axis
 (``hinge1_angle`` .. = theta1..3); masses, centres of gravity and inertias from the database's
 mass matrices (which the design's mass model made). The joint tree gives today's 24 -> 9 map
-(``kinematics.body_jacobian`` at q = 0). A load point ``platform`` at the origin is where the
-turbine and mooring loads enter.
+(``kinematics.body_jacobian`` at q = 0). A load point ``reference_point`` at the origin is where
+the turbine and mooring loads enter.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from hydro_fmu.device import Device, device_from_dict
 
 FREE_JOINT = "platform_motion"
 HINGES = ("hinge1", "hinge2", "hinge3")
+LOAD_POINT = "reference_point"  # where turbine and mooring loads enter (the origin)
 
 
 def _vec(v) -> str:
@@ -92,7 +93,7 @@ def platform_device_toml(
     lines += [
         "",
         "[[load_points]]",
-        'name = "platform"',
+        f'name = "{LOAD_POINT}"',
         'body = "platform"',
         f"point = {_vec(db.reference_points[0])}",
         "",

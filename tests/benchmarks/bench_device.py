@@ -65,12 +65,14 @@ def bench_models() -> dict[str, float]:
             lambda t, d=today, f=f: d.step(t, DT, f), 500
         )
         out[f"platform as a device, internal step {h}"] = per_step(
-            lambda t, d=dev, f=f: d.step(t, DT, {"platform": f}), 500
+            lambda t, d=dev, f=f: d.step(t, DT, {"reference_point": f}), 500
         )
     return out
 
 
-def bench_fmu(fmu: Path, n: int = N) -> float:
+def bench_fmu(
+    fmu: Path, n: int = N, inputs: list[str] = (), internal_step: float | None = None
+) -> float:
     from fmpy import extract, instantiate_fmu, read_model_description
 
     md = read_model_description(str(fmu))
@@ -81,9 +83,15 @@ def bench_fmu(fmu: Path, n: int = N) -> float:
     inst.enterInitializationMode()
     inst.setInteger([refs["wave_kind"]], [1])
     inst.setReal([refs["wave_height"], refs["wave_period"]], [2.5, 8.0])
+    if internal_step is not None:
+        inst.setReal([refs["internal_step"]], [internal_step])
     inst.exitInitializationMode()
+    ins = [refs[v] for v in inputs]
+    zeros = [0.0] * len(ins)
     t0 = time.perf_counter()
     for k in range(n):
+        if ins:
+            inst.setReal(ins, zeros)
         inst.doStep(k * DT, DT)
         inst.getReal(outs)
     cost = (time.perf_counter() - t0) / n
@@ -100,14 +108,35 @@ def main() -> None:
     print("per 0.1-s communication step (ratio to today's platform model at internal step 0.1):")
     for k, v in models.items():
         print(f"  {k:70s} {v * 1e6:9.1f} us  {v / ref:6.2f}x")
+    from hydro_fmu.bemio import BASELINE_FILE, load_baseline
+    from hydro_fmu.build import build_hydro_fmu
+    from hydro_fmu.platform_device import platform_device_toml
+
+    six = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
     with tempfile.TemporaryDirectory() as tmp:
-        for name in ("rm3", "oswec"):
-            fmu = build_device_fmu(name, Path(tmp) / f"{name}.fmu")
-            c = bench_fmu(fmu)
-            print(
-                f"  {name}.fmu doStep + getReal(all outputs) in FMPy {'':28s} {c * 1e6:9.1f} us"
-                f"  {c / ref:6.2f}x"
-            )
+        tmp = Path(tmp)
+        loads = [f"{s}_{n}" for s in ("aero", "moor") for n in six]
+        today = bench_fmu(build_hydro_fmu(tmp / "hydro.fmu"), inputs=loads)
+        print(
+            "FMU doStep + setReal(inputs) + getReal(all outputs) in FMPy, ratio to hydro.fmu "
+            f"(today's platform FMU, internal step 0.02 s, Morison drag on): {today * 1e6:.1f} us"
+        )
+        (tmp / "platform.toml").write_text(platform_device_toml(load_baseline(), BASELINE_FILE))
+        cases = [
+            ("rm3", "rm3", 0.1, []),
+            ("oswec", "oswec", 0.1, []),
+            (
+                "platform as a device",
+                tmp / "platform.toml",
+                0.02,
+                [f"reference_point_{n}" for n in six],
+            ),
+        ]
+        for label, device, h, inputs in cases:
+            name = label.split()[0]
+            fmu = build_device_fmu(device, tmp / f"{name}.fmu", platform_as_today=False)
+            c = bench_fmu(fmu, inputs=inputs, internal_step=h)
+            print(f"  {label:22s} (internal step {h} s) {c * 1e6:9.1f} us  {c / today:6.2f}x")
 
 
 if __name__ == "__main__":

@@ -38,7 +38,7 @@ def test_platform_device_reproduces_todays_dynamics(period):
     dt, worst, scale = 0.1, 0.0, 0.0
     for k in range(600):
         today.step(k * dt, dt, f_moor)
-        device.step(k * dt, dt, {"platform": f_moor})
+        device.step(k * dt, dt, {"reference_point": f_moor})
         worst = max(worst, float(np.abs(today.X[:18] - device.X[:18]).max()))
         scale = max(scale, float(np.abs(today.X[:18]).max()))
     assert scale > 0.1  # the platform and flaps really move
