@@ -31,7 +31,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-TRIVIAL = """
+TRIVIAL = '''
 from hexsim_common.fmi_slave import HexsimSlave
 
 
@@ -45,7 +45,7 @@ class HexsimTrivial(HexsimSlave):
 
     def step(self, t, dt):
         pass
-"""
+'''
 
 
 def _trivial_fmus(tmp: Path) -> dict[str, Path]:
@@ -302,11 +302,8 @@ def main() -> None:
     p.add_argument("--skip-coupled", action="store_true")
     p.add_argument("--ecos", type=float, default=0.0, metavar="SECONDS",
                    help="also compare with ecos on the .ssp for this long (e.g. 600)")  # fmt: skip
-    p.add_argument(
-        "--before",
-        type=Path,
-        help="an earlier build's .ssp: baseline-0deg before/after (and --ecos)",
-    )
+    p.add_argument("--before", type=Path,
+                   help="an earlier build's .ssp: baseline-0deg before/after (and --ecos)")
     a = p.parse_args()
     bench_calls()
     if not a.skip_coupled:

@@ -9,13 +9,14 @@ import pytest
 from hexsim_common.errors import HexsimInputError
 from orchestrator.scenarios import parse_scenario
 
-BASE = "duration = 1.0\nstep = 0.01\n"
+BASE = 'duration = 1.0\nstep = 0.01\n'
 
 
 def problems(text: str) -> str:
     with pytest.raises(HexsimInputError) as exc:
         parse_scenario(text, source="bad.toml")
     return str(exc.value)
+
 
 
 @pytest.fixture(autouse=True)
@@ -26,7 +27,6 @@ def _hexsim_logs_reach_caplog(monkeypatch):
     lg = logging.getLogger("hexsim")
     monkeypatch.setattr(lg, "propagate", True)
     monkeypatch.setattr(lg, "handlers", [])
-
 
 # -- 1: the scenario name is a result file name, never a path ---------------------------------
 @pytest.mark.parametrize(
@@ -84,10 +84,8 @@ def test_duration_override_bounds_the_steps_too():
     "text, field",
     [
         ("seed = 5000000000", "seed"),
-        (
-            'waves.kind = "jonswap"\nwaves.height = 1.0\nwaves.period = 8.0\nwaves.seed = 4294967296',
-            "waves.seed",
-        ),
+        ('waves.kind = "jonswap"\nwaves.height = 1.0\nwaves.period = 8.0\nwaves.seed = 4294967296',
+         "waves.seed"),
         ('wind.kind = "turbulent"\nwind.seed = 2147483648', "wind.seed"),
     ],
 )

@@ -31,35 +31,16 @@ def write_scen(tmp_path, ssp, duration=2.0):
 
 def test_run_and_summary(osc_ssp, tmp_path, capsys):
     out = tmp_path / "r.h5"
-    rc = main(
-        [
-            "run",
-            str(write_scen(tmp_path, osc_ssp)),
-            "--out",
-            str(out),
-            "--duration",
-            "1.5",
-            "--no-progress",
-        ]
-    )
+    rc = main(["run", str(write_scen(tmp_path, osc_ssp)), "--out", str(out), "--duration", "1.5",
+               "--no-progress"])
     assert rc == 0
     text = capsys.readouterr().out
     assert "scenario osc: 1.5 s simulated, complete" in text and str(out) in text
     assert main(["summary", str(out), "--json"]) == 0
     s = json.loads(capsys.readouterr().out)
-    keys = {
-        "flap_power_W",
-        "wec_power_W",
-        "turbine_power_W",
-        "pitch_max_deg",
-        "roll_max_deg",
-        "tower_stress_mean_Pa",
-        "tower_stress_max_Pa",
-        "duration_s",
-        "wall_time_s",
-        "realtime_factor",
-        "complete",
-    }
+    keys = {"flap_power_W", "wec_power_W", "turbine_power_W", "pitch_max_deg", "roll_max_deg",
+            "tower_stress_mean_Pa", "tower_stress_max_Pa", "duration_s", "wall_time_s",
+            "realtime_factor", "complete"}
     assert keys <= set(s)
     assert s["complete"] is True and s["duration_s"] == pytest.approx(1.5)
     assert s["flap_power_W"] == [None, None, None]  # not this system's variables
@@ -79,19 +60,9 @@ def test_sigint_leaves_incomplete_readable_file(osc_ssp, tmp_path):
     out = tmp_path / "killed.h5"
     env = dict(os.environ, PYTHONPATH=os.getcwd())
     proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "orchestrator.cli",
-            "run",
-            str(scen),
-            "--out",
-            str(out),
-            "--no-progress",
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        env=env,
+        [sys.executable, "-m", "orchestrator.cli", "run", str(scen), "--out", str(out),
+         "--no-progress"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
     )
     deadline = time.time() + 60
     while not out.exists() and time.time() < deadline:

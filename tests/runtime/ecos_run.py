@@ -124,3 +124,4 @@ def run_ecospy(ssp: Path, stop: float, step: float, names: list[str], workdir: P
         return p
     res = np.load(out)
     return pd.DataFrame(res[:, 1:], index=res[:, 0], columns=names)
+

@@ -76,15 +76,11 @@ class Case:
 POSE_NAMES = ("x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "wx", "wy", "wz")
 CASES = {
     # JONSWAP waves (phasors, excitation series) and radiation memory
-    "hydro": Case(
-        {"wave_kind": 2, "wave_height": 3.0, "wave_period": 9.0, "ramp_time": 2.0},
-        extra={"moor_Fz": -1.0e6},
-    ),  # fmt: skip
+    "hydro": Case({"wave_kind": 2, "wave_height": 3.0, "wave_period": 9.0, "ramp_time": 2.0},
+                  extra={"moor_Fz": -1.0e6}),  # fmt: skip
     # turbulent wind (field position), controller integrators and filters, moving platform
-    "turbine": Case(
-        {"wind_kind": 1, "wind_speed": 13.0, "turbulence_intensity": 0.12, "wind_duration": 120.0},
-        pose_inputs=POSE_NAMES,
-    ),  # fmt: skip
+    "turbine": Case({"wind_kind": 1, "wind_speed": 13.0, "turbulence_intensity": 0.12,
+                     "wind_duration": 120.0}, pose_inputs=POSE_NAMES),  # fmt: skip
     # table interpolation with linear damping on a moving platform
     "mooring": Case({"damping_x": 1.0e5, "damping_pitch": 1.0e8}, pose_inputs=POSE_NAMES),
     # MoorDyn lines (their nodes' positions and velocities) on a moving platform
