@@ -71,6 +71,14 @@ FLAPS = slice(6, 9)
 _NO_STOP = [0.0, 0.0, 0.0]  # the end-stop torques inside the stops
 
 
+def _copied(pub: tuple) -> tuple:
+    """A copy of the published outputs (arrays and lists copied, scalars as they are)."""
+    return tuple(
+        v.copy() if isinstance(v, np.ndarray) else list(v) if isinstance(v, list) else v
+        for v in pub
+    )
+
+
 @dataclass
 class ReducedModel:
     """The 9-DOF linear hydrodynamic model reduced from a 24-DOF database."""
@@ -575,6 +583,8 @@ class HydroDynamics:
 
     def get_state(self) -> dict:
         st = {"X": self.X.copy(), "t": self.t, "f_ext": self.f_ext.copy(), "out": dict(self.out)}
+        if self._pub is not None:  # the published state the next step's drag starts from
+            st["pub"] = _copied(self._pub)
         if self._s is not None:
             st["modal"] = (self._basis.serial, self._s.copy(), list(self._s_th))
         if self.conv is not None:
@@ -594,6 +604,9 @@ class HydroDynamics:
         self.t = float(st["t"])
         self.f_ext = np.array(st["f_ext"], dtype=float)
         self.out = dict(st["out"])
+        if st.get("pub") is not None:
+            self._pub = _copied(st["pub"])
+            self._out = dict(st["out"])
         if self.conv is not None:
             h, hist = st["conv"]
             self.conv = self._convolution_at(h)
