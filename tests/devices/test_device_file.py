@@ -139,3 +139,19 @@ child = "a"
 def test_missing_device_names_the_shipped_ones():
     with pytest.raises(HexsimInputError, match="shipped: oswec, rm3"):
         load_device("no_such_device")
+
+
+def test_load_point_named_like_a_body_is_refused(tmp_path):
+    data = tomllib.loads((DEVICES_DIR / "oswec" / "oswec.toml").read_text())
+    data["load_points"][0]["name"] = "flap"
+    with pytest.raises(HexsimInputErrors, match="load point flap: a body or joint has this name"):
+        device_from_dict(data, DEVICES_DIR / "oswec")
+
+
+def test_device_info_command(capsys):
+    from orchestrator.cli import main
+
+    assert main(["device", "info", "oswec", "--periods", "8"]) == 0
+    out = capsys.readouterr().out
+    assert "coordinates pto_angle" in out and "natural periods [s]: 19.41" in out
+    assert main(["device", "info", "no_such_device"]) == 2
