@@ -33,15 +33,12 @@ def build_counter(dest: Path) -> Path:
 
 
 def build_pythonfmu(script: Path, dest: Path) -> Path:
-    """A plain pythonfmu FMU from ``script`` at ``dest`` (with hexsim's exit fix applied)."""
+    """A plain pythonfmu FMU from ``script`` at ``dest`` (pythonfmu's own export library)."""
     from pythonfmu.builder import FmuBuilder
-
-    from orchestrator.fmu_build import fix_linux_binaries
 
     out = Path(FmuBuilder.build_FMU(script, dest=dest.parent))
     if out != dest:
         out.replace(dest)
-    fix_linux_binaries(dest)
     return dest
 
 
