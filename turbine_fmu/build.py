@@ -7,8 +7,10 @@ from pathlib import Path
 
 
 def build_turbine_fmu(dest: str | Path = "fmus/turbine.fmu") -> Path:
-    """Build the turbine FMU at ``dest``, with the NREL 5 MW tables as a resource file."""
+    """Build the turbine FMU at ``dest``, with the NREL 5 MW tables (operating and parked rotor)
+    as resource files."""
     from orchestrator.fmu_build import build_fmu
+    from turbine_fmu.parked import PARKED_TABLES
     from turbine_fmu.tables import DEFAULT_TABLES
 
     return build_fmu(
@@ -16,7 +18,7 @@ def build_turbine_fmu(dest: str | Path = "fmus/turbine.fmu") -> Path:
         "turbine_slave",
         dest,
         requirements=["numpy", "scipy"],
-        resources={DEFAULT_TABLES.name: DEFAULT_TABLES},
+        resources={DEFAULT_TABLES.name: DEFAULT_TABLES, PARKED_TABLES.name: PARKED_TABLES},
     )
 
 

@@ -3,9 +3,12 @@
 Follows ROSCO (Abbas et al., Wind Energ. Sci. 7, 2022, and ROSCO's ``Controllers.f90``):
 
 - generator-speed first-order low-pass filter;
-- torque: k*omega^2 for maximum Cp (k from the tables' Cp_max and its TSR), with a PI loop on the
-  generator speed for the region-2.5 transition (ROSCO ``VS_ControlMode = 1``), saturated between
-  k*omega^2 and constant power (``VS_ConstPower = 1``) / the maximum torque, rate limited;
+- torque: the NREL 5 MW reference law below rated (Jonkman et al. 2009, sec. 7.2): region 1 no
+  torque below the cut-in generator speed (670 rpm), region 1 1/2 a straight line from there to
+  the region-2 curve at 871 rpm (the minimum rotor speed: 7.5 rpm at 5 m/s), region 2
+  k*omega^2 for maximum Cp (k from the tables' Cp_max and its TSR); a PI loop on the generator
+  speed for the region-2.5 transition (ROSCO ``VS_ControlMode = 1``), saturated between that law
+  and constant power (``VS_ConstPower = 1``, region 3) / the maximum torque, rate limited;
 - pitch: PI on the generator speed with gains scheduled on pitch, computed from the tables'
   sensitivities dtau/domega, dtau/dbeta at the above-rated operating points (ROSCO's tuning:
   Kp = -(2 zeta omega + A)/(B Ng), Ki = -omega^2/(B Ng), A = dtau/domega/J, B = dtau/dbeta/J);
@@ -30,16 +33,32 @@ import numpy as np
 from turbine_fmu.spec import TurbineSpec
 from turbine_fmu.tables import RotorTables
 
+# The paper's controller tuning (its sec. "wind turbine model": omega_g 0.12 rad/s, xi_g 1.5,
+# omega_theta 0.33 rad/s, xi_theta 5.1, K_v 0.31), by turbine FMU parameter name. With it the
+# pitch loop's bandwidth sits on this platform's pitch mode (0.43 rad/s) and the floating turbine
+# runs into a limit cycle above rated (issue 13); it is kept to reproduce the paper's figures.
+PAPER_TUNING: dict[str, float] = {
+    "omega_vs": 0.12,
+    "zeta_vs": 1.5,
+    "omega_pc": 0.33,
+    "zeta_pc": 5.1,
+    "kp_float": 0.31,
+    "pc_const_power_pole": 0.0,
+}
+
 
 @dataclass
 class ControllerParams:
-    """Tuning (paper's values for the loops; ROSCO NREL 5 MW DISCON.IN for the rest)."""
+    """Tuning: the torque loop as the paper's, the pitch loop placed below the platform's pitch
+    mode (ROSCO's floating rule), ROSCO NREL 5 MW DISCON.IN for the rest (``PAPER_TUNING``)."""
 
     omega_vs: float = 0.12  # rad/s, torque loop (paper)
     zeta_vs: float = 1.5
-    omega_pc: float = 0.33  # rad/s, pitch loop (paper)
-    zeta_pc: float = 5.1
-    kp_float: float = 0.31  # rad/(m/s) = s/m, gain on the hub's fore-aft velocity (paper's K_v)
+    omega_pc: float = 0.2  # rad/s, pitch loop, below the platform pitch mode (paper: 0.33)
+    zeta_pc: float = 0.7  # (paper: 5.1)
+    # rad/(m/s) = s/m, gain on the hub's fore-aft velocity (paper's K_v 0.31; ROSCO's Fl_Kp rule,
+    # (dQ/dv)/(dQ/dbeta) at 1.05 x rated wind, gives 0.059 here; 0 = off, as ROSCO's NREL 5 MW)
+    kp_float: float = 0.0
     float_corner: float = 1.0  # rad/s, low-pass on the hub fore-aft velocity
     lpf_corner: float = 1.5708  # rad/s, generator speed filter (F_LPFCornerFreq)
     ss_corner: float = 0.6283  # rad/s, set-point smoother filter (F_SSCornerFreq)
@@ -53,6 +72,11 @@ class ControllerParams:
     max_torque: float = 47402.9  # N m, HSS (VS_MaxTq)
     max_torque_rate: float = 40000.0  # N m/s (VS_MaxRat)
     min_gen_speed: float = 34.64286  # rad/s (VS_MinOMSpd)
+    # 1: the pitch-loop plant pole includes the constant-power torque's P / (J omega^2), as
+    # ROSCO's tuning does with VS_ConstPower = 1; 0: the aerodynamic pole only (paper's tuning)
+    pc_const_power_pole: float = 1.0
+    cut_in_gen_speed: float = 670.0 * math.pi / 30  # rad/s, region 1 -> 1 1/2 (VS_CtInSp)
+    region2_gen_speed: float = 871.0 * math.pi / 30  # rad/s, region 1 1/2 -> 2 (VS_Rgn2Sp)
 
 
 class _Uniform1D:
@@ -94,6 +118,33 @@ class Tuning:
     min_pitch_ps: np.ndarray
 
 
+def torque_law(gen_speed, k: float, p: ControllerParams):
+    """Generator torque [N m] below rated at generator speed [rad/s] (scalar or array): regions 1,
+    1 1/2 and 2 of the NREL 5 MW baseline controller (Jonkman et al. 2009, sec. 7.2)."""
+    w1, w2 = p.cut_in_gen_speed, p.region2_gen_speed
+    w = np.asarray(gen_speed, dtype=float)
+    line = k * w2 * w2 * (w - w1) / (w2 - w1)
+    return np.where(w <= w1, 0.0, np.where(w < w2, line, k * w * w))
+
+
+def _below_rated_speed(
+    tab: RotorTables, spec: TurbineSpec, p: ControllerParams, k: float, winds: np.ndarray
+) -> np.ndarray:
+    """Steady rotor speed at fine pitch where the aero torque meets the torque law (bisection),
+    capped at the rated speed."""
+    R, Ng, om_r = spec.rotor_radius, spec.gearbox_ratio, spec.rated_rotor_speed
+    qa = 0.5 * spec.rho_air * math.pi * R**2 * winds**3
+    lo, hi = np.full(winds.size, 1e-3), np.full(winds.size, om_r)
+    for _ in range(48):
+        mid = 0.5 * (lo + hi)
+        f = qa * tab.lookup_many(mid * R / winds, p.min_pitch)[0] / mid - Ng * torque_law(
+            mid * Ng, k, p
+        )
+        up = f > 0  # still accelerating: the equilibrium is faster
+        lo, hi = np.where(up, mid, lo), np.where(up, hi, mid)
+    return 0.5 * (lo + hi)
+
+
 def _aero_torque(tab: RotorTables, spec: TurbineSpec, v: float, om: float, beta: float) -> float:
     cp, _ = tab.lookup(om * spec.rotor_radius / v, beta)
     return 0.5 * spec.rho_air * math.pi * spec.rotor_radius**2 * v**3 * cp / om
@@ -126,10 +177,11 @@ def tune(tab: RotorTables, spec: TurbineSpec, p: ControllerParams) -> Tuning:
     winds = np.linspace(3.0, 30.0, 271)
     pitch_op, om_op, thrust_op = [], [], []
     # Cp over the pitch sweep for every wind at once (same values as scalar look-ups)
-    lam_w = [min(tsr_opt * v / R, om_r) * R / v for v in winds.tolist()]
+    om_w = _below_rated_speed(tab, spec, p, k, winds)
+    lam_w = om_w * R / winds
     cp_wb = tab.lookup_many(np.array(lam_w)[:, None], betas[None, :])[0]
     for n, v in enumerate(winds.tolist()):
-        om = min(tsr_opt * v / R, om_r)
+        om = float(om_w[n])
         lam_v = om * R / v
         cp_need = p_mech / (0.5 * rho * area * v**3)
         cpb = cp_wb[n]
@@ -156,6 +208,8 @@ def tune(tab: RotorTables, spec: TurbineSpec, p: ControllerParams) -> Tuning:
             _aero_torque(tab, spec, v, om_r + d, beta) - _aero_torque(tab, spec, v, om_r - d, beta)
         ) / (2 * d)
         A, B = dtdw / J, dtdb / J
+        if p.pc_const_power_pole:
+            A += p_mech / (om_r * om_r * J)  # d(-Ng Q_gen)/d omega at constant power
         sched_b.append(beta)
         sched_kp.append(-(2 * p.zeta_pc * p.omega_pc + A) / (B * Ng))
         sched_ki.append(-(p.omega_pc**2) / (B * Ng))
@@ -197,8 +251,14 @@ class BuiltinController:
         self.p_mech = spec.rated_power / spec.generator_efficiency
         if not (self._kp.x0 == self._ki.x0 and self._kp.dx == self._ki.dx):
             raise AssertionError("kp and ki schedules on one pitch grid")  # pragma: no cover
+        self._w2 = p.region2_gen_speed
+        self._slope15 = t.k_omega2 * self._w2**2 / (self._w2 - p.cut_in_gen_speed)
         self._set_dt(0.02)
         self.reset(8.0)
+
+    def torque_law(self, gen_speed: float) -> float:
+        """Below-rated generator torque at ``gen_speed`` (regions 1, 1 1/2, 2) [N m]."""
+        return float(torque_law(gen_speed, self.tuning.k_omega2, self.p))
 
     def steady_guess(self, wind: float) -> tuple[float, float]:
         """(rotor speed, pitch) of steady operation at ``wind`` from the tuning schedule."""
@@ -214,7 +274,7 @@ class BuiltinController:
         self.wind_f = wind
         self.q_f = 0.0
         self.pitch = beta
-        k_tq = self.tuning.k_omega2 * wg * wg
+        k_tq = float(torque_law(wg, self.tuning.k_omega2, self.p))
         self.torque = min(k_tq, self.p_mech / max(wg, 1e-3), self.p.max_torque)
         if beta > self.p.min_pitch + 1e-6:
             self.torque = min(self.p_mech / max(wg, 1e-3), self.p.max_torque)
@@ -260,7 +320,13 @@ class BuiltinController:
             ref_vs = p.min_gen_speed
         e = wgf - ref_vs
         t = self.tuning
-        lo = t.k_omega2 * wgf * wgf
+        # regions 1, 1 1/2, 2 (torque_law, written out)
+        if wgf <= p.cut_in_gen_speed:
+            lo = 0.0
+        elif wgf < self._w2:
+            lo = self._slope15 * (wgf - p.cut_in_gen_speed)
+        else:
+            lo = t.k_omega2 * wgf * wgf
         max_tq = p.max_torque
         hi = self.p_mech / wgf if wgf > 1e-3 else max_tq
         if hi > max_tq:

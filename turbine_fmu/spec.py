@@ -39,6 +39,7 @@ class TurbineSpec:
     tower_base_thickness: float = 0.027
     tower_top_diameter: float = 3.87
     tower_top_thickness: float = 0.019
+    tower_drag_coefficient: float = 1.0  # AeroDyn TwrCd of the NREL 5 MW model
 
     @property
     def drivetrain_inertia(self) -> float:

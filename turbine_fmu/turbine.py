@@ -12,9 +12,14 @@ Modelling choices (documented, simple on purpose):
   disc relative to the moving hub (the apparent wind includes the hub velocity from the platform's
   velocity and rotation); rotor plane orientation (tilt 5 deg, platform pitch, yaw) enters through
   that normal component;
-- the loads sent to the platform are aerodynamic only: thrust along the shaft at the rotor apex and
+- the loads sent to the platform are aerodynamic only: thrust along the shaft at the rotor apex,
   the shaft torque Ng Q_gen about the shaft (what the nacelle feels through the generator; the
-  rotor's own spin-up stays inside this FMU); no weights;
+  rotor's own spin-up stays inside this FMU) and the tower's drag at its centre of pressure
+  (``turbine_fmu.parked.tower_drag_area``, ``spec.tower_drag_coefficient``); no weights;
+- above the tables' pitch range (35 deg) or below their TSR range the rotor is parked or idling:
+  thrust and torque from the no-induction tables of ``turbine_fmu.parked``;
+- supervisory control (``turbine_fmu.supervisor``) above the operating controller: cut-in,
+  cut-out, over-speed trip, shutdowns, parking with the rotor brake, start-up;
 - the tower-base section carries the aero loads plus the weight and the inertia (from the platform
   accelerations) of the RNA and the tower (point masses at their centres of gravity, the tower's
   rotational inertia as a uniform rod); von Mises stress from axial + bending + shear + torsion at
@@ -29,7 +34,9 @@ from dataclasses import field as dc_field
 
 from hexsim_common.errors import HexsimInputError
 from turbine_fmu.controller import BuiltinController, ControllerParams
+from turbine_fmu.parked import ParkedRotor, tower_drag_area
 from turbine_fmu.spec import TurbineSpec
+from turbine_fmu.supervisor import FEATHER, PRODUCING, STARTING, Supervisor, SupervisorParams
 from turbine_fmu.tables import RotorTables
 from turbine_fmu.wind import WindField, step_value
 
@@ -65,6 +72,8 @@ class Turbine:
         wind: WindSetup | None = None,
         params: ControllerParams | None = None,
         controller=None,
+        supervisor: SupervisorParams | None = None,
+        parked: ParkedRotor | None = None,
     ):
         self.spec = s = spec or TurbineSpec()
         self.tables = tables
@@ -94,11 +103,14 @@ class Turbine:
         self.rotor_speed = om
         self.pitch = beta
         self.builtin.reset(max(v0, 0.0))
-        if v0 < 0.5:  # no wind: parked rotor, no torque
-            self.rotor_speed = 0.0
-            self.builtin.reset(0.0, rotor_speed=0.0)
-            self.builtin.torque = self.builtin.i_vs = 0.0
+        self.parked = parked or ParkedRotor()
+        self.supervisor = Supervisor(supervisor or SupervisorParams(), max(v0, 0.0))
         self.gen_torque = self.builtin.torque
+        if not self.supervisor.operating:  # parked or idling at t = 0: feathered, at rest
+            self.rotor_speed = 0.0
+            self.pitch = FEATHER
+            self.builtin.reset(max(v0, 0.0), rotor_speed=0.0)
+            self.builtin.torque = self.builtin.i_vs = self.gen_torque = 0.0
         if self.controller is not None:
             self.controller.reset(max(v0, 0.0), om, beta, self.gen_torque)
         self.evaluate()
@@ -131,18 +143,26 @@ class Turbine:
         n = self._n_sub
         h = dt / n
         ng = self.ng
+        sup = self.supervisor
         for _ in range(n):
             wg = self.rotor_speed * ng
-            if self.controller is None:
-                tq, beta = self.builtin.step(h, wg, self.wind_eff, self.hub_fa_velocity)
+            state = sup.update(self.t, h, self.wind_hub, self.rotor_speed)
+            if state == PRODUCING:
+                if self.controller is None:
+                    tq, beta = self.builtin.step(h, wg, self.wind_eff, self.hub_fa_velocity)
+                else:
+                    tq, beta = self.controller.step(
+                        self.t, h, wg, self.wind_eff, self.pitch_rate, self.pitch,
+                        self.gen_torque, self.wind_hub,
+                    )  # fmt: skip
             else:
-                tq, beta = self.controller.step(
-                    self.t, h, wg, self.wind_eff, self.pitch_rate, self.pitch, self.gen_torque,
-                    self.wind_hub,
-                )  # fmt: skip
+                tq, beta = self._supervised(h, wg)
             self.gen_torque, self.pitch = tq, beta
             acc = (self.q_aero - ng * tq) / self.J
             om = self.rotor_speed + h * acc
+            if sup.braked:  # brake torque against the motion; holds the rotor once stopped
+                db = h * sup.p.brake_torque / self.J
+                om = om - db if om > db else 0.0
             if om < 0.0:  # as max(om, 0.0): a NaN stays NaN (caught by the FMU's check)
                 om = 0.0
             self.rotor_speed = om
@@ -152,6 +172,23 @@ class Turbine:
                 self.evaluate()
         if n == 1:
             self.evaluate()
+
+    def _supervised(self, h: float, wg: float) -> tuple[float, float]:
+        """Torque and pitch commands outside production (shutdown, parked, idling, start-up)."""
+        sup, b = self.supervisor, self.builtin
+        law = float(b.torque_law(wg))
+        if sup.state == STARTING:
+            wind = sup.mean30.mean
+            om_op, sup.target = b.steady_guess(wind)
+            if abs(self.pitch - sup.target) < 1e-9 and self.rotor_speed >= 0.95 * om_op:
+                sup._event(self.t, PRODUCING, f"started: rotor {self.rotor_speed:.3f} rad/s")
+                b.reset(wind, rotor_speed=self.rotor_speed)
+                b.pitch = b.i_pc = self.pitch
+                b.torque = b.i_vs = 0.0
+                return b.step(h, wg, self.wind_eff, self.hub_fa_velocity)
+        tq, beta = sup.command(h, self.pitch, self.gen_torque, wg, law, b.p.max_torque_rate)
+        sup.after_command(self.t + h, beta)
+        return tq, beta
 
     def _constants(self) -> None:
         """Per-step constants from the spec (the same expressions as written out in the step)."""
@@ -167,6 +204,12 @@ class Turbine:
         self._tb_points = ((s.rna_mass, s.rna_cog, s.rna_cog - zb),
                            (s.tower_mass, s.tower_cog, s.tower_cog - zb))  # fmt: skip
         self._half_diam = s.tower_base_diameter / 2
+        area, zcp = tower_drag_area(s.tower_base_diameter, s.tower_top_diameter,
+                                    s.tower_top - s.tower_base)  # fmt: skip
+        self._tower_cda = 0.5 * s.rho_air * s.tower_drag_coefficient * area  # x U^2 = drag
+        self._tower_cp = zcp  # above the tower base
+        self._max_pitch_bem = float(self.tables.grid_pitch[-1])
+        self._min_tsr_bem = float(self.tables.grid_tsr[0])
 
     def evaluate(self) -> None:
         """Wind, aerodynamics and loads for the current state and inputs."""
@@ -249,9 +292,14 @@ class Turbine:
         rho_a = self._rho_a
         if vn > 0.1:
             tsr = om * s.rotor_radius / vn
-            cpv, ctv = self.tables.lookup(tsr, self.pitch)
+            if self.pitch <= self._max_pitch_bem and tsr >= self._min_tsr_bem:
+                cpv, ctv = self.tables.lookup(tsr, self.pitch)
+                q = rho_a * vn * vn * vn * cpv / om if om > 1e-3 else 0.0
+            else:  # parked / idling rotor (no induction)
+                cqv, ctv = self.parked.lookup(tsr, self.pitch)
+                cpv = cqv * tsr
+                q = rho_a * vn * vn * s.rotor_radius * cqv
             thrust = rho_a * vn * vn * ctv
-            q = rho_a * vn * vn * vn * cpv / om if om > 1e-3 else 0.0
         else:
             tsr = cpv = ctv = 0.0
             thrust = q = 0.0
@@ -265,16 +313,25 @@ class Turbine:
         # shaft (the floating feedback's input: MOST's tower-top velocity, ROSCO Fl_Mode 1)
         self.pitch_rate = r01 * wx + r11 * wy + r21 * wz
         self.hub_fa_velocity = hvx * nx + hvy * ny + hvz * nz
+        # tower drag: the wind at hub height relative to the platform's velocity (uniform along
+        # the tower), horizontal, at the centre of pressure on the tower axis
+        zc = s.tower_base + self._tower_cp
+        cx, cy, cz = r02 * zc, r12 * zc, r22 * zc
+        ux = self.wind_hub * dcx - (vx + wy * cz - wz * cy)
+        uy = self.wind_hub * dcy - (vy + wz * cx - wx * cz)
+        k = self._tower_cda * math.hypot(ux, uy)
+        dx, dy = k * ux, k * uy
+        self.tower_drag = (dx, dy)
         # loads about the platform reference point, global frame
         q_shaft = ng * gt
         fx, fy, fz = thrust * nx, thrust * ny, thrust * nz
         self.loads = (
-            fx,
-            fy,
+            fx + dx,
+            fy + dy,
             fz,
-            hy * fz - hz * fy + q_shaft * nx,
-            hz * fx - hx * fz + q_shaft * ny,
-            hx * fy - hy * fx + q_shaft * nz,
+            hy * fz - hz * fy + q_shaft * nx - cz * dy,
+            hz * fx - hx * fz + q_shaft * ny + cz * dx,
+            hx * fy - hy * fx + q_shaft * nz + cx * dy - cy * dx,
         )
         self._tower_base(thrust, q_shaft)
 
@@ -318,6 +375,15 @@ class Turbine:
         mx -= ry * tz - rz * ty + q_shaft * sb0
         my -= rz * tx - rx * tz + q_shaft * sb1
         mz -= rx * ty - ry * tx + q_shaft * sb2
+        # minus the tower drag (global -> body), arm from the base to the centre of pressure
+        gdx, gdy = self.tower_drag
+        bdx, bdy, bdz = r00 * gdx + r10 * gdy, r01 * gdx + r11 * gdy, r02 * gdx + r12 * gdy
+        a = self._tower_cp
+        fx -= bdx
+        fy -= bdy
+        fz -= bdz
+        mx += a * bdy
+        my -= a * bdx
         bend = math.hypot(mx, my)
         self.tower_base_moment = bend
         self.tower_base_force = (fx, fy, fz)
@@ -334,12 +400,14 @@ class Turbine:
     def get_state(self) -> dict:
         st = {k: getattr(self, k) for k in ("t", "azimuth", "rotor_speed", "pitch", "gen_torque")}
         st["builtin"] = self.builtin.get_state()
+        st["supervisor"] = self.supervisor.get_state()
         st["u"] = list(self.u)
         return st
 
     def set_state(self, st: dict) -> None:
         st = dict(st)
         self.builtin.set_state(st.pop("builtin"))
+        self.supervisor.set_state(st.pop("supervisor"))
         for k, v in st.items():
             setattr(self, k, v)
         self.evaluate()

@@ -9,11 +9,15 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from pythonfmu.enums import Fmi2Status
+
 from hexsim_common.errors import HexsimInputError, check_finite, check_positive, check_range
 from hexsim_common.fmi_slave import HexsimSlave
 from turbine_fmu.controller import ControllerParams
 from turbine_fmu.discon import DisconController
+from turbine_fmu.parked import PARKED_TABLES, ParkedRotor
 from turbine_fmu.spec import TurbineSpec
+from turbine_fmu.supervisor import PRODUCING, STATE_NAMES, SupervisorParams
 from turbine_fmu.tables import DEFAULT_TABLES, RotorTables
 from turbine_fmu.turbine import Turbine, WindSetup
 from turbine_fmu.wind import generate_turbulence, parse_steps, read_bts
@@ -21,6 +25,7 @@ from turbine_fmu.wind import generate_turbulence, parse_steps, read_bts
 # every module is imported here, at load time: pythonfmu FMUs of one process share sys.modules,
 # and a later instance's import must not depend on the first instance's (maybe deleted) folder
 TABLE_RESOURCE = DEFAULT_TABLES.name
+PARKED_RESOURCE = PARKED_TABLES.name
 
 _POSE = [
     ("x", "m", "surge of the platform reference point"),
@@ -60,15 +65,33 @@ _OUT = [
     ("wind_rotor_effective", "m/s", "rotor-effective wind normal to the rotor, relative to hub"),
     ("tower_base_moment", "N.m", "tower-base bending moment"),
     ("tower_base_stress", "Pa", "tower-base von Mises stress"),
+    ("turbine_state", "", "0 parked, 1 producing, 2 starting, 3 shutting down, 4 idling, "
+     "5 tripped"),
 ]
+_CP = ControllerParams()  # the defaults (turbine_fmu.controller; PAPER_TUNING: the paper's)
 _TUNING = [
-    ("omega_vs", 0.12, "rad/s", "torque loop natural frequency"),
-    ("zeta_vs", 1.5, "", "torque loop damping ratio"),
-    ("omega_pc", 0.33, "rad/s", "pitch loop natural frequency"),
-    ("zeta_pc", 5.1, "", "pitch loop damping ratio"),
-    ("kp_float", 0.31, "s/m", "floating feedback gain on the hub fore-aft velocity [rad/(m/s)]"),
-    ("ps_percent", 1.0, "", "peak shaving thrust limit / peak thrust (1 = off)"),
-    ("max_pitch_rate", math.radians(8.0), "rad/s", "pitch rate limit"),
+    ("omega_vs", _CP.omega_vs, "rad/s", "torque loop natural frequency"),
+    ("zeta_vs", _CP.zeta_vs, "", "torque loop damping ratio"),
+    ("omega_pc", _CP.omega_pc, "rad/s", "pitch loop natural frequency (paper: 0.33)"),
+    ("zeta_pc", _CP.zeta_pc, "", "pitch loop damping ratio"),
+    ("kp_float", _CP.kp_float, "s/m", "floating feedback gain on the hub fore-aft velocity"),
+    ("ps_percent", _CP.ps_percent, "", "peak shaving thrust limit / peak thrust (1 = off)"),
+    ("max_pitch_rate", _CP.max_pitch_rate, "rad/s", "pitch rate limit"),
+    ("pc_const_power_pole", _CP.pc_const_power_pole, "",
+     "1: pitch gains include the constant-power torque's pole (ROSCO); 0: aero only (paper)"),
+    ("tower_drag_coefficient", TurbineSpec().tower_drag_coefficient, "",
+     "tower drag coefficient (0: no tower drag, the paper's model)"),
+]
+_SP = SupervisorParams()
+_SUPERVISOR = [
+    ("cut_in_wind", _SP.cut_in_wind, "m/s", "cut-in wind speed (600-s mean - 0.5 m/s: stop)"),
+    ("cut_out_wind", _SP.cut_out_wind, "m/s", "cut-out: 600-s mean wind speed above it"),
+    ("restart_wind", _SP.restart_wind, "m/s", "restart after a cut-out: 600-s mean below it"),
+    ("gust_limit", _SP.gust_limit, "m/s", "shutdown when the 30-s mean wind exceeds it"),
+    ("overspeed_limit", _SP.overspeed_limit, "rad/s", "rotor over-speed trip (emergency stop)"),
+    ("shutdown_pitch_rate", _SP.shutdown_pitch_rate, "rad/s", "pitch rate of a normal stop/start"),
+    ("emergency_pitch_rate", _SP.emergency_pitch_rate, "rad/s", "pitch rate of an emergency stop"),
+    ("brake_torque", _SP.brake_torque, "N.m", "rotor brake torque (low-speed shaft)"),
 ]
 _TOWER = [
     ("tower_base_diameter", 6.0, "m", "tower outer diameter at the base"),
@@ -106,8 +129,10 @@ class HexsimTurbine(HexsimSlave):
         d("discon_infile", "parameter", "", "", "the controller's input file (DISCON.IN)",
           "string")  # fmt: skip
         d("initial_rotor_speed", "parameter", -1.0, "rad/s", "negative: steady value for the wind")
-        for name, val, unit, desc in _TUNING + _TOWER:
+        for name, val, unit, desc in _TUNING + _TOWER + _SUPERVISOR:
             d(name, "parameter", val, unit, desc)
+        d("start_parked", "parameter", False, "", "start parked (feathered, brake on)", "boolean")
+        d("shutdown_time", "parameter", -1.0, "s", "normal shutdown at this time (< 0: none)")
         for name, unit, desc in _POSE:
             d(name, "input", 0.0, unit, desc)
         for name, unit in _LOADS:
@@ -137,8 +162,15 @@ class HexsimTurbine(HexsimSlave):
             raise HexsimInputError("wind_speed", f"must be >= 0, got {speed}")
         direction = check_finite("wind_direction", self.wind_direction)
         shear = check_range("wind_shear", self.wind_shear, -1.0, 1.0)
-        for name, _, _, _ in _TUNING + _TOWER:
-            check_positive(name, getattr(self, name), allow_zero=name in ("kp_float",))
+        zero_ok = ("kp_float", "pc_const_power_pole", "tower_drag_coefficient", "cut_in_wind")
+        for name, _, _, _ in _TUNING + _TOWER + _SUPERVISOR:
+            check_positive(name, getattr(self, name), allow_zero=name in zero_ok)
+        check_finite("shutdown_time", self.shutdown_time)
+        if not self.cut_in_wind < self.restart_wind <= self.cut_out_wind:
+            raise HexsimInputError(
+                "restart_wind", "must satisfy cut_in_wind < restart_wind <= cut_out_wind, got "
+                f"{self.cut_in_wind}, {self.restart_wind}, {self.cut_out_wind}",
+            )
         if self.tower_base_thickness * 2 >= self.tower_base_diameter:
             raise HexsimInputError("tower_base_thickness", "must be less than half the diameter")
         if self.table_file:
@@ -148,6 +180,8 @@ class HexsimTurbine(HexsimSlave):
         else:
             table = DEFAULT_TABLES
         tables = RotorTables.from_file(table)
+        own = Path(self.resources) / PARKED_RESOURCE if self.resources else None
+        parked = ParkedRotor(own if own is not None and own.is_file() else PARKED_TABLES)
         spec = TurbineSpec(
             tower_base_diameter=self.tower_base_diameter,
             tower_base_thickness=self.tower_base_thickness,
@@ -159,6 +193,7 @@ class HexsimTurbine(HexsimSlave):
             tower_cog=self.tower_cog,
             rna_mass=self.rna_mass,
             rna_cog=self.rna_cog,
+            tower_drag_coefficient=self.tower_drag_coefficient,
         )
         hub_z = spec.hub_body[2]
         wind = WindSetup(kind=kind, speed=speed, direction=direction, shear=shear, ref_height=hub_z)
@@ -183,6 +218,7 @@ class HexsimTurbine(HexsimSlave):
             kp_float=self.kp_float,
             ps_percent=min(self.ps_percent, 1.0),
             max_pitch_rate=self.max_pitch_rate,
+            pc_const_power_pole=self.pc_const_power_pole,
         )
         controller = None
         if int(self.controller_kind) == 1:
@@ -193,7 +229,13 @@ class HexsimTurbine(HexsimSlave):
             controller = DisconController(lib, infile, spec)
         elif int(self.controller_kind) != 0:
             raise HexsimInputError("controller_kind", "must be 0 (built-in) or 1 (DISCON)")
-        self.model = Turbine(tables, spec, wind, params, controller)
+        supervisor = SupervisorParams(
+            **{name: float(getattr(self, name)) for name, _, _, _ in _SUPERVISOR},
+            start_parked=bool(self.start_parked),
+            shutdown_time=float(self.shutdown_time),
+        )
+        self.model = Turbine(tables, spec, wind, params, controller, supervisor, parked)
+        self._n_events = 0
         if self.initial_rotor_speed >= 0:
             self.model.rotor_speed = float(self.initial_rotor_speed)
         self.model.set_inputs([getattr(self, n) for n in self._in_names])
@@ -212,6 +254,14 @@ class HexsimTurbine(HexsimSlave):
         self.wind_rotor_effective = m.wind_eff
         self.tower_base_moment = m.tower_base_moment
         self.tower_base_stress = m.tower_base_stress
+        sup = m.supervisor
+        self.turbine_state = float(sup.state)
+        for t, state, reason in sup.events[self._n_events :]:
+            self.log(
+                f"turbine_state {state} ({STATE_NAMES[state]}) at t = {t:.2f} s: {reason}",
+                Fmi2Status.ok if state == PRODUCING else Fmi2Status.warning,
+            )
+        self._n_events = len(sup.events)
 
     # -- stepping -------------------------------------------------------------------------------
     def step(self, t: float, dt: float) -> None:

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from turbine_fmu.controller import ControllerParams
+from turbine_fmu.controller import PAPER_TUNING, ControllerParams
 from turbine_fmu.turbine import Turbine, WindSetup
 
 DT = 0.02
@@ -27,8 +27,10 @@ def test_wind_step_10_to_14(tables):
     before = t < 50
     # below rated before the step: speed under rated, fine pitch
     assert om[before][-1] < OM_RATED and pitch[before][-1] == pytest.approx(0.0, abs=1e-6)
-    # overshoot of the rotor speed bounded (15 % of rated)
-    assert om.max() < 1.15 * OM_RATED
+    # overshoot of the rotor speed bounded: 20 % of rated with the default (floating) tuning,
+    # below the supervisor's 25 % over-speed trip (measured 16.3 %; the paper's stiffer pitch loop
+    # 11 %: its bound is checked in test_paper_tuning_step_overshoot)
+    assert om.max() < 1.20 * OM_RATED
     # the pitch loop settles within 60 s: after t = 110 s the speed stays within 2 % of rated and
     # the pitch within 0.25 deg of its final value, with the power at rated within 1 %
     late = t >= 110
@@ -39,17 +41,25 @@ def test_wind_step_10_to_14(tables):
     assert 7.5 < math.degrees(pitch[-1]) < 9.5
 
 
+def test_paper_tuning_step_overshoot(tables):
+    r = _run_step(tables, ControllerParams(**PAPER_TUNING))
+    assert r[:, 1].max() < 1.15 * OM_RATED
+    assert np.all(np.abs(r[r[:, 0] >= 110, 1] / OM_RATED - 1) < 0.02)
+
+
 def test_pitch_rate_limit_respected(tables):
     r = _run_step(tables, ControllerParams(max_pitch_rate=math.radians(8.0)))
     rate = np.abs(np.diff(r[:, 2])) / DT
     assert rate.max() <= math.radians(8.0) * (1 + 1e-9)
 
 
-def _prescribed_motion(tables, kp_float, dof=4, v=16.0, amp=0.005, period=25.0):
+def _prescribed_motion(tables, kp_float, dof=4, v=16.0, amp=0.005, period=25.0, **tuning):
     """Sinusoidal platform motion in ``dof`` (0 surge [m], 4 pitch [rad]); returns the
     aerodynamic damping of the motion (load in that dof against its velocity) and the
-    blade-pitch oscillation (std) once periodic."""
-    tb = Turbine(tables, wind=WindSetup(speed=v), params=ControllerParams(kp_float=kp_float))
+    blade-pitch oscillation (std) once periodic. ``tuning``: ControllerParams (default: the
+    paper's loops)."""
+    params = {**PAPER_TUNING, **tuning, "kp_float": kp_float}
+    tb = Turbine(tables, wind=WindSetup(speed=v), params=ControllerParams(**params))
     w = 2 * math.pi / period
     rec = []
     for _ in range(int(300 / DT)):
@@ -82,6 +92,25 @@ def test_floating_feedback_damps_platform_pitch(tables):
     assert (c3 - c0) / abs(c0) > 0.15
 
 
+@pytest.mark.parametrize("v", [12.5, 13.0, 16.0, 21.0, 25.0])
+def test_default_tuning_damps_platform_pitch(tables, v):
+    """At the coupled platform's pitch period (~17 s) the default tuning (pitch loop at 0.2 rad/s,
+    below the pitch mode, constant-power pole in the gains) leaves the rotor damping platform
+    pitch, where the paper's tuning gives negative damping near rated; bounded above by the
+    frozen-controller damping (pitch and rotor speed held): dT/dv at the operating point x h^2."""
+    tuning = {k: getattr(ControllerParams(), k) for k in PAPER_TUNING if k != "kp_float"}
+    c, _ = _prescribed_motion(tables, 0.0, v=v, period=17.0, **tuning)
+    tb = Turbine(tables, wind=WindSetup(speed=v))
+    om, beta = tb.rotor_speed, tb.pitch
+    dv = 0.05
+    ct = [tables.lookup(om * 63.0 / u, beta)[1] * u * u for u in (v - dv, v + dv)]
+    frozen = 0.5 * 1.225 * math.pi * 63.0**2 * (ct[1] - ct[0]) / (2 * dv) * tb.hub_b[2] ** 2
+    assert 0.0 < c < 1.2 * frozen
+    if v <= 13.0:
+        c_paper, _ = _prescribed_motion(tables, 0.31, v=v, period=17.0)
+        assert c_paper < 0.0
+
+
 def test_torque_rate_and_saturation_limits(tables):
     r = _run_step(tables)
     rate = np.abs(np.diff(r[:, 4])) / DT
@@ -97,5 +126,7 @@ def test_peak_shaving_caps_thrust(tables):
     peak = max(steady_point(tables, v).thrust for v in (10.8, 11.0, 11.2))
     # thrust kept at 80 % of the unconstrained peak (within 3 %), by pitching above fine pitch
     assert shaved.thrust == pytest.approx(0.8 * peak, rel=0.03)
-    assert shaved.pitch > math.radians(1.0) and free.pitch == pytest.approx(0.0, abs=1e-6)
+    # free: fine pitch, but for the set-point smoother's neutral equilibrium in region 2.5
+    # (pitch / 0.524 = ss_pc_gain x torque deficit: 0.13 deg here)
+    assert shaved.pitch > math.radians(1.0) and free.pitch < math.radians(0.2)
     assert shaved.power_elec < free.power_elec

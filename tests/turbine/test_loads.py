@@ -15,8 +15,9 @@ S = TurbineSpec()
 TILT = math.radians(5.0)
 
 
-def _turbine(tables, wind=11.0, pose=(0.0,) * 6, vel=(0.0,) * 6, acc=(0.0,) * 6):
-    tb = Turbine(tables, wind=WindSetup(speed=wind))
+def _turbine(tables, wind=11.0, pose=(0.0,) * 6, vel=(0.0,) * 6, acc=(0.0,) * 6, drag=0.0):
+    """The turbine at a pose; the tower's drag off unless ``drag`` (its Cd) is given."""
+    tb = Turbine(tables, TurbineSpec(tower_drag_coefficient=drag), WindSetup(speed=wind))
     tb.set_inputs(list(pose) + list(vel) + list(acc))
     tb.evaluate()
     return tb
@@ -86,3 +87,20 @@ def test_thrust_bending_and_von_mises(tables):
     assert tb.tower_base_stress == pytest.approx(math.sqrt(sigma**2 + 3 * tau**2), rel=1e-9)
     # order of magnitude of the paper (75 MPa mean at 11.35 m/s with waves and platform pitch)
     assert 50e6 < tb.tower_base_stress < 120e6
+
+
+def test_tower_drag_closed_form(tables):
+    """Tower drag 0.5 rho Cd U^2 int D dz on the 6.0 -> 3.87 m (base -> top) taper, at its centre
+    of pressure L (D_b + 2 D_t) / (3 (D_b + D_t)) above the base, added to the platform loads and
+    to the tower-base moment."""
+    u, cd = 11.0, 1.0
+    with_drag, without = _turbine(tables, u, drag=cd), _turbine(tables, u)
+    db, dt, L = S.tower_base_diameter, S.tower_top_diameter, S.tower_top - S.tower_base
+    drag = 0.5 * S.rho_air * cd * u**2 * L * (db + dt) / 2
+    z_cp = L * (db + 2 * dt) / (3 * (db + dt))
+    assert with_drag.loads[0] - without.loads[0] == pytest.approx(drag, rel=1e-9)
+    dmy = with_drag.loads[4] - without.loads[4]
+    assert dmy == pytest.approx(drag * (S.tower_base + z_cp), rel=1e-9)
+    assert drag == pytest.approx(28.4e3, rel=0.01)  # 0.5 x 1.225 x 11^2 x 77.6 x 4.935 m2
+    my = with_drag.tower_base_moment - without.tower_base_moment
+    assert my == pytest.approx(drag * z_cp, rel=0.01)  # the bending is mostly about y

@@ -10,7 +10,7 @@ from turbine_fmu.build import build_turbine_fmu
 INPUTS = "x y z roll pitch yaw vx vy vz wx wy wz ax ay az alphax alphay alphaz".split()
 OUTPUTS = (
     "Fx Fy Fz Mx My Mz rotor_speed gen_torque blade_pitch power_elec thrust wind_hub "
-    "wind_rotor_effective tower_base_moment tower_base_stress"
+    "wind_rotor_effective tower_base_moment tower_base_stress turbine_state"
 ).split()
 
 
@@ -62,7 +62,14 @@ def test_standalone_steady_run(fmu):
     assert r["time"][-1] == pytest.approx(30.0)
     assert r["power_elec"][-1] == pytest.approx(5.0e6, rel=0.01)
     assert r["rotor_speed"][-1] == pytest.approx(12.1 * np.pi / 30, rel=0.02)
-    assert r["Fx"][-1] == pytest.approx(r["thrust"][-1] * np.cos(np.radians(5)), rel=1e-9)
+    # rotor thrust along the tilted shaft plus the tower's drag, 0.5 rho Cd U^2 L (D_b + D_t) / 2
+    from turbine_fmu.spec import TurbineSpec
+
+    s = TurbineSpec()
+    area = (s.tower_top - s.tower_base) * (s.tower_base_diameter + s.tower_top_diameter) / 2
+    drag = 0.5 * s.rho_air * s.tower_drag_coefficient * 15.0**2 * area
+    assert r["Fx"][-1] == pytest.approx(r["thrust"][-1] * np.cos(np.radians(5)) + drag, rel=1e-9)
+    assert r["turbine_state"][-1] == 1.0  # producing
 
 
 def test_standalone_turbulent_run(fmu):
