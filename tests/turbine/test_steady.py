@@ -38,3 +38,27 @@ def test_rated_power_reached_at_11_4(tables):
         else:
             lo = mid
     assert hi == pytest.approx(REF["rated_wind_ms"], abs=0.5)
+
+
+@pytest.mark.parametrize("row", REF["rotor_speed_below_rated"], ids=lambda r: f"{r[0]:g}ms")
+def test_rotor_speed_below_rated_against_jonkman(tables, row):
+    """Regions 1 1/2 and 2: the steady rotor speed within 3 % of the NREL 5 MW table (5 m/s:
+    7.51 rpm, held up by the region-1 1/2 torque line above the 670-rpm generator cut-in)."""
+    v, rpm_ref = row
+    assert rpm(steady_point(tables, v, duration=200.0).rotor_speed) == pytest.approx(
+        rpm_ref, rel=0.03
+    )
+
+
+def test_region_one_and_a_half_from_a_slow_start(tables):
+    """Started well below its steady speed at 5 m/s, the rotor runs up onto the region-1 1/2 line
+    (not onto the optimum-TSR 5.7 rpm of region 2) and stays there."""
+    from turbine_fmu.turbine import Turbine, WindSetup
+
+    tb = Turbine(tables, wind=WindSetup(speed=5.0))
+    tb.rotor_speed = 0.55  # 5.25 rpm: generator below cut-in, no torque
+    for _ in range(int(200 / 0.02)):
+        tb.step(0.02)
+    assert rpm(tb.rotor_speed) == pytest.approx(7.506, rel=0.03)
+    gen_rpm = rpm(tb.rotor_speed) * 97.0
+    assert REF["generator_cut_in_rpm"] < gen_rpm < REF["region2_start_rpm"]
