@@ -13,9 +13,9 @@ keel's z coordinate (negative), ``z_fr`` the column top's (positive).
 Choices not given by the paper (documented here, all parameters):
 
 - steel wall thickness of platform and flaps ``walls.platform`` = ``walls.flap`` = 0.02 m;
-- the tower's effective steel density 8,500 kg/m^3 (NREL 5 MW definition: 7,850 plus paint,
-  bolts, welds and flanges); its mass and centre of gravity come from the tapered-tube geometry
-  (the paper's 249 t at 43.34 m is the OC4 tower, 6.5 m at the base; kept as
+- the tower is the OC4 floating tower of ``hexsim_common.tower`` (6.5 -> 3.87 m, walls 0.027
+  -> 0.019 m, effective steel density 8,500 kg/m^3); its mass and centre of gravity come from
+  the tapered-tube geometry (249.6 t at 43.35 m; the paper's 249 t at 43.34 m is kept as
   ``tower_mass_reference`` for comparison only);
 - ballast per body kind: ``slurry`` (5,000 kg/m^3), ``water`` (sea water) or ``mix`` (a
   homogeneous mix, ``ballast.mix_slurry_fraction`` of slurry by volume);
@@ -36,6 +36,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
+from hexsim_common import tower
 from hexsim_common.constants import RHO_SLURRY, RHO_STEEL, RHO_WATER, G
 from hexsim_common.errors import HexsimInputError, check_finite
 
@@ -95,12 +96,12 @@ class Design:
     w_f: float = 5.5  # radial thickness [m]
     hinge_clearance: float = 0.0  # hinge above pontoon top [m]; 0 -> w_f/2 sin 60 deg
     # x_t: tower
-    l_t: float = 77.6  # from z_fr to the tower top [m]
-    d_b: float = 6.0  # outer diameter at base [m]
-    d_t: float = 3.87  # outer diameter at top [m]
-    b_b: float = 0.027  # wall at base [m]
-    b_t: float = 0.019  # wall at top [m]
-    rho_tower: float = 8500.0  # effective tower steel density [kg/m^3] (NREL 5 MW)
+    l_t: float = tower.TOP_HEIGHT - tower.BASE_HEIGHT  # from z_fr to the tower top [m]
+    d_b: float = tower.BASE_DIAMETER  # outer diameter at base [m] (OC4: 6.5)
+    d_t: float = tower.TOP_DIAMETER  # outer diameter at top [m]
+    b_b: float = tower.BASE_THICKNESS  # wall at base [m]
+    b_t: float = tower.TOP_THICKNESS  # wall at top [m]
+    rho_tower: float = tower.DENSITY  # effective tower steel density [kg/m^3] (NREL 5 MW)
     tower_mass_reference: float = 249.0e3  # paper's tower mass [kg] (comparison only)
     tower_cog_reference: float = 43.34  # paper's tower cog above SWL [m] (comparison only)
     # fixed

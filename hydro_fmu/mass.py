@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 from hexsim_common.errors import HexsimInputError
+from hexsim_common.tower import tube_slices
 from hydro_fmu.design import Design, field_label
 from hydro_fmu.geometry import Geometry, build_geometry, solid_moments, wet_integrals
 from hydro_fmu.kinematics import transform_points
@@ -80,17 +81,10 @@ class _Lump:
 
 
 def tower_lump(d: Design, n: int = 40) -> _Lump:
-    """Tapered steel tube from z_fr to z_fr + l_t (outer diameter and wall linear in height)."""
-    s, w = np.polynomial.legendre.leggauss(n)
-    s = 0.5 * (s + 1.0)
-    w = 0.5 * w * d.l_t
-    z = d.z_fr + s * d.l_t
-    D = d.d_b + s * (d.d_t - d.d_b)
-    b = d.b_b + s * (d.b_t - d.b_b)
-    Di = D - 2 * b
-    dm = d.rho_tower * np.pi / 4 * (D**2 - Di**2) * w  # mass of each slice
-    # per unit mass: int x^2 dm over an annulus = (D^2 + Di^2)/16 (same for y)
-    rr = (D**2 + Di**2) / 16.0
+    """Tapered steel tube from z_fr to z_fr + l_t (outer diameter and wall linear in height;
+    ``hexsim_common.tower``, the turbine FMU's tower too)."""
+    z, dm, rr = (np.array(a) for a in tube_slices(d.z_fr, d.l_t, d.d_b, d.d_t, d.b_b, d.b_t,
+                                                  d.rho_tower, n))  # fmt: skip
     m = float(dm.sum())
     first = np.array([0.0, 0.0, float(np.sum(dm * z))])
     second = np.diag([float(np.sum(dm * rr)), float(np.sum(dm * rr)), float(np.sum(dm * z * z))])

@@ -2,15 +2,17 @@
 
 Sources: Jonkman et al. 2009, NREL/TP-500-38060 ("Definition of a 5-MW reference wind turbine")
 and its public OpenFAST model (ElastoDyn/AeroDyn files shipped in ROSCO's examples, copied to
-``data/nrel5mw``); the paper (hybrid platform) for tower/RNA masses and heights:
-tower 249 t with its centre of gravity 43.34 m above SWL, RNA 350 t at 87.6 m, tower from the deck
-at 10 m to the tower top at 87.6 m, base diameter 6.0 m and wall 0.027 m, top 3.87 m and 0.019 m.
+``data/nrel5mw``); the paper (hybrid platform) for the RNA (350 t at 87.6 m). The tower is the
+OC4 floating tower declared in ``hexsim_common.tower`` (10 -> 87.6 m above SWL, 6.5 -> 3.87 m,
+walls 0.027 -> 0.019 m: 249.6 t at 43.35 m), the hydro mass model's too.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+from hexsim_common import tower
 
 
 @dataclass
@@ -29,16 +31,16 @@ class TurbineSpec:
     shaft_tilt: float = math.radians(5.0)
     overhang: float = 5.0191  # yaw axis to rotor apex, upwind [m]
     twr2shft: float = 1.96256  # tower top to shaft [m]
-    tower_top: float = 87.6  # above SWL at rest [m]
-    tower_base: float = 10.0  # deck (freeboard) above SWL [m]
-    tower_mass: float = 249_000.0
-    tower_cog: float = 43.34  # above SWL [m]
+    tower_top: float = tower.TOP_HEIGHT  # above SWL at rest [m]
+    tower_base: float = tower.BASE_HEIGHT  # deck (freeboard) above SWL [m]
+    tower_mass: float = tower.MASS  # [kg], the tube's
+    tower_cog: float = tower.COG  # above SWL [m]
     rna_mass: float = 350_000.0
     rna_cog: float = 87.6  # above SWL [m]
-    tower_base_diameter: float = 6.0
-    tower_base_thickness: float = 0.027
-    tower_top_diameter: float = 3.87
-    tower_top_thickness: float = 0.019
+    tower_base_diameter: float = tower.BASE_DIAMETER
+    tower_base_thickness: float = tower.BASE_THICKNESS
+    tower_top_diameter: float = tower.TOP_DIAMETER
+    tower_top_thickness: float = tower.TOP_THICKNESS
     tower_drag_coefficient: float = 1.0  # AeroDyn TwrCd of the NREL 5 MW model
 
     @property

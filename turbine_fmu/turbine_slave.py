@@ -93,17 +93,18 @@ _SUPERVISOR = [
     ("emergency_pitch_rate", _SP.emergency_pitch_rate, "rad/s", "pitch rate of an emergency stop"),
     ("brake_torque", _SP.brake_torque, "N.m", "rotor brake torque (low-speed shaft)"),
 ]
+_TS = TurbineSpec()  # the OC4 tower of hexsim_common.tower, the paper's RNA
 _TOWER = [
-    ("tower_base_diameter", 6.0, "m", "tower outer diameter at the base"),
-    ("tower_base_thickness", 0.027, "m", "tower wall thickness at the base"),
-    ("tower_top_diameter", 3.87, "m", "tower outer diameter at the top"),
-    ("tower_top_thickness", 0.019, "m", "tower wall thickness at the top"),
-    ("tower_base_height", 10.0, "m", "tower base (deck) above SWL at rest"),
-    ("tower_top_height", 87.6, "m", "tower top above SWL at rest"),
-    ("tower_mass", 249e3, "kg", "tower mass"),
-    ("tower_cog", 43.34, "m", "tower centre of gravity above SWL"),
-    ("rna_mass", 350e3, "kg", "rotor-nacelle assembly mass"),
-    ("rna_cog", 87.6, "m", "RNA centre of gravity above SWL"),
+    ("tower_base_diameter", _TS.tower_base_diameter, "m", "tower outer diameter at the base"),
+    ("tower_base_thickness", _TS.tower_base_thickness, "m", "tower wall thickness at the base"),
+    ("tower_top_diameter", _TS.tower_top_diameter, "m", "tower outer diameter at the top"),
+    ("tower_top_thickness", _TS.tower_top_thickness, "m", "tower wall thickness at the top"),
+    ("tower_base_height", _TS.tower_base, "m", "tower base (deck) above SWL at rest"),
+    ("tower_top_height", _TS.tower_top, "m", "tower top above SWL at rest"),
+    ("tower_mass", _TS.tower_mass, "kg", "tower mass"),
+    ("tower_cog", _TS.tower_cog, "m", "tower centre of gravity above SWL"),
+    ("rna_mass", _TS.rna_mass, "kg", "rotor-nacelle assembly mass"),
+    ("rna_cog", _TS.rna_cog, "m", "RNA centre of gravity above SWL"),
 ]
 
 

@@ -14,14 +14,11 @@ Turbine (``turbine.fmu`` parameters of ``turbine_fmu/turbine_slave.py``):
   d_b^t, d_t^t, its text calls them thicknesses);
 - ``rna_cog`` = the RNA's height of ``hydro_fmu.mass`` (tower top + ``mass.rna_offset_z``),
   ``rna_mass`` = the design's RNA mass;
-- ``tower_mass`` and ``tower_cog``: relative to the FMU's defaults. The turbine FMU carries the
-  paper's tower (249 t, cog 43.34 m above SWL, the OC4 tower), while ``hydro_fmu.mass`` computes
-  the tapered tube of the design (baseline 237.0 t at 43.82 m, NREL density 8,500 kg/m³). So the
-  design's tower is the FMU's scaled by the geometric model: ``tower_mass`` = 249 t × m(design) /
-  m(baseline), and the cog keeps the FMU's height above the tower base scaled by the geometric
-  ratio, ``tower_cog`` = z_fr + (43.34 − 10) × (z_G − z_fr)(design) / (z_G − z_fr)(baseline).
-  For the baseline design every override equals the FMU default (the two baseline descriptions
-  are left as they are: changing either would change the baseline run).
+- ``tower_mass`` and ``tower_cog``: relative to the FMU's defaults, which are the tapered tube of
+  ``hexsim_common.tower`` (the OC4 tower, 249.6 t at 43.35 m), the same tube ``hydro_fmu.mass``
+  integrates for the design: ``tower_mass`` = default × m(design) / m(baseline), ``tower_cog`` =
+  z_fr + (cog − z_base)(default) × (z_G − z_fr)(design) / (z_G − z_fr)(baseline), which is the
+  design's own tube. For the baseline design every override equals the FMU default.
 
 Heights and sections are absolute: for the baseline they equal the FMU defaults (checked by
 :func:`check_baseline_defaults`, and by the tests against the built FMU's model description).
@@ -64,20 +61,22 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
+from hexsim_common import tower
 from hexsim_common.cache import cache_dir
 
 TURBINE = "turbine"
 MOORING_TABLE_PARAMETER = "mooring.table_file"
-# the turbine FMU's defaults of the parameters set here (turbine_fmu/turbine_slave.py _TOWER)
+# the turbine FMU's defaults of the parameters set here (turbine_fmu/turbine_slave.py _TOWER):
+# the tower of hexsim_common.tower, the paper's RNA
 TURBINE_DEFAULTS = {
-    "tower_base_diameter": 6.0,
-    "tower_base_thickness": 0.027,
-    "tower_top_diameter": 3.87,
-    "tower_top_thickness": 0.019,
-    "tower_base_height": 10.0,
-    "tower_top_height": 87.6,
-    "tower_mass": 249e3,
-    "tower_cog": 43.34,
+    "tower_base_diameter": tower.BASE_DIAMETER,
+    "tower_base_thickness": tower.BASE_THICKNESS,
+    "tower_top_diameter": tower.TOP_DIAMETER,
+    "tower_top_thickness": tower.TOP_THICKNESS,
+    "tower_base_height": tower.BASE_HEIGHT,
+    "tower_top_height": tower.TOP_HEIGHT,
+    "tower_mass": tower.MASS,
+    "tower_cog": tower.COG,
     "rna_mass": 350e3,
     "rna_cog": 87.6,
 }

@@ -34,12 +34,36 @@ def test_flowchart_figures(mp):
 
 
 def test_tower_from_geometry_vs_paper():
-    # the OC4 floating tower (6.5 m at the base): the paper's 249 t with cog 43.34 m above SWL
-    mp = allocate(Design(d_b=6.5))
+    """The baseline tower is the OC4 floating tower (6.5 m at the base): the paper's 249 t with
+    its cog 43.34 m above SWL. Closed form of a tube with diameter D and wall t linear in height:
+    m = rho pi L [mean(t D) - mean(t^2)], mean(f g) = (f0 g0 + f1 g1)/3 + (f0 g1 + f1 g0)/6."""
+    d = baseline()
+    mp = allocate(d)
+
+    def mean(f0, f1, g0, g1):
+        return (f0 * g0 + f1 * g1) / 3 + (f0 * g1 + f1 * g0) / 6
+
+    m = d.rho_tower * np.pi * d.l_t * (
+        mean(d.b_b, d.b_t, d.d_b, d.d_t) - mean(d.b_b, d.b_t, d.b_b, d.b_t)
+    )
+    assert (d.d_b, d.d_t, d.b_b, d.b_t, d.l_t) == (6.5, 3.87, 0.027, 0.019, 77.6)
+    assert mp.tower_mass == pytest.approx(m, rel=1e-9)  # 249.65 t
     assert mp.tower_mass == pytest.approx(249.0e3, rel=0.005)
     assert mp.tower_cog_z == pytest.approx(43.34, abs=0.05)
-    # the baseline's land-based 6.0 m base gives a lighter tower (noted in the report)
-    assert allocate(baseline()).tower_mass == pytest.approx(237.0e3, rel=0.005)
+    # the land-based tower's 6.0 m base would give 237 t (the model before issue 13)
+    assert allocate(Design(d_b=6.0)).tower_mass == pytest.approx(237.0e3, rel=0.005)
+
+
+def test_turbine_fmu_carries_the_same_tower():
+    from turbine_fmu.spec import TurbineSpec
+
+    mp, s = allocate(baseline()), TurbineSpec()
+    assert s.tower_mass == pytest.approx(mp.tower_mass, rel=1e-12)
+    assert s.tower_cog == pytest.approx(mp.tower_cog_z, rel=1e-12)
+    d = baseline()
+    assert (s.tower_base_diameter, s.tower_top_diameter) == (d.d_b, d.d_t)
+    assert (s.tower_base_thickness, s.tower_top_thickness) == (d.b_b, d.b_t)
+    assert (s.tower_base, s.tower_top) == (d.z_fr, d.tower_top_z)
 
 
 def test_flap_cog_on_the_hinge_vertical(mp):

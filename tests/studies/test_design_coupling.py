@@ -92,7 +92,9 @@ def test_freeboard_moves_the_whole_tower_and_walls_change_mass_and_section():
     assert w["tower_base_thickness"] == pytest.approx(0.8 * 0.027, rel=1e-12)
     mp, mb = mass_properties({"tower": {"b_b": 0.8 * 0.027}}), mass_properties(None)
     assert mp.tower_mass < mb.tower_mass
-    assert w["tower_mass"] == pytest.approx(249e3 * mp.tower_mass / mb.tower_mass, rel=1e-12)
+    # the FMU's default tower is the baseline design's tube (hexsim_common.tower): the override
+    # is the design's own tube
+    assert w["tower_mass"] == pytest.approx(mp.tower_mass, rel=1e-12)
     # thinner base wall: less steel low down, the cog rises
     assert w["tower_cog"] > base["tower_cog"]
 

@@ -41,11 +41,12 @@ def test_aero_loads_transferred_to_reference_point(tables):
 def test_no_wind_no_aero_loads_weight_only_stress(tables):
     tb = _turbine(tables, wind=0.0)
     assert np.allclose(tb.loads, 0.0)
-    area = S.tower_section(6.0, 0.027)["area"]
+    area = S.tower_section(S.tower_base_diameter, S.tower_base_thickness)["area"]
     weight = (S.rna_mass + S.tower_mass) * G
     assert tb.tower_base_moment == pytest.approx(0.0, abs=1e-6)
     assert tb.tower_base_stress == pytest.approx(weight / area, rel=1e-9)
-    assert tb.tower_base_stress / 1e6 == pytest.approx(11.6, abs=0.2)  # 5.88 MN on 0.507 m2
+    # OC4 tower: (350 + 249.6) t x g = 5.88 MN on pi (6.5 - 0.027) 0.027 = 0.549 m2
+    assert tb.tower_base_stress / 1e6 == pytest.approx(10.7, abs=0.1)
 
 
 def test_static_platform_pitch_bending(tables):
@@ -80,17 +81,18 @@ def test_thrust_bending_and_von_mises(tables):
     my = t * ((hz - S.tower_base) * math.cos(TILT) + hx * math.sin(TILT))
     mx = q * math.cos(TILT)
     assert tb.tower_base_moment == pytest.approx(math.hypot(mx, my), rel=1e-9)
-    sec = S.tower_section(6.0, 0.027)
+    sec = S.tower_section(S.tower_base_diameter, S.tower_base_thickness)
     n = (S.rna_mass + S.tower_mass) * G + t * math.sin(TILT)
     sigma = n / sec["area"] + math.hypot(mx, my) / sec["modulus"]
-    tau = 2 * t * math.cos(TILT) / sec["area"] + q * math.sin(TILT) * 3.0 / sec["polar"]
+    r_out = S.tower_base_diameter / 2
+    tau = 2 * t * math.cos(TILT) / sec["area"] + q * math.sin(TILT) * r_out / sec["polar"]
     assert tb.tower_base_stress == pytest.approx(math.sqrt(sigma**2 + 3 * tau**2), rel=1e-9)
     # order of magnitude of the paper (75 MPa mean at 11.35 m/s with waves and platform pitch)
     assert 50e6 < tb.tower_base_stress < 120e6
 
 
 def test_tower_drag_closed_form(tables):
-    """Tower drag 0.5 rho Cd U^2 int D dz on the 6.0 -> 3.87 m (base -> top) taper, at its centre
+    """Tower drag 0.5 rho Cd U^2 int D dz on the 6.5 -> 3.87 m (base -> top) taper, at its centre
     of pressure L (D_b + 2 D_t) / (3 (D_b + D_t)) above the base, added to the platform loads and
     to the tower-base moment."""
     u, cd = 11.0, 1.0
@@ -101,6 +103,6 @@ def test_tower_drag_closed_form(tables):
     assert with_drag.loads[0] - without.loads[0] == pytest.approx(drag, rel=1e-9)
     dmy = with_drag.loads[4] - without.loads[4]
     assert dmy == pytest.approx(drag * (S.tower_base + z_cp), rel=1e-9)
-    assert drag == pytest.approx(28.4e3, rel=0.01)  # 0.5 x 1.225 x 11^2 x 77.6 x 4.935 m2
+    assert drag == pytest.approx(29.8e3, rel=0.01)  # 0.5 x 1.225 x 11^2 x 77.6 x 5.185 m2
     my = with_drag.tower_base_moment - without.tower_base_moment
     assert my == pytest.approx(drag * z_cp, rel=0.01)  # the bending is mostly about y
