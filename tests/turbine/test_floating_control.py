@@ -1,0 +1,152 @@
+"""The turbine on the floating platform, through the coupled system (slow: each case is a 300-600 s
+run of the three FMUs): floating power curve without limit cycles, rated power as on a fixed base,
+parking in a storm, a wind step to 30 m/s stopping the turbine with its reason logged.
+
+Hydrodynamic drag: the steady-wind cases set a quadratic drag on the platform's translations,
+``hydro.drag_translation`` = 0.5 rho Cd A = 4.8e5 N s^2/m^2 with Cd = 1 on A = 940 m^2, the
+submerged frontal area in surge (flaps 25 x 16.6 m, one facing the flow, two at 60 deg to it:
+2 x 415 m^2; the central column 5.5 x 20 m). Without any drag (the hydro FMU's default) the
+slow surge mode (66-100 s) has only radiation damping, nearly zero at 0.07 rad/s, and any
+controller that holds rated power adds negative damping there (dT/dU < 0 at constant power,
+-T/U ~ -5e4 N s/m at 13 m/s): the surge then grows near rated whatever the pitch tuning.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+import pytest
+
+from turbine_fmu.controller import PAPER_TUNING
+from turbine_fmu.steady import steady_point
+from turbine_fmu.supervisor import PARKED, PRODUCING, TRIPPED
+
+pytestmark = pytest.mark.slow
+DRAG = {"hydro.drag_translation": 4.8e5}
+RATED = 5.0e6
+
+
+@pytest.fixture(scope="module")
+def system():
+    from orchestrator import api
+
+    try:
+        return api.load_system()
+    except Exception as exc:  # noqa: BLE001 - FMUs not buildable on this host
+        pytest.skip(f"the coupled system cannot be built: {exc}")
+
+
+def _run(system, tmp_path, duration, speed, parameters, changes=None):
+    from orchestrator import api
+    from orchestrator.studies.cases import _toml_text, steady_wind_scenario
+
+    scen = steady_wind_scenario(duration, speed, changes=changes)
+    sc = api.parse_scenario(_toml_text(scen), source="test")
+    sc.parameters.update(parameters)
+    sc.outputs = ["*"]
+    res = api.run(system, sc, out=tmp_path / f"run-{speed:g}.h5")
+    df = res.df
+    t = df["time"].to_numpy() if "time" in df else df.index.to_numpy()
+    return t, df
+
+
+def _blade_pitch_peak_deg(t, x):
+    """Largest single-sided amplitude [deg] of the blade pitch's spectrum (mean removed)."""
+    x = np.degrees(np.asarray(x, float))
+    x = x - x.mean()
+    return float(2 * np.abs(np.fft.rfft(x)[1:]).max() / x.size)
+
+
+def test_floating_power_curve_12_to_25_ms(system, tmp_path):
+    """600 s, steady wind, no waves, last 200 s: platform pitch std < 0.3 deg, mean power >= 99 %
+    of 5 MW from 12.5 m/s up, no limit cycle (blade-pitch spectrum below 0.3 deg amplitude at
+    every frequency; the paper's tuning makes 2-7 deg at 18-20 s near rated)."""
+    rows = []
+    for v in [12.0, 12.5] + [float(u) for u in range(13, 26)]:
+        t, df = _run(system, tmp_path, 600.0, v, DRAG)
+        sel = t >= 400.0
+        pitch_std = math.degrees(float(np.std(df["hydro.pitch"].to_numpy()[sel])))
+        power = float(np.mean(df["turbine.power_elec"].to_numpy()[sel]))
+        peak = _blade_pitch_peak_deg(t[sel], df["turbine.blade_pitch"].to_numpy()[sel])
+        rows.append((v, pitch_std, power, peak))
+    print("\nwind, platform pitch std [deg], power [MW], blade pitch peak [deg]")
+    for v, s, p, k in rows:
+        print(f"{v:5.1f} {s:7.3f} {p / 1e6:7.4f} {k:7.3f}")
+    for v, s, p, k in rows:
+        assert s < 0.3, (v, s)
+        assert k < 0.3, (v, k)
+        if v >= 12.5:
+            assert p >= 0.99 * RATED, (v, p)
+
+
+def test_floating_rated_wind_within_half_a_metre_of_fixed_base(system, tmp_path, tables):
+    from orchestrator.studies.power_curve import rated_wind
+
+    speeds = np.array([11.0, 11.5, 12.0, 12.5, 13.0])
+    fixed = np.array([steady_point(tables, v, duration=200.0).power_elec for v in speeds])
+    floating = []
+    for v in speeds:
+        t, df = _run(system, tmp_path, 600.0, float(v), DRAG)
+        floating.append(float(np.mean(df["turbine.power_elec"].to_numpy()[t >= 400.0])))
+    v_fixed, v_float = rated_wind(speeds, fixed), rated_wind(speeds, np.array(floating))
+    print(f"\n99.5 % of rated: fixed base {v_fixed:.2f} m/s, floating {v_float:.2f} m/s")
+    assert v_fixed is not None and v_float is not None
+    assert v_float - v_fixed < 0.5
+
+
+def test_paper_tuning_still_limit_cycles_at_13_ms(system, tmp_path):
+    """The paper's tuning (PAPER_TUNING) in the same case: the platform-pitch limit cycle the
+    default tuning removes (issue 13: -2.6..+7.5 deg at 13 m/s without drag)."""
+    params = {f"turbine.{k}": v for k, v in PAPER_TUNING.items()}
+    t, df = _run(system, tmp_path, 600.0, 13.0, {**DRAG, **params})
+    sel = t >= 400.0
+    assert math.degrees(float(np.std(df["hydro.pitch"].to_numpy()[sel]))) > 0.5
+
+
+def test_storm_parked_50_year_style(system, tmp_path):
+    """Parked from the start (IEC DLC 6.1 style): 40 m/s turbulent wind, JONSWAP Hm0 10 m,
+    Tp 14 s. The rotor stays braked (< 0.1 rad/s), no power, the parked rotor's thrust is a small
+    fraction of the operating peak (820 kN). The tower-base stress is reported: it is set by the
+    platform's pitch response, not by the rotor (measured: pitch up to 15 deg at its 14.7-s
+    resonance, 710 MPa; with drag 4.8e5 N s^2/m^2 and 2e9 N m s^2 still 13.7 deg, 591 MPa: the
+    hydro model's damping in such a sea is an open hydro question)."""
+    changes = {
+        "waves.kind": "jonswap", "waves.height": 10.0, "waves.period": 14.0,
+        "waves.period_type": "Tp", "wind.kind": "turbulent", "wind.turbulence_intensity": 0.11,
+    }  # fmt: skip
+    t, df = _run(system, tmp_path, 400.0, 40.0, {"turbine.start_parked": True}, changes)
+    state = df["turbine.turbine_state"].to_numpy()
+    assert (state == PARKED).all()
+    assert np.abs(df["turbine.rotor_speed"].to_numpy()).max() < 0.1
+    assert np.abs(df["turbine.power_elec"].to_numpy()).max() == 0.0
+    assert np.abs(df["turbine.thrust"].to_numpy()).max() < 0.25 * 820e3
+    stress = df["turbine.tower_base_stress"].to_numpy() / 1e6
+    print(f"\nstorm parked: tower-base stress mean {stress.mean():.1f} MPa, max {stress.max():.1f}"
+          f" MPa; platform pitch max {np.degrees(np.abs(df['hydro.pitch']).max()):.2f} deg")
+    assert np.isfinite(stress).all()
+
+
+def test_steady_30_ms_parked(system, tmp_path):
+    t, df = _run(system, tmp_path, 300.0, 30.0, DRAG)
+    assert (df["turbine.turbine_state"].to_numpy() == PARKED).all()
+    assert np.abs(df["turbine.rotor_speed"].to_numpy()).max() < 0.1
+    assert np.abs(df["turbine.power_elec"].to_numpy()).max() == 0.0
+    stress = df["turbine.tower_base_stress"].to_numpy() / 1e6
+    print(f"\n30 m/s parked: tower-base stress mean {stress.mean():.1f}, max {stress.max():.1f} MPa")
+    assert stress.max() < 100.0  # producing at 30 m/s it was 646 MPa with waves (issue 13)
+
+
+def test_wind_step_20_to_30_ms_stops_with_the_reason_logged(system, tmp_path, caplog):
+    params = {**DRAG, "turbine.wind_kind": 3, "turbine.wind_steps": "0:20, 100:30"}
+    with caplog.at_level(logging.WARNING):
+        t, df = _run(system, tmp_path, 300.0, 20.0, params)
+    state = df["turbine.turbine_state"].to_numpy()
+    assert (state[t < 100.0] == PRODUCING).all()
+    assert state[-1] in (PARKED, TRIPPED)
+    msgs = [r.getMessage() for r in caplog.records if "turbine_state" in r.getMessage()]
+    assert any(("over-speed" in m or "gust limit" in m) and "t = 10" in m for m in msgs), msgs
+    late = t > 200.0
+    assert np.abs(df["turbine.rotor_speed"].to_numpy()[late]).max() < 0.1
+    assert np.abs(df["turbine.power_elec"].to_numpy()[late]).max() == 0.0
