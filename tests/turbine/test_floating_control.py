@@ -134,7 +134,7 @@ def test_steady_30_ms_parked(system, tmp_path):
     assert np.abs(df["turbine.rotor_speed"].to_numpy()).max() < 0.1
     assert np.abs(df["turbine.power_elec"].to_numpy()).max() == 0.0
     stress = df["turbine.tower_base_stress"].to_numpy() / 1e6
-    print(f"\n30 m/s parked: tower-base stress mean {stress.mean():.1f}, max {stress.max():.1f} MPa")
+    print(f"\n30 m/s parked: tower-base stress mean {stress.mean():.1f}, max {stress.max():.1f}")
     assert stress.max() < 100.0  # producing at 30 m/s it was 646 MPa with waves (issue 13)
 
 
