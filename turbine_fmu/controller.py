@@ -26,17 +26,18 @@ The per-step work is plain-Python scalar arithmetic on precomputed uniform grids
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
 from turbine_fmu.spec import TurbineSpec
 from turbine_fmu.tables import RotorTables
 
-# The paper's controller tuning (its sec. "wind turbine model": omega_g 0.12 rad/s, xi_g 1.5,
-# omega_theta 0.33 rad/s, xi_theta 5.1, K_v 0.31), by turbine FMU parameter name. With it the
-# pitch loop's bandwidth sits on this platform's pitch mode (0.43 rad/s) and the floating turbine
-# runs into a limit cycle above rated (issue 13); it is kept to reproduce the paper's figures.
+# The paper's turbine, by turbine FMU parameter name: its controller tuning (its sec. "wind
+# turbine model": omega_g 0.12 rad/s, xi_g 1.5, omega_theta 0.33 rad/s, xi_theta 5.1, K_v 0.31),
+# gains from the aerodynamic pole only, and no tower drag. With it the pitch loop's bandwidth sits
+# on this platform's pitch mode (0.43 rad/s) and the floating turbine runs into a limit cycle
+# above rated (issue 13); it is kept to reproduce the paper's figures.
 PAPER_TUNING: dict[str, float] = {
     "omega_vs": 0.12,
     "zeta_vs": 1.5,
@@ -44,6 +45,7 @@ PAPER_TUNING: dict[str, float] = {
     "zeta_pc": 5.1,
     "kp_float": 0.31,
     "pc_const_power_pole": 0.0,
+    "tower_drag_coefficient": 0.0,
 }
 
 
@@ -75,6 +77,12 @@ class ControllerParams:
     # 1: the pitch-loop plant pole includes the constant-power torque's P / (J omega^2), as
     # ROSCO's tuning does with VS_ConstPower = 1; 0: the aerodynamic pole only (paper's tuning)
     pc_const_power_pole: float = 1.0
+
+    @classmethod
+    def paper(cls, **changes) -> ControllerParams:
+        """The paper's tuning (the controller entries of ``PAPER_TUNING``), with ``changes``."""
+        names = {f.name for f in fields(cls)}
+        return cls(**{**{k: v for k, v in PAPER_TUNING.items() if k in names}, **changes})
     cut_in_gen_speed: float = 670.0 * math.pi / 30  # rad/s, region 1 -> 1 1/2 (VS_CtInSp)
     region2_gen_speed: float = 871.0 * math.pi / 30  # rad/s, region 1 1/2 -> 2 (VS_Rgn2Sp)
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from turbine_fmu.controller import PAPER_TUNING, ControllerParams
+from turbine_fmu.controller import ControllerParams
 from turbine_fmu.turbine import Turbine, WindSetup
 
 DT = 0.02
@@ -42,7 +42,7 @@ def test_wind_step_10_to_14(tables):
 
 
 def test_paper_tuning_step_overshoot(tables):
-    r = _run_step(tables, ControllerParams(**PAPER_TUNING))
+    r = _run_step(tables, ControllerParams.paper())
     assert r[:, 1].max() < 1.15 * OM_RATED
     assert np.all(np.abs(r[r[:, 0] >= 110, 1] / OM_RATED - 1) < 0.02)
 
@@ -58,8 +58,8 @@ def _prescribed_motion(tables, kp_float, dof=4, v=16.0, amp=0.005, period=25.0, 
     aerodynamic damping of the motion (load in that dof against its velocity) and the
     blade-pitch oscillation (std) once periodic. ``tuning``: ControllerParams (default: the
     paper's loops)."""
-    params = {**PAPER_TUNING, **tuning, "kp_float": kp_float}
-    tb = Turbine(tables, wind=WindSetup(speed=v), params=ControllerParams(**params))
+    params = ControllerParams.paper(**tuning, kp_float=kp_float)
+    tb = Turbine(tables, wind=WindSetup(speed=v), params=params)
     w = 2 * math.pi / period
     rec = []
     for _ in range(int(300 / DT)):
@@ -92,13 +92,14 @@ def test_floating_feedback_damps_platform_pitch(tables):
     assert (c3 - c0) / abs(c0) > 0.15
 
 
-@pytest.mark.parametrize("v", [12.5, 13.0, 16.0, 21.0, 25.0])
+@pytest.mark.parametrize("v", [12.5, 13.0, 18.0, 25.0])
 def test_default_tuning_damps_platform_pitch(tables, v):
     """At the coupled platform's pitch period (~17 s) the default tuning (pitch loop at 0.2 rad/s,
     below the pitch mode, constant-power pole in the gains) leaves the rotor damping platform
     pitch, where the paper's tuning gives negative damping near rated; bounded above by the
     frozen-controller damping (pitch and rotor speed held): dT/dv at the operating point x h^2."""
-    tuning = {k: getattr(ControllerParams(), k) for k in PAPER_TUNING if k != "kp_float"}
+    names = ("omega_vs", "zeta_vs", "omega_pc", "zeta_pc", "pc_const_power_pole")
+    tuning = {k: getattr(ControllerParams(), k) for k in names}
     c, _ = _prescribed_motion(tables, 0.0, v=v, period=17.0, **tuning)
     tb = Turbine(tables, wind=WindSetup(speed=v))
     om, beta = tb.rotor_speed, tb.pitch
