@@ -45,6 +45,7 @@ PAPER_TUNING: dict[str, float] = {
     "zeta_pc": 5.1,
     "kp_float": 0.31,
     "pc_const_power_pole": 0.0,
+    "ps_percent": 1.0,
     "tower_drag_coefficient": 0.0,
 }
 
@@ -67,7 +68,10 @@ class ControllerParams:
     ss_vs_gain: float = 1.0
     ss_pc_gain: float = 0.05
     we_corner: float = 0.20944  # rad/s, wind-speed estimate filter (F_WECornerFreq)
-    ps_percent: float = 1.0  # peak shaving: max thrust / unconstrained peak thrust (1 = off)
+    # peak shaving: max thrust / unconstrained peak thrust (1 = off; the paper's and Jonkman's).
+    # 0.85 keeps the blades off fine pitch near rated on the floating platform (at 12 m/s the
+    # platform pitch std is 0.56 deg without, 0.14 deg with it) for 2 % of the power at 11-12 m/s
+    ps_percent: float = 0.85
     min_pitch: float = 0.0  # fine pitch [rad]
     max_pitch: float = math.radians(90.0)
     max_pitch_rate: float = math.radians(8.0)  # rad/s (paper: 8 deg/s)

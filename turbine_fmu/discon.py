@@ -55,6 +55,38 @@ def _prepare_infile(infile: Path, folder: Path) -> Path:
     return dst
 
 
+def discon_with_builtin_gains(
+    infile: str | Path, out: str | Path, tuning=None, tables=None, spec: TurbineSpec | None = None,
+) -> Path:
+    """Write a copy of ROSCO's ``infile`` (DISCON.IN) whose pitch gain schedule (``PC_GS_KP``,
+    ``PC_GS_KI`` at its own ``PC_GS_angles``) is the built-in controller's for ``tuning``
+    (ControllerParams, default: the floating default), in ROSCO's sign convention (error =
+    reference - speed, so both gains negative); the performance-table path made absolute."""
+    import numpy as np
+
+    from turbine_fmu.controller import ControllerParams, tune
+    from turbine_fmu.tables import RotorTables
+
+    infile, out = Path(infile), Path(out)
+    t = tune(tables or RotorTables.from_file(), spec or TurbineSpec(), tuning or ControllerParams())
+    lines = infile.read_text(errors="replace").splitlines()
+    keys = [ln.split("!", 1)[1].split()[0] if "!" in ln and ln.split("!", 1)[1].split() else ""
+            for ln in lines]  # fmt: skip
+    if "PC_GS_angles" not in keys:
+        raise HexsimInputError("discon_infile", f"{infile}: no PC_GS_angles line")
+    angles = np.array([float(v) for v in lines[keys.index("PC_GS_angles")].split("!")[0].split()])
+    gains = {"PC_GS_KP": -np.interp(angles, t.pitch_sched, t.kp_sched),
+             "PC_GS_KI": -np.interp(angles, t.pitch_sched, t.ki_sched)}  # fmt: skip
+    for i, key in enumerate(keys):
+        if key in gains:
+            lines[i] = "   ".join(f"{g:.5e}" for g in gains[key]) + f"   ! {key} - hexsim built-in"
+        name = lines[i].split("!", 1)[0].strip().strip('"')
+        if key == "PerfFileName" and name and not Path(name).is_absolute():
+            lines[i] = f'"{(infile.parent / name).resolve()}"    ! {key}'
+    out.write_text("\n".join(lines) + "\n")
+    return out
+
+
 class DisconController:
     """Calls ``DISCON(avrSWAP, aviFAIL, accINFILE, avcOUTNAME, avcMSG)`` every step."""
 

@@ -122,9 +122,10 @@ def test_torque_rate_and_saturation_limits(tables):
 def test_peak_shaving_caps_thrust(tables):
     from turbine_fmu.steady import steady_point
 
-    free = steady_point(tables, 11.0)
+    off = ControllerParams(ps_percent=1.0)
+    free = steady_point(tables, 11.0, params=off)
     shaved = steady_point(tables, 11.0, params=ControllerParams(ps_percent=0.8))
-    peak = max(steady_point(tables, v).thrust for v in (10.8, 11.0, 11.2))
+    peak = max(steady_point(tables, v, params=off).thrust for v in (10.8, 11.0, 11.2))
     # thrust kept at 80 % of the unconstrained peak (within 3 %), by pitching above fine pitch
     assert shaved.thrust == pytest.approx(0.8 * peak, rel=0.03)
     # free: fine pitch, but for the set-point smoother's neutral equilibrium in region 2.5

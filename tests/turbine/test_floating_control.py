@@ -150,3 +150,37 @@ def test_wind_step_20_to_30_ms_stops_with_the_reason_logged(system, tmp_path, ca
     late = t > 200.0
     assert np.abs(df["turbine.rotor_speed"].to_numpy()[late]).max() < 0.1
     assert np.abs(df["turbine.power_elec"].to_numpy()[late]).max() == 0.0
+
+
+def test_rosco_with_the_floating_gains_damps_as_the_builtin(system, tmp_path):
+    """Cross-check with ROSCO itself (``rosco`` extra): its libdiscon.so with ROSCO's NREL 5 MW
+    DISCON.IN whose pitch gain schedule is the built-in floating tuning
+    (``discon_with_builtin_gains``), in the same coupled case at 13 m/s: platform pitch std
+    within a factor 2 of the built-in's and below 0.3 deg; ROSCO's own land-based schedule
+    (omega_pc 0.6 rad/s, above the platform pitch mode) limit-cycles (measured 2.3 deg)."""
+    from turbine_fmu.discon import discon_with_builtin_gains, rosco_library
+
+    lib = rosco_library()
+    if lib is None:
+        pytest.skip("rosco (libdiscon.so) not installed")
+    from pathlib import Path
+
+    import rosco
+
+    stock = Path(rosco.__file__).parent.parent / "Examples/Test_Cases/NREL-5MW/DISCON.IN"
+    if not stock.is_file():
+        pytest.skip("ROSCO's NREL 5 MW DISCON.IN not installed")
+    floating = discon_with_builtin_gains(stock, tmp_path / "DISCON_floating.IN")
+
+    def pitch_std(params):
+        t, df = _run(system, tmp_path, 600.0, 13.0, {**DRAG, **params})
+        return math.degrees(float(np.std(df["hydro.pitch"].to_numpy()[t >= 400.0])))
+
+    ext = {"turbine.controller_kind": 1, "turbine.discon_library": str(lib)}
+    s_builtin = pitch_std({})
+    s_rosco = pitch_std({**ext, "turbine.discon_infile": str(floating)})
+    s_stock = pitch_std({**ext, "turbine.discon_infile": str(stock)})
+    print(f"\nplatform pitch std at 13 m/s: built-in {s_builtin:.3f}, ROSCO with its gains "
+          f"{s_rosco:.3f}, ROSCO land-based {s_stock:.3f} deg")
+    assert s_rosco < 0.3 and 0.5 < s_rosco / s_builtin < 2.0
+    assert s_stock > 3 * s_rosco

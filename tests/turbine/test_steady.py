@@ -5,6 +5,7 @@ import tomllib
 
 import pytest
 
+from turbine_fmu.controller import ControllerParams
 from turbine_fmu.steady import rpm, steady_point
 from turbine_fmu.tables import DATA
 
@@ -13,12 +14,14 @@ RATED = 5.0e6
 # the OpenFAST thrust is the low-speed-shaft force: aerodynamic thrust + rotor weight along the
 # 5-deg tilted shaft (110 t, TP-500-38060 Table 1-1); our `thrust` output is aerodynamic only
 SHAFT_WEIGHT = 110e3 * 9.81 * math.sin(math.radians(5.0))
+# the reference turbine's controller (Jonkman et al. 2009) has no peak shaving (default 0.85)
+REFERENCE = ControllerParams(ps_percent=1.0)
 
 
 @pytest.mark.parametrize("row", REF["steady"], ids=lambda r: f"{r[0]:g}ms")
 def test_steady_against_openfast(tables, row):
     v, rpm_ref, pitch_ref, p_ref, t_ref = row
-    s = steady_point(tables, v)
+    s = steady_point(tables, v, params=REFERENCE)
     p_tol = 0.05 if v < REF["rated_wind_ms"] else 0.01
     assert s.power_elec == pytest.approx(p_ref * 1e3, rel=p_tol)
     assert rpm(s.rotor_speed) == pytest.approx(rpm_ref, rel=0.03)
@@ -29,11 +32,11 @@ def test_steady_against_openfast(tables, row):
 def test_rated_power_reached_at_11_4(tables):
     """Rated wind: the lowest speed with 99.5 % of rated power, found by bisection."""
     lo, hi = 10.0, 13.0
-    assert steady_point(tables, lo).power_elec < 0.995 * RATED
-    assert steady_point(tables, hi).power_elec >= 0.995 * RATED
+    assert steady_point(tables, lo, params=REFERENCE).power_elec < 0.995 * RATED
+    assert steady_point(tables, hi, params=REFERENCE).power_elec >= 0.995 * RATED
     while hi - lo > 0.05:
         mid = 0.5 * (lo + hi)
-        if steady_point(tables, mid).power_elec >= 0.995 * RATED:
+        if steady_point(tables, mid, params=REFERENCE).power_elec >= 0.995 * RATED:
             hi = mid
         else:
             lo = mid
@@ -45,7 +48,7 @@ def test_rotor_speed_below_rated_against_jonkman(tables, row):
     """Regions 1 1/2 and 2: the steady rotor speed within 3 % of the NREL 5 MW table (5 m/s:
     7.51 rpm, held up by the region-1 1/2 torque line above the 670-rpm generator cut-in)."""
     v, rpm_ref = row
-    assert rpm(steady_point(tables, v, duration=200.0).rotor_speed) == pytest.approx(
+    assert rpm(steady_point(tables, v, 200.0, params=REFERENCE).rotor_speed) == pytest.approx(
         rpm_ref, rel=0.03
     )
 
