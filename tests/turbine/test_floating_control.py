@@ -184,3 +184,34 @@ def test_rosco_with_the_floating_gains_damps_as_the_builtin(system, tmp_path):
           f"{s_rosco:.3f}, ROSCO land-based {s_stock:.3f} deg")
     assert s_rosco < 0.3 and 0.5 < s_rosco / s_builtin < 2.0
     assert s_stock > 3 * s_rosco
+
+
+# `hexsim run baseline-0deg` before issue 13 (commit 443a5d6: paper tuning, 6.0-m tower base)
+BASELINE_BEFORE = {"turbine_power_W": 4.411e6, "wec_power_W": 0.466e6, "pitch_max_deg": 4.893,
+                   "tower_stress_mean_Pa": 95.96e6, "tower_stress_max_Pa": 167.58e6}  # fmt: skip
+
+
+def test_paper_preset_reproduces_the_baseline(system, tmp_path):
+    """baseline-0deg with PAPER_TUNING against the figures before issue 13: turbine and WEC power
+    within 1 %; platform pitch max within 3 % (the OC4 tower is 12.6 t heavier: measured -2.5 %);
+    tower-base stress = before x the ratio of the section moduli (6.0 -> 6.5 m base, 0.851)
+    within 2 % (measured +1.0 % mean, +0.5 % max)."""
+    from orchestrator import api
+
+    sc = api.load_scenario("baseline-0deg")
+    sc.parameters.update({f"turbine.{k}": v for k, v in PAPER_TUNING.items()})
+    s = api.run(system, sc, out=tmp_path / "paper.h5").summary()
+    b = BASELINE_BEFORE
+    from turbine_fmu.spec import TurbineSpec
+
+    spec = TurbineSpec()
+    ratio = (spec.tower_section(6.0, 0.027)["modulus"]
+             / spec.tower_section(spec.tower_base_diameter, spec.tower_base_thickness)["modulus"])
+    print(f"\npaper preset: {s['turbine_power_W'] / 1e6:.3f} MW, WEC {s['wec_power_W'] / 1e6:.3f} "
+          f"MW, pitch max {s['pitch_max_deg']:.3f} deg, stress mean/max "
+          f"{s['tower_stress_mean_Pa'] / 1e6:.2f}/{s['tower_stress_max_Pa'] / 1e6:.2f} MPa")
+    assert s["turbine_power_W"] == pytest.approx(b["turbine_power_W"], rel=0.01)
+    assert s["wec_power_W"] == pytest.approx(b["wec_power_W"], rel=0.01)
+    assert s["pitch_max_deg"] == pytest.approx(b["pitch_max_deg"], rel=0.03)
+    for k in ("tower_stress_mean_Pa", "tower_stress_max_Pa"):
+        assert s[k] == pytest.approx(b[k] * ratio, rel=0.02), k
