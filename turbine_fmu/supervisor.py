@@ -27,7 +27,9 @@ windows of 1-s samples, filled with the initial wind at the start):
 At t = 0 the turbine is parked if ``start_parked`` or the initial wind is above the cut-out,
 idling if the wind is below the cut-in, producing otherwise. Brake: Jonkman et al. 2009's
 high-speed-shaft brake, 28 116.2 N m (x gearbox ratio on the rotor). Every transition is kept
-with its reason in :attr:`Supervisor.events` (the FMU logs them).
+with its reason in :attr:`Supervisor.events` (the FMU logs them). With a DISCON controller the
+supervisor acts the same; after a restart the DISCON library resumes from its own internal
+state (only the built-in controller is re-initialised at the start-up).
 """
 
 from __future__ import annotations
