@@ -6,8 +6,9 @@
 - ``paper``: the paper's modelling choices — linear hydrostatics (its flap-pitch figures, +5.54 /
   -5.24 deg at theta1 = -/+55 deg, are those of linear restoring: a flap tilted 55 deg is fully
   submerged and the exact hydrostatics give +10.05 / +4.59 deg), no viscous drag (potential flow
-  only), and its blade-pitch tuning (omega_pc 0.33 rad/s, zeta_pc 0.7, floating feedback
-  K_v 0.31 s/m).
+  only), and its turbine: ``turbine_fmu.controller.PAPER_TUNING`` (omega_pc 0.33 rad/s,
+  zeta_pc 5.1, floating feedback K_v 0.31 s/m, no constant-power pole, no peak shaving, no tower
+  drag).
 
 A preset's values come first: a scenario's own [parameters] (and [controller], [pto], [waves],
 [wind]) override them.
@@ -18,6 +19,7 @@ from __future__ import annotations
 from typing import Any
 
 from hexsim_common.errors import HexsimInputError
+from turbine_fmu.controller import PAPER_TUNING
 
 DEFAULT_PRESET = "default"
 PRESETS: dict[str, dict[str, Any]] = {
@@ -25,9 +27,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     "paper": {
         "hydro.hydrostatics": 0,
         "hydro.viscous_drag": False,
-        "turbine.omega_pc": 0.33,
-        "turbine.zeta_pc": 0.7,
-        "turbine.kp_float": 0.31,
+        **{f"turbine.{name}": value for name, value in PAPER_TUNING.items()},
     },
 }
 

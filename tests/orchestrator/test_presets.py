@@ -26,7 +26,7 @@ def test_paper_preset_sets_the_paper_choices_and_parameters_override_it():
         comp, var = full.split(".")
         assert paper[comp][var] == value
         assert var not in default.get(comp, {})  # default: the FMUs' own values
-    assert paper["turbine"]["zeta_pc"] == 0.7 and paper["turbine"]["kp_float"] == 0.31
+    assert paper["turbine"]["zeta_pc"] == 5.1 and paper["turbine"]["kp_float"] == 0.31
     own = parse_scenario(
         'preset = "paper"\n' + text + '\n[parameters]\n"hydro.hydrostatics" = 1\n'
         '"turbine.zeta_pc" = 1.0\n'
