@@ -1,0 +1,172 @@
+"""Python API of fast mode: ``evaluate(scenario, design=None) -> FDResult``.
+
+from fastmode import api
+r = api.evaluate("baseline-0deg")            # a built-in scenario, a TOML path or a Scenario
+r.summary["wec_power_W"], r.std["pitch"], r.rao("pitch")
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fastmode.inputs import FDInputs, from_scenario
+from fastmode.model import Rotor, Solution, solve
+from hexsim_common.errors import HexsimInputError
+from hydro_fmu.database import HydroDatabase
+
+Array = NDArray[np.float64]
+COORDS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "flap1", "flap2", "flap3")
+W_MIN, W_MAX = 2 * math.pi / 1200.0, 6.0  # rad/s: the wind field's period (1200 s) .. 6 rad/s
+
+
+@lru_cache(maxsize=4)
+def _read_db(path: str) -> HydroDatabase:
+    from hydro_fmu.hydro_model import load_database
+
+    return load_database(path)
+
+
+def database_for(design: str | Path | None = None, database_file: str = "") -> HydroDatabase:
+    """The hydro database: of a design TOML (BEM cache), a database file, or the FMU's baseline."""
+    if design is not None:
+        from hydro_fmu.bem import build_hydro_database
+        from hydro_fmu.design import load_design
+
+        return build_hydro_database(load_design(design))
+    if database_file:
+        return _read_db(str(database_file))
+    from hydro_fmu.bemio import BASELINE_FILE
+
+    return _read_db(str(BASELINE_FILE))
+
+
+def frequency_grid(n_low: int = 240, n_high: int = 330) -> tuple[Array, Array]:
+    """(cell centres, cell widths): fine below 0.6 rad/s (mooring and wind), then to 6 rad/s."""
+    edges = np.unique(np.r_[np.linspace(W_MIN, 0.6, n_low + 1), np.linspace(0.6, W_MAX, n_high)])
+    return 0.5 * (edges[1:] + edges[:-1]), np.diff(edges)
+
+
+def wave_weights(inp: FDInputs, omega: Array, dw: Array) -> tuple[Array, Array, Array, bool]:
+    """(omega, dw, variance weights of the wave amplitude, regular?) for the sea state."""
+    from hydro_fmu.waves import jonswap_spectrum
+
+    if inp.wave_kind == 0 or inp.wave_height <= 0:
+        return omega, dw, np.zeros_like(omega), False
+    if inp.wave_period <= 0:
+        raise HexsimInputError("waves.period", f"must be > 0, got {inp.wave_period}")
+    wp = 2 * math.pi / inp.wave_period
+    if inp.wave_kind == 1:
+        omega, dw = np.r_[omega, wp], np.r_[dw, 0.0]
+        order = np.argsort(omega)
+        w = np.zeros_like(omega)
+        w[-1] = (inp.wave_height / 2) ** 2 / 2
+        return omega[order], dw[order], w[order], True
+    # JONSWAP on the FMU's band 0.5 wp .. 5 wp, scaled to Hm0 over it (as hydro_fmu.waves)
+    lo, hi = 0.5 * wp, 5.0 * wp
+    edges_lo, edges_hi = omega - dw / 2, omega + dw / 2
+    frac = np.clip((np.minimum(edges_hi, hi) - np.maximum(edges_lo, lo)) / dw, 0.0, 1.0)
+    w = jonswap_spectrum(omega, inp.wave_height, inp.wave_period, inp.wave_gamma) * dw * frac
+    if w.sum() > 0:
+        w *= inp.wave_height**2 / 16 / w.sum()
+    return omega, dw, w, False
+
+
+@dataclass
+class FDResult:
+    """One frequency-domain evaluation: the solution, statistics and the summary keys."""
+
+    inputs: FDInputs
+    solution: Solution
+    mean: dict[str, float] = field(default_factory=dict)
+    std: dict[str, float] = field(default_factory=dict)
+    expected_max: dict[str, float] = field(default_factory=dict)
+    summary: dict = field(default_factory=dict)
+    spectra: dict[str, Array] = field(default_factory=dict)
+    channels: dict = field(default_factory=dict)  # name -> (Y_wave, Y_wind) (nw,) complex
+    regular: bool = False
+
+    def rao(self, name: str) -> Array:
+        """|response| per unit wave amplitude of a channel on the model's frequencies."""
+        return np.abs(self.channels[name][0])
+
+
+def _pto(inp: FDInputs, db: HydroDatabase) -> Array:
+    """PTO damping per flap with the FMU's rule: < 0 -> K_p,opt at the wave period (0 without)."""
+    from hydro_fmu.pto_tuning import optimal_pto_damping
+
+    d = np.asarray(inp.pto_damping, dtype=float).copy()
+    if np.any(d < 0):
+        if inp.wave_period > 0 and inp.wave_kind != 0:
+            auto = optimal_pto_damping(db, inp.wave_period)
+            d[d < 0] = auto[d < 0]
+        else:
+            d[d < 0] = 0.0
+    return d
+
+
+def _rotor(inp: FDInputs) -> Rotor | None:
+    from fastmode.turbine import operating_point, turbine_setup
+    from turbine_fmu.controller import BuiltinController
+
+    if inp.wind_speed <= 3.0:
+        return None
+    tab, spec, params = turbine_setup(inp.turbine)
+    ctl = _controller(tab, spec, params, BuiltinController)
+    op = operating_point(tab, spec, ctl, inp.wind_speed)
+    return Rotor(op, spec, params, inp.wind_direction, tab, ctl)
+
+
+_CTL: dict = {}
+
+
+def _controller(tab, spec, params, cls):
+    key = (id(tab.data), repr(spec), repr(params))
+    if key not in _CTL:
+        _CTL.clear()
+        _CTL[key] = cls(tab, spec, params)
+    return _CTL[key]
+
+
+def evaluate(
+    scenario, design: str | Path | None = None, drag: bool | None = None, **solve_kw
+) -> FDResult:
+    """Solve ``scenario`` (name, path or Scenario) in the frequency domain."""
+    from fastmode.drag import morison_term
+    from fastmode.mooring import Mooring
+    from fastmode.wind import rotor_wind_spectrum
+    from orchestrator.scenarios import Scenario, load_scenario
+
+    t0 = time.perf_counter()
+    scen = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    inp = from_scenario(scen)
+    db = database_for(design, inp.hydro.get("database_file", ""))
+    omega, dw = frequency_grid()
+    omega, dw, w_wave, regular = wave_weights(inp, omega, dw)
+    rotor = _rotor(inp)
+    w_wind = np.zeros_like(omega)
+    if rotor is not None and inp.wind_kind == 1 and inp.turbulence_intensity > 0:
+        hub = rotor.spec.hub_body[2]
+        s = rotor_wind_spectrum(omega, inp.wind_speed, inp.turbulence_intensity, hub,
+                                rotor.spec.rotor_radius)  # fmt: skip
+        w_wind = s * dw
+    m = inp.mooring
+    mooring = Mooring(m.get("table_file") or None, np.diag([
+        float(m.get(k, 0.0)) for k in ("damping_x", "damping_y", "damping_z", "damping_roll",
+                                       "damping_pitch", "damping_yaw")]))  # fmt: skip
+    use_drag = bool(inp.hydro.get("viscous_drag", True)) if drag is None else drag
+    term = morison_term(db, omega, inp.wave_heading) if use_drag else None
+    sol = solve(db, omega, inp.wave_heading, w_wave, w_wind, _pto(inp, db), inp.pto_stiffness,
+                mooring, rotor, term, **solve_kw)  # fmt: skip
+    res = FDResult(inp, sol, regular=regular)
+    from fastmode.outputs import fill
+
+    fill(res, dw)
+    res.summary["wall_time_s"] = time.perf_counter() - t0
+    return res

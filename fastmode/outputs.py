@@ -1,0 +1,146 @@
+"""Outputs of a solution: channels (responses per unit wave amplitude and per unit wind), their
+means, standard deviations, expected maxima, spectra, DELs, and the ``hexsim summary`` keys."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from fastmode import fatigue, stats
+from fastmode.tower import linear_maps, mean_loads, section
+
+COORDS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "flap1", "flap2", "flap3")
+DEG = 180.0 / math.pi
+
+
+def _rotor_channels(res) -> dict:
+    """Thrust, shaft torque, power, blade pitch and apparent wind: (Y_wave, Y_wind) each."""
+    sol = res.solution
+    rotor, resp = sol.rotor, sol.response
+    n, r = rotor.geometry(sol.mean_pose[:6])
+    d = np.array([math.cos(rotor.direction), math.sin(rotor.direction), 0.0])
+    b = np.r_[n, np.cross(r, n)]
+    g = np.r_[0.0, 0.0, 0.0, np.cross(n, d)]
+    miw = -1j * sol.omega
+    out = {}
+    for tag, x, direct in (("wave", sol.x_wave, 0.0), ("wind", sol.x_wind, 1.0)):
+        dv = direct + rotor.op.wind * (x[:, :6] @ g) - miw * (x[:, :6] @ b)
+        dfa = miw * (x[:, :6] @ b)
+        for name in ("thrust", "shaft", "power", "pitch"):
+            hv, hfa = getattr(resp, f"{name}_v"), getattr(resp, f"{name}_fa")
+            key = "blade_pitch" if name == "pitch" else name
+            out.setdefault(key, {})[tag] = hv * dv + hfa * dfa
+        out.setdefault("apparent_wind", {})[tag] = dv * np.ones_like(miw)
+    return {k: (v["wave"], v["wind"]) for k, v in out.items()}
+
+
+def fill(res, dw) -> None:
+    """Compute the channels, statistics and summary of ``res`` (an FDResult) in place."""
+    sol, inp = res.solution, res.inputs
+    w, ww, wu = sol.omega, sol.weights_wave, sol.weights_wind
+    ch = {c: (sol.x_wave[:, i], sol.x_wind[:, i]) for i, c in enumerate(COORDS)}
+    mean = {c: float(sol.mean_pose[i]) for i, c in enumerate(COORDS)}
+    rotor = sol.rotor
+    if rotor is not None:
+        ch.update(_rotor_channels(res))
+        mean.update(thrust=rotor.op.thrust, power=rotor.op.power, blade_pitch=rotor.op.pitch)
+        spec, qs = rotor.spec, rotor.op.gen_torque * rotor.spec.gearbox_ratio
+        thrust = rotor.op.thrust
+    else:
+        from fastmode.turbine import turbine_setup
+
+        spec, qs, thrust = turbine_setup(inp.turbine)[1], 0.0, 0.0
+    # tower base
+    ml = mean_loads(spec, sol.mean_pose, thrust, qs)
+    maps, per_t, per_q = linear_maps(spec, w)
+    tb = {}
+    for key in ("my", "mx", "fz"):
+        yw = np.einsum("wi,wi->w", maps[key], sol.x_wave)
+        yu = np.einsum("wi,wi->w", maps[key], sol.x_wind)
+        if rotor is not None:
+            yw = yw + per_t[key] * ch["thrust"][0] + per_q[key] * ch["shaft"][0]
+            yu = yu + per_t[key] * ch["thrust"][1] + per_q[key] * ch["shaft"][1]
+        tb[key] = (yw, yu)
+    bend = max(ml["moment"], 1e-9)
+    ch["tower_moment"] = tuple((ml["mx"] * a + ml["my"] * c) / bend
+                               for a, c in zip(tb["mx"], tb["my"], strict=True))  # fmt: skip
+    sec = section(spec)
+    sign = 1.0 if ml["fz"] >= 0 else -1.0
+    ch["tower_stress"] = tuple(
+        sign * f / sec["area"] + m / sec["modulus"]
+        for f, m in zip(tb["fz"], ch["tower_moment"], strict=True)
+    )
+    mean.update(tower_moment=ml["moment"], tower_stress=ml["stress"])
+    # PTO torque and power of each flap
+    miw = -1j * w
+    for i in (1, 2, 3):
+        c = sol.pto_damping[i - 1]
+        k = sol.pto_stiffness[i - 1]
+        ch[f"flap{i}_pto_torque"] = tuple(-(c * miw + k) * y for y in ch[f"flap{i}"])
+        mean[f"flap{i}_pto_power"] = float(
+            sum(np.sum(c * w**2 * np.abs(y) ** 2 * wt)
+                for y, wt in zip(ch[f"flap{i}"], (ww, wu), strict=True))
+        )  # fmt: skip
+    res.channels = ch
+    for name, (yw, yu) in ch.items():
+        parts = [(np.abs(yw) ** 2, ww), (np.abs(yu) ** 2, wu)]
+        mo = stats.moments(w, parts)
+        res.std[name] = math.sqrt(mo[0])
+        regular = res.regular and wu.sum() == 0
+        res.expected_max[name] = stats.expected_max(mo[0], mo[2], inp.duration, regular)
+        res.spectra[name] = stats.one_sided(w, parts, dw)
+    for name in ch:
+        mean.setdefault(name, 0.0)
+    res.mean = mean
+    if rotor is not None and wu.sum() > 0:
+        # quasi-steady mean power: the steady power curve averaged over the apparent wind
+        from fastmode.turbine import steady_power_curve
+
+        s = res.std["apparent_wind"]
+        x = np.linspace(-4, 4, 81)
+        p = steady_power_curve(rotor.tables, spec, rotor.controller, rotor.op.wind + s * x)
+        pdf = np.exp(-0.5 * x**2) / math.sqrt(2 * math.pi)
+        mean["power"] = float(np.trapezoid(p * pdf, x))
+    res.summary = summary(res)
+
+
+def _absmax(res, name, scale=1.0):
+    return (abs(res.mean[name]) + res.expected_max[name]) * scale
+
+
+def summary(res) -> dict:
+    """The ``hexsim summary`` keys (and fast-mode extras) of an FDResult."""
+    inp = res.inputs
+    flaps = [res.mean[f"flap{i}_pto_power"] for i in (1, 2, 3)]
+    w = res.solution.omega
+    dels = {}
+    exponents = {"tower_moment": fatigue.WOEHLER_TOWER}
+    exponents.update({f"flap{i}_pto_torque": fatigue.WOEHLER_WELDED for i in (1, 2, 3)})
+    for name, m in exponents.items():
+        dels[name] = fatigue.dirlik_del(w, res.spectra[name], m, inp.duration)
+    rotor = res.solution.rotor is not None
+    return {
+        "scenario": inp.name,
+        "flap_power_W": flaps,
+        "wec_power_W": float(sum(flaps)),
+        "turbine_power_W": res.mean["power"] if rotor else 0.0,
+        "pitch_max_deg": _absmax(res, "pitch", DEG),
+        "roll_max_deg": _absmax(res, "roll", DEG),
+        "tower_stress_mean_Pa": res.mean["tower_stress"],
+        "tower_stress_max_Pa": res.mean["tower_stress"] + res.expected_max["tower_stress"],
+        "tower_del_Nm": dels["tower_moment"],
+        "flap_torque_del_Nm": [dels[f"flap{i}_pto_torque"] for i in (1, 2, 3)],
+        "woehler": {"tower": fatigue.WOEHLER_TOWER, "flap_torque": fatigue.WOEHLER_WELDED},
+        "duration_s": inp.duration + inp.ramp,
+        "wall_time_s": None,
+        "realtime_factor": None,
+        "complete": True,
+        "stop_reason": "",
+        "ramp_s": inp.ramp,
+        "algorithm": "frequency-domain",
+        "step_s": None,
+        "fmu_time_s": {},
+        "fmu_init_s": {},
+        "drag_iterations": res.solution.drag_iterations,
+    }
