@@ -22,6 +22,7 @@ COMMAND_MODULES = (
     "hydro_fmu.commands",  # design, stability, hydro-db
     "orchestrator.commands",  # run, summary
     "orchestrator.study_commands",  # study, report
+    "fastmode.commands",  # fd
 )
 
 

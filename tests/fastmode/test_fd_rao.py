@@ -1,0 +1,72 @@
+"""Fast mode's RAOs against the time domain: the hydro model of the FMU (Cummins equation with its
+fitted radiation, hydro_fmu.dynamics) stepped with the mooring FMU's table loads at every step,
+driven by a multi-sine sea (25 components, 0.3-1.5 rad/s, random phases), no wind. The
+steady-state amplitude at each component (Fourier coefficients over four whole periods of the
+multi-sine) against the frequency-domain RAO: within 5 % for heave, pitch and flap 1 where the
+RAO is at least 10 % of its largest value in the band (the relative error of a near-zero
+amplitude is meaningless)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fastmode.api import database_for, frequency_grid
+from fastmode.model import solve
+from fastmode.mooring import Mooring
+
+DW = 0.05  # rad/s: the multi-sine's spacing; its period 2 pi / DW = 125.7 s
+W = np.arange(6, 31) * DW  # 0.30 .. 1.50 rad/s
+PTO = np.array([2.0e7, 1.0e7, 1.0e7])  # N m s/rad, damper PTO on the flaps
+
+
+@pytest.fixture(scope="module")
+def td_and_fd():
+    from hydro_fmu.dynamics import HydroDynamics, Options, ReducedModel
+    from hydro_fmu.pto import PTOSettings
+    from hydro_fmu.waves import WaveField
+
+    db = database_for()
+    moor = Mooring()
+    rng = np.random.default_rng(3)
+    amp = 0.05 * np.exp(2j * np.pi * rng.random(W.size))
+    waves = WaveField(W.copy(), amp, 0.0, 40.0, "multisine")
+    dyn = HydroDynamics(ReducedModel.from_database(db), waves, PTOSettings(damping=PTO),
+                        Options(dt=0.06))  # fmt: skip
+    period = 2 * np.pi / DW
+    dt = period / 2400  # 0.0524 s, a whole number of steps per period
+    n_skip, n_rec = 2 * 2400, 4 * 2400
+    rec = np.empty((n_rec, 9))
+    t = 0.0
+    for k in range(n_skip + n_rec):
+        q = dyn.X[:9]
+        dyn.step(t, dt, moor.loads(q[:6]))
+        t += dt
+        if k >= n_skip:
+            rec[k - n_skip] = dyn.X[:9]
+    tt = (n_skip + 1 + np.arange(n_rec)) * dt
+    # capytaine convention x = Re(X a e^{-i w t}): X a = 2/N sum x e^{+i w t}
+    coef = 2.0 / n_rec * np.exp(1j * np.outer(W, tt)) @ (rec - rec.mean(axis=0))
+    td = np.abs(coef / amp[:, None])
+    omega = np.sort(np.r_[frequency_grid()[0], W])
+    sol = solve(db, omega, 0.0, np.zeros_like(omega), np.zeros_like(omega), PTO, np.zeros(3),
+                moor)  # fmt: skip
+    idx = np.searchsorted(omega, W)
+    fd = np.abs(sol.x_wave[idx])
+    return td, fd
+
+
+@pytest.mark.parametrize("dof,name", [(2, "heave"), (4, "pitch"), (6, "flap 1")])
+def test_rao_matches_time_domain(td_and_fd, dof, name):
+    td, fd = td_and_fd
+    a, b = td[:, dof], fd[:, dof]
+    used = b >= 0.1 * b.max()
+    err = np.abs(a[used] / b[used] - 1)
+    assert used.sum() >= 5
+    assert err.max() < 0.05, f"{name}: worst {err.max():.3f} at {W[used][np.argmax(err)]:.2f} rad/s"
+
+
+if __name__ == "__main__":  # print the table
+    td, fd = td_and_fd.__wrapped__()
+    for k, w in enumerate(W):
+        print(f"{w:.2f}", " ".join(f"{td[k, j]:.4g}/{fd[k, j]:.4g}" for j in (0, 2, 4, 6)))
