@@ -20,6 +20,7 @@ WEC_POWER = "hydro.wec_power"
 TURBINE_POWER = "turbine.power_elec"
 PITCH, ROLL = "hydro.pitch", "hydro.roll"
 STRESS = "turbine.tower_base_stress"
+MOMENT = "turbine.tower_base_moment"
 PAPER_CASE = {"baseline-0deg": "time_domain_0deg", "baseline-60deg": "time_domain_60deg"}
 
 
@@ -56,6 +57,12 @@ def summarize(path: str | Path) -> dict[str, Any]:
         wec = sum(flaps) if all(f is not None for f in flaps) else None
     wall = _f(meta.get("wall_time_s"))
     duration = float(t[-1] - t[0]) if len(t) else 0.0
+    tower_del = None
+    if MOMENT in df and len(after) > 2:
+        from fastmode.fatigue import WOEHLER_TOWER, rainflow_del
+
+        span = float(after.index[-1] - after.index[0])
+        tower_del = _f(rainflow_del(after[MOMENT].to_numpy(), WOEHLER_TOWER, max(span, 1e-9)))
     return {
         "scenario": meta.get("scenario_name", ""),
         "flap_power_W": flaps,
@@ -65,6 +72,8 @@ def summarize(path: str | Path) -> dict[str, Any]:
         "roll_max_deg": absmax(ROLL, 180 / math.pi),
         "tower_stress_mean_Pa": mean(STRESS),
         "tower_stress_max_Pa": absmax(STRESS),
+        # rainflow DEL of the tower-base bending moment, m = 4, 1 Hz equivalent cycles
+        "tower_del_Nm": tower_del,
         "duration_s": duration,
         "wall_time_s": wall,
         "realtime_factor": _f(duration / wall) if wall else None,
