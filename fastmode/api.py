@@ -111,16 +111,29 @@ def _pto(inp: FDInputs, db: HydroDatabase) -> Array:
     return d
 
 
-def _rotor(inp: FDInputs) -> Rotor | None:
-    from fastmode.turbine import operating_point, turbine_setup
+def _rotor(inp: FDInputs, omega: Array, dw: Array, linearisation: str) -> tuple:
+    """(Rotor or None, variance weights of the rotor-effective wind)."""
+    from fastmode.turbine import ensemble_mean, gaussian_ensemble, operating_point, turbine_setup
+    from fastmode.wind import rotor_wind_spectrum
     from turbine_fmu.controller import BuiltinController
 
+    w_wind = np.zeros_like(omega)
     if inp.wind_speed <= 3.0:
-        return None
+        return None, w_wind
     tab, spec, params = turbine_setup(inp.turbine)
     ctl = _controller(tab, spec, params, BuiltinController)
+    if inp.wind_kind == 1 and inp.turbulence_intensity > 0:
+        s = rotor_wind_spectrum(omega, inp.wind_speed, inp.turbulence_intensity,
+                                spec.hub_body[2], spec.rotor_radius)  # fmt: skip
+        w_wind = s * dw
     op = operating_point(tab, spec, ctl, inp.wind_speed)
-    return Rotor(op, spec, params, inp.wind_direction, tab, ctl)
+    ens = []
+    if linearisation == "statistical" and w_wind.sum() > 0:
+        ens = gaussian_ensemble(tab, spec, ctl, inp.wind_speed, float(np.sqrt(w_wind.sum())))
+        op = ensemble_mean(ens, inp.wind_speed)
+    elif linearisation not in ("statistical", "mean"):
+        raise HexsimInputError("linearisation", f"statistical or mean, got {linearisation!r}")
+    return Rotor(op, spec, params, inp.wind_direction, tab, ctl, ens), w_wind
 
 
 _CTL: dict = {}
@@ -135,12 +148,19 @@ def _controller(tab, spec, params, cls):
 
 
 def evaluate(
-    scenario, design: str | Path | None = None, drag: bool | None = None, **solve_kw
+    scenario,
+    design: str | Path | None = None,
+    drag: bool | None = None,
+    linearisation: str = "statistical",
+    **solve_kw,
 ) -> FDResult:
-    """Solve ``scenario`` (name, path or Scenario) in the frequency domain."""
+    """Solve ``scenario`` (name, path or Scenario) in the frequency domain.
+
+    ``linearisation`` of the rotor in turbulent wind: "statistical" (slopes and means averaged
+    over the rotor-effective wind's Gaussian distribution) or "mean" (at the mean wind only).
+    ``drag``: None follows the scenario's hydro.viscous_drag (default on when available)."""
     from fastmode.drag import morison_term
     from fastmode.mooring import Mooring
-    from fastmode.wind import rotor_wind_spectrum
     from orchestrator.scenarios import Scenario, load_scenario
 
     t0 = time.perf_counter()
@@ -149,13 +169,7 @@ def evaluate(
     db = database_for(design, inp.hydro.get("database_file", ""))
     omega, dw = frequency_grid()
     omega, dw, w_wave, regular = wave_weights(inp, omega, dw)
-    rotor = _rotor(inp)
-    w_wind = np.zeros_like(omega)
-    if rotor is not None and inp.wind_kind == 1 and inp.turbulence_intensity > 0:
-        hub = rotor.spec.hub_body[2]
-        s = rotor_wind_spectrum(omega, inp.wind_speed, inp.turbulence_intensity, hub,
-                                rotor.spec.rotor_radius)  # fmt: skip
-        w_wind = s * dw
+    rotor, w_wind = _rotor(inp, omega, dw, linearisation)
     m = inp.mooring
     mooring = Mooring(m.get("table_file") or None, np.diag([
         float(m.get(k, 0.0)) for k in ("damping_x", "damping_y", "damping_z", "damping_roll",

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 from fastmode.drag import DragTerm
 from fastmode.hydro import HydroFD, hydro_fd
 from fastmode.mooring import Mooring
-from fastmode.turbine import OperatingPoint, RotorResponse, rotor_response
+from fastmode.turbine import OperatingPoint, RotorResponse, ensemble_response, rotor_response
 from hexsim_common.frames import force_at_point, rotation_matrix, skew
 from hydro_fmu.database import HydroDatabase
 
@@ -54,6 +54,14 @@ class Rotor:
     direction: float  # rad, wind travel direction
     tables: object = None  # RotorTables
     controller: object = None  # the BuiltinController whose schedule gave the steady point
+    # statistical linearisation: [(weight, OperatingPoint)] over the wind's distribution
+    ensemble: list = field(default_factory=list)
+
+    def response(self, omega: Array) -> RotorResponse:
+        """Closed-loop transfer functions (the ensemble's mean when there is one)."""
+        if self.ensemble:
+            return ensemble_response(self.ensemble, self.spec, self.params, omega)
+        return rotor_response(self.op, self.spec, self.params, omega)
 
     def geometry(self, pose: Array) -> tuple[Array, Array]:
         """(shaft axis n, hub arm r) in the global frame at ``pose``."""
@@ -175,7 +183,7 @@ def solve(
     f_wind = np.zeros((len(omega), N), dtype=complex)
     resp = None
     if rotor is not None:
-        resp = rotor_response(rotor.op, rotor.spec, rotor.params, omega)
+        resp = rotor.response(omega)
         z_aero, f_wind = aero_matrices(rotor, resp, qm, omega)
         z0 = z0 - z_aero
     bdrag = np.zeros((N, N))

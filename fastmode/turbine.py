@@ -185,3 +185,53 @@ def steady_power_curve(tab: RotorTables, spec: TurbineSpec, ctl: BuiltinControll
         p = spec.generator_efficiency * q * om
         out.append(min(p, spec.rated_power))
     return np.asarray(out)
+
+
+def gaussian_ensemble(
+    tab: RotorTables,
+    spec: TurbineSpec,
+    ctl: BuiltinController,
+    mean: float,
+    sigma: float,
+    n: int = 11,
+) -> list[tuple[float, OperatingPoint]]:
+    """Operating points at the Gauss-Hermite nodes of a Gaussian wind N(mean, sigma^2) with
+    their weights (statistical linearisation of the rotor and its controller: the slopes, means
+    and regions averaged over the wind's distribution instead of taken at the mean alone)."""
+    if sigma <= 0:
+        return [(1.0, operating_point(tab, spec, ctl, mean))]
+    x, w = np.polynomial.hermite_e.hermegauss(n)
+    w = w / w.sum()
+    out = []
+    for xk, wk in zip(x, w, strict=True):
+        v = mean + sigma * xk
+        if v > 3.5:
+            out.append((float(wk), operating_point(tab, spec, ctl, float(v))))
+    tot = sum(wk for wk, _ in out)
+    return [(wk / tot, op) for wk, op in out]
+
+
+def ensemble_mean(ens: list[tuple[float, OperatingPoint]], wind: float) -> OperatingPoint:
+    """The expected steady point (thrust, torque, power, speed, pitch) of an ensemble."""
+
+    def avg(name):
+        return float(sum(w * getattr(op, name) for w, op in ens))
+
+    region = 3 if sum(w for w, op in ens if op.region == 3) >= 0.5 else 2
+    return OperatingPoint(
+        wind, avg("rotor_speed"), avg("pitch"), avg("gen_torque"), avg("thrust"), avg("power"),
+        region, sum(w * op.dT for w, op in ens), sum(w * op.dQ for w, op in ens), avg("kp"),
+        avg("ki"),
+    )  # fmt: skip
+
+
+def ensemble_response(
+    ens: list[tuple[float, OperatingPoint]],
+    spec: TurbineSpec,
+    params: ControllerParams,
+    omega: Array,
+) -> RotorResponse:
+    """The ensemble's weighted mean of the closed-loop transfer functions."""
+    parts = [(w, rotor_response(op, spec, params, omega)) for w, op in ens]
+    names = [f.name for f in dataclasses.fields(RotorResponse)]
+    return RotorResponse(**{k: sum(w * getattr(r, k) for w, r in parts) for k in names})
