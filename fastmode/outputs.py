@@ -83,13 +83,18 @@ def fill(res, dw) -> None:
                 for y, wt in zip(ch[f"flap{i}"], (ww, wu), strict=True))
         )  # fmt: skip
     res.channels = ch
+    # the variance seen within one record of length T (about its own mean): the input's weights
+    # times 1 - sinc^2(w T / 2); periods longer than the run show as a shifted mean instead
+    rec = 1.0 - np.sinc(w * inp.duration / (2 * np.pi)) ** 2
     for name, (yw, yu) in ch.items():
-        parts = [(np.abs(yw) ** 2, ww), (np.abs(yu) ** 2, wu)]
+        parts = [(np.abs(yw) ** 2, ww * rec), (np.abs(yu) ** 2, wu * rec)]
         mo = stats.moments(w, parts)
         res.std[name] = math.sqrt(mo[0])
         regular = res.regular and wu.sum() == 0
         res.expected_max[name] = stats.expected_max(mo[0], mo[2], inp.duration, regular)
-        res.spectra[name] = stats.one_sided(w, parts, dw)
+        res.spectra[name] = stats.one_sided(
+            w, [(p, wt) for (p, _), wt in zip(parts, (ww, wu), strict=True)], dw
+        )  # the stationary spectrum (no record window)
     for name in ch:
         mean.setdefault(name, 0.0)
     res.mean = mean

@@ -193,15 +193,18 @@ def gaussian_ensemble(
     ctl: BuiltinController,
     mean: float,
     sigma: float,
-    n: int = 11,
+    n: int = 161,
 ) -> list[tuple[float, OperatingPoint]]:
-    """Operating points at the Gauss-Hermite nodes of a Gaussian wind N(mean, sigma^2) with
-    their weights (statistical linearisation of the rotor and its controller: the slopes, means
-    and regions averaged over the wind's distribution instead of taken at the mean alone)."""
+    """Operating points on a uniform grid of winds over mean +- 4 sigma with the Gaussian's
+    weights (statistical linearisation of the rotor and its controller: slopes, means and
+    regions averaged over the wind's distribution instead of taken at the mean alone). A uniform
+    grid, not Gauss-Hermite nodes: the closed-loop slopes jump at rated wind (region 2 to 3),
+    which a few nodes sample badly."""
     if sigma <= 0:
         return [(1.0, operating_point(tab, spec, ctl, mean))]
-    x, w = np.polynomial.hermite_e.hermegauss(n)
-    w = w / w.sum()
+    x = np.linspace(-4.0, 4.0, n)
+    w = np.exp(-0.5 * x**2)
+    w[[0, -1]] *= 0.5  # trapezoid
     out = []
     for xk, wk in zip(x, w, strict=True):
         v = mean + sigma * xk

@@ -73,11 +73,13 @@ def test_regular_wave_power_matches_single_dof_absorption_bound():
 
 
 def test_response_spectrum_integrates_to_the_variance():
+    """The std is the one of a record of the run's length: the spectrum times 1 - sinc^2."""
     r = evaluate(_scen())
     w = r.solution.omega
     dw = frequency_grid()[1]
     assert dw.size == w.size
-    var = np.sum(r.spectra["heave"] * dw)
+    window = 1 - np.sinc(w * r.inputs.duration / (2 * np.pi)) ** 2
+    var = np.sum(r.spectra["heave"] * dw * window)
     assert var == pytest.approx(r.std["heave"] ** 2, rel=1e-9)
 
 
