@@ -137,6 +137,18 @@ def _rotor(inp: FDInputs, omega: Array, dw: Array, linearisation: str) -> tuple:
 
 
 _CTL: dict = {}
+_HYDRO: dict = {}
+
+
+def _hydro(db: HydroDatabase, omega: Array, heading: float):
+    """The 9-DOF coefficients of ``db`` on ``omega`` (kept for the last database and grid)."""
+    from fastmode.hydro import hydro_fd
+
+    key = (id(db), float(heading), omega.size, float(omega[0]), float(omega[-1]), omega.sum())
+    if key not in _HYDRO:
+        _HYDRO.clear()
+        _HYDRO[key] = (db, hydro_fd(db, omega, heading))  # db kept alive: its id stays unique
+    return _HYDRO[key][1]
 
 
 def _controller(tab, spec, params, cls):
@@ -176,8 +188,9 @@ def evaluate(
                                        "damping_pitch", "damping_yaw")]))  # fmt: skip
     use_drag = bool(inp.hydro.get("viscous_drag", True)) if drag is None else drag
     term = morison_term(db, omega, inp.wave_heading) if use_drag else None
+    hydro = _hydro(db, omega, inp.wave_heading)
     sol = solve(db, omega, inp.wave_heading, w_wave, w_wind, _pto(inp, db), inp.pto_stiffness,
-                mooring, rotor, term, **solve_kw)  # fmt: skip
+                mooring, rotor, term, hydro=hydro, **solve_kw)  # fmt: skip
     res = FDResult(inp, sol, regular=regular)
     from fastmode.outputs import fill
 

@@ -23,6 +23,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -67,7 +68,12 @@ def turbine_setup(params: dict) -> tuple[RotorTables, TurbineSpec, ControllerPar
     cp = ControllerParams(**{k: float(v) for k, v in values.items() if k in fields})
     cp.ps_percent = min(cp.ps_percent, 1.0)
     table = params.get("table_file") or DEFAULT_TABLES
-    return RotorTables.from_file(table), spec, cp
+    return _tables(str(table)), spec, cp
+
+
+@lru_cache(maxsize=4)
+def _tables(path: str) -> RotorTables:
+    return RotorTables.from_file(path)
 
 
 @dataclass

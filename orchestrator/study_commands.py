@@ -18,6 +18,7 @@ STUDIES: dict[str, str] = {
     "sensitivity": "orchestrator.studies.sensitivity:main",
     "stability": "orchestrator.studies.stability:main",
     "demo": "orchestrator.studies.demo:main",  # engine check: forced damped oscillators
+    "co-design": "fastmode.codesign:main",  # fast mode: PTO damping and controller gains
 }
 
 

@@ -1,0 +1,22 @@
+"""Study co-design: the Pareto filter on a known set, and a 3-design run end to end."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from fastmode.codesign import main, pareto_mask
+
+
+def test_pareto_mask_known_front():
+    # maximise column 0, minimise column 1
+    v = np.array([[1.0, 1.0], [2.0, 2.0], [2.0, 1.0], [0.5, 0.5], [1.5, 3.0]])
+    assert pareto_mask(v, ["max", "min"]).tolist() == [False, False, True, True, False]
+
+
+def test_codesign_study_runs(tmp_path, capsys):
+    assert main(["--n", "3", "--out", str(tmp_path)]) == 0
+    t = pd.read_csv(tmp_path / "co-design.csv")
+    assert len(t) == 3 and t["pareto"].any()
+    assert (t["wec_power_W"] > 0).all() and (t["tower_del_Nm"] > 0).all()
+    assert (tmp_path / "pareto.png").is_file()
