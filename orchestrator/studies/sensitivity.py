@@ -11,7 +11,11 @@ power, mean WEC power, max tower-base stress. The turbine FMU (tower geometry, m
 hub heights) and the mooring FMU (pretension target, fairleads: a design-specific table) follow
 the design: ``orchestrator.studies.design_coupling``. Heatmaps: variables × levels for each figure.
 
-``hexsim study sensitivity [--statics-only] [--duration 600] [--resolution coarse] ...``
+``--fast``: stage 2 in the frequency domain (``fastmode``) for every stable design, then the time
+domain only for the designs whose fast-mode WEC power is within ``--td-within`` % of the best
+(and every variable's baseline level): ``fastmode.study_case.select_for_time_domain``.
+
+``hexsim study sensitivity [--statics-only] [--fast] [--duration 600] [--resolution coarse] ...``
 """
 
 from __future__ import annotations
@@ -157,6 +161,10 @@ def _check_parameter_names(cases: Sequence[Case], fmus_dir: Path) -> None:
 def sensitivity_case(inputs: dict[str, Any], system: str | None = None) -> dict[str, Any]:
     if inputs["kind"] == "statics":
         return statics_case(inputs)
+    if inputs["kind"] == "fd":
+        from fastmode.study_case import fd_case
+
+        return fd_case(inputs)
     from orchestrator.studies.cases import run_case
 
     return run_case(inputs, system=system)
@@ -291,6 +299,31 @@ def _trends(ok, out: Path, paper: dict[str, Any]) -> dict[str, Any]:
     return {"trends": summ, "inline_tables": [table]}
 
 
+def _fd_cases(coupled: Sequence[Case]) -> list[Case]:
+    return [Case(STUDY, {**c.inputs, "kind": "fd"}, label=c.label.replace("coupled", "fd"))
+            for c in coupled]  # fmt: skip
+
+
+def _fast_stage(coupled: Sequence[Case], args) -> list[Case]:
+    """Run the fast-mode cases of every coupled case (before choosing the time-domain ones)."""
+    from orchestrator.studies.engine import run_study
+
+    fd = _fd_cases(coupled)
+    run_study(STUDY, fd, sensitivity_case, args.out, n_workers=args.workers,
+              scheduler=args.scheduler, progress=not args.no_progress,
+              memory_limit=args.memory_limit)  # fmt: skip
+    return fd
+
+
+def _selected(coupled: Sequence[Case], args) -> list[Case]:
+    from fastmode.study_case import select_for_time_domain
+    from orchestrator.studies.engine import aggregate
+
+    table = aggregate(STUDY, _fd_cases(coupled), args.out)
+    keep = set(select_for_time_domain(table, args.td_within))
+    return [c for c in coupled if (c.inputs["variable"], float(c.inputs["level"])) in keep]
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``hexsim study sensitivity``: statics of all designs, then coupled runs of stable ones."""
     from orchestrator.studies.engine import aggregate, run_study
@@ -306,6 +339,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="design: the mooring follows each design's pretension target and fairleads "
         "(MoorPy table per design, cached); baseline: the shipped table for all",
     )
+    p.add_argument("--fast", action="store_true", help="frequency domain for every stable design, "
+                   "time domain only for the best (--td-within)")  # fmt: skip
+    p.add_argument("--td-within", type=float, default=10.0,
+                   help="--fast: time domain for WEC power within this %% of the best")  # fmt: skip
     add_engine_options(p, default_out=f"results/{STUDY}", duration=600.0, resolution="coarse")
     args = p.parse_args(argv)
     if args.post_only:
@@ -328,7 +365,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         statics = aggregate(STUDY, cases, args.out)
         coupled = coupled_cases(statics, args.duration, args.resolution, args.mooring)
-        coupled, func, settings["system"] = with_system(coupled, sensitivity_case)
+        if args.fast:
+            coupled = _fast_stage(coupled, args) + _selected(coupled, args)
+        coupled, func, settings["system"] = with_system(
+            coupled, sensitivity_case, only=lambda c: c.inputs["kind"] == "coupled"
+        )
         _check_parameter_names(coupled, Path(settings["system"]).parent)
         cases = cases + coupled
     run, _ = run_and_aggregate(STUDY, cases, func, args, settings, post=post)
