@@ -127,13 +127,21 @@ def _rotor(inp: FDInputs, omega: Array, dw: Array, linearisation: str) -> tuple:
                                 spec.hub_body[2], spec.rotor_radius)  # fmt: skip
         w_wind = s * dw
     op = operating_point(tab, spec, ctl, inp.wind_speed)
-    ens = []
-    if linearisation == "statistical" and w_wind.sum() > 0:
-        ens = gaussian_ensemble(tab, spec, ctl, inp.wind_speed, float(np.sqrt(w_wind.sum())))
-        op = ensemble_mean(ens, inp.wind_speed)
-    elif linearisation not in ("statistical", "mean"):
+    ens, residual = [], {}
+    if linearisation not in ("statistical", "mean"):
         raise HexsimInputError("linearisation", f"statistical or mean, got {linearisation!r}")
-    return Rotor(op, spec, params, inp.wind_direction, tab, ctl, ens), w_wind
+    if linearisation == "statistical" and w_wind.sum() > 0:
+        from fastmode.turbine import hermite_residuals
+        from fastmode.wind import chaos_spectra
+
+        sigma = float(np.sqrt(w_wind.sum()))
+        ens = gaussian_ensemble(tab, spec, ctl, inp.wind_speed, sigma)
+        op = ensemble_mean(ens, inp.wind_speed)
+        shapes = chaos_spectra(omega, dw, w_wind / np.where(dw > 0, dw, 1.0))
+        var = hermite_residuals(tab, spec, ctl, inp.wind_speed, sigma)
+        residual = {k: sum(vn * sh for vn, sh in zip(v, shapes, strict=True))
+                    for k, v in var.items()}  # fmt: skip
+    return Rotor(op, spec, params, inp.wind_direction, tab, ctl, ens, residual), w_wind
 
 
 _CTL: dict = {}
@@ -189,8 +197,9 @@ def evaluate(
     use_drag = bool(inp.hydro.get("viscous_drag", True)) if drag is None else drag
     term = morison_term(db, omega, inp.wave_heading) if use_drag else None
     hydro = _hydro(db, omega, inp.wave_heading)
+    w_res = rotor.residual.get("thrust") if rotor is not None and rotor.residual else None
     sol = solve(db, omega, inp.wave_heading, w_wave, w_wind, _pto(inp, db), inp.pto_stiffness,
-                mooring, rotor, term, hydro=hydro, **solve_kw)  # fmt: skip
+                mooring, rotor, term, hydro=hydro, weights_res=w_res, **solve_kw)  # fmt: skip
     res = FDResult(inp, sol, regular=regular)
     from fastmode.outputs import fill
 

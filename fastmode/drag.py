@@ -62,20 +62,16 @@ class DragTerm:
 
 
 def morison_term(db, omega: Array, heading: float) -> DragTerm | None:
-    """The hydro FMU's Morison members of the database's design as a :class:`DragTerm`, or None
-    (no ``hydro_fmu.morison`` in this version, or no design in the database)."""
+    """The hydro FMU's own Morison drag of the database's design (``hydro_fmu.hydro_model.
+    morison_drag``: the same strips, coefficients and wave kinematics) as a :class:`DragTerm`,
+    or None when this version of the hydro FMU has no Morison drag (or the database no design)."""
     try:
         from hydro_fmu import morison
+        from hydro_fmu.hydro_model import morison_drag
     except ImportError:
         return None
-    if not db.design_toml:
+    drag = morison_drag(db)
+    if drag is None:
         return None
-    import tomllib
-
-    from hydro_fmu.design import design_from_dict
-
-    design = design_from_dict(tomllib.loads(db.design_toml), "database design")
-    strips = morison.drag_strips(design, db.rho)
-    G = morison.strip_jacobian(strips, db.reference_points[1:4], db.hinge_axes)
-    W = morison.wave_velocity_matrix(strips, omega, np.ones(len(omega), complex), heading)
-    return DragTerm(G, strips.coeff.copy(), W, strips.n_pairs)
+    W = morison.wave_velocity_matrix(drag.strips, omega, np.ones(len(omega), complex), heading)
+    return DragTerm(np.asarray(drag.G), np.asarray(drag.c), W, drag.strips.n_pairs)

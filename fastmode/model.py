@@ -56,6 +56,8 @@ class Rotor:
     controller: object = None  # the BuiltinController whose schedule gave the steady point
     # statistical linearisation: [(weight, OperatingPoint)] over the wind's distribution
     ensemble: list = field(default_factory=list)
+    # variance weights of the order >= 2 parts of the steady curves ("thrust", "power", "pitch")
+    residual: dict = field(default_factory=dict)
 
     def response(self, omega: Array) -> RotorResponse:
         """Closed-loop transfer functions (the ensemble's mean when there is one)."""
@@ -94,7 +96,18 @@ class Solution:
     response: RotorResponse | None = None
     drag_damping: Array = field(default_factory=lambda: np.zeros((N, N)))
     drag_iterations: int = 0
+    # the thrust's nonlinear (Wiener-Hermite order >= 2) part as a third independent source:
+    # response per unit thrust (nw, 9) and its variance weights [N^2]
+    x_res: CArray | None = None
+    weights_res: Array | None = None
     extra: dict = field(default_factory=dict)
+
+    def sources(self) -> list[tuple[str, CArray, Array]]:
+        """(name, response (nw, 9), variance weights (nw,)) of the independent inputs."""
+        out = [("wave", self.x_wave, self.weights_wave), ("wind", self.x_wind, self.weights_wind)]
+        if self.x_res is not None:
+            out.append(("thrust_nl", self.x_res, self.weights_res))
+        return out
 
 
 def mean_offset(
@@ -162,6 +175,7 @@ def solve(
     drag_tol: float = 1e-3,
     max_iter: int = 30,
     hydro: HydroFD | None = None,
+    weights_res: Array | None = None,
 ) -> Solution:
     """Mean offset, impedance and responses (see the module docstring)."""
     hy = hydro if hydro is not None else hydro_fd(db, omega, heading)
@@ -186,16 +200,23 @@ def solve(
         resp = rotor.response(omega)
         z_aero, f_wind = aero_matrices(rotor, resp, qm, omega)
         z0 = z0 - z_aero
+    f_res = None
+    if rotor is not None and weights_res is not None:
+        n, r = rotor.geometry(qm[:6])
+        f_res = np.zeros((len(omega), N), dtype=complex)
+        f_res[:, :6] = np.r_[n, np.cross(r, n)]
     bdrag = np.zeros((N, N))
     f_wave = hy.excitation
     it = 0
     z = z0
     x_wave = np.linalg.solve(z, f_wave[..., None])[..., 0]
     x_wind = np.linalg.solve(z, f_wind[..., None])[..., 0]
+    x_res = None if f_res is None else np.linalg.solve(z, f_res[..., None])[..., 0]
     if drag is not None:
         sigma = np.zeros(len(drag.coeff))
         for it in range(1, max_iter + 1):
-            new = drag.sigma(omega, x_wave, weights_wave, [(x_wind, weights_wind)])
+            others = [(x_wind, weights_wind)] + ([] if x_res is None else [(x_res, weights_res)])
+            new = drag.sigma(omega, x_wave, weights_wave, others)
             change = np.max(np.abs(new - sigma)) / max(np.max(new), 1e-12)
             sigma = 0.5 * (sigma + new) if it > 1 else new  # relaxed fixed point
             bdrag = drag.damping(sigma)
@@ -203,10 +224,12 @@ def solve(
             f_wave = hy.excitation + drag.excitation(sigma)
             x_wave = np.linalg.solve(z, f_wave[..., None])[..., 0]
             x_wind = np.linalg.solve(z, f_wind[..., None])[..., 0]
+            if f_res is not None:
+                x_res = np.linalg.solve(z, f_res[..., None])[..., 0]
             if change < drag_tol:
                 break
     return Solution(
         omega, weights_wave, weights_wind, qm, x_wave, x_wind, z, hy,
         np.asarray(pto_damping, float), np.asarray(pto_stiffness, float), kmoor[:6, :6],
-        rotor, resp, bdrag, it,
+        rotor, resp, bdrag, it, x_res, weights_res,
     )  # fmt: skip

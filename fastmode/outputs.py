@@ -15,7 +15,7 @@ DEG = 180.0 / math.pi
 
 
 def _rotor_channels(res) -> dict:
-    """Thrust, shaft torque, power, blade pitch and apparent wind: (Y_wave, Y_wind) each."""
+    """Thrust, shaft torque, power, blade pitch and apparent wind: one response per source."""
     sol = res.solution
     rotor, resp = sol.rotor, sol.response
     n, r = rotor.geometry(sol.mean_pose[:6])
@@ -23,30 +23,40 @@ def _rotor_channels(res) -> dict:
     b = np.r_[n, np.cross(r, n)]
     g = np.r_[0.0, 0.0, 0.0, np.cross(n, d)]
     miw = -1j * sol.omega
-    out = {}
-    for tag, x, direct in (("wave", sol.x_wave, 0.0), ("wind", sol.x_wind, 1.0)):
+    out: dict[str, list] = {}
+    for tag, x, _ in sol.sources():
+        direct = 1.0 if tag == "wind" else 0.0
         dv = direct + rotor.op.wind * (x[:, :6] @ g) - miw * (x[:, :6] @ b)
         dfa = miw * (x[:, :6] @ b)
         for name in ("thrust", "shaft", "power", "pitch"):
             hv, hfa = getattr(resp, f"{name}_v"), getattr(resp, f"{name}_fa")
             key = "blade_pitch" if name == "pitch" else name
-            out.setdefault(key, {})[tag] = hv * dv + hfa * dfa
-        out.setdefault("apparent_wind", {})[tag] = dv * np.ones_like(miw)
-    return {k: (v["wave"], v["wind"]) for k, v in out.items()}
+            y = hv * dv + hfa * dfa
+            if tag == "thrust_nl" and name == "thrust":
+                y = y + 1.0  # the nonlinear thrust itself (per unit)
+            out.setdefault(key, []).append(y)
+        out.setdefault("apparent_wind", []).append(dv * np.ones_like(miw))
+    return {k: tuple(v) for k, v in out.items()}
 
 
 def fill(res, dw) -> None:
     """Compute the channels, statistics and summary of ``res`` (an FDResult) in place."""
     sol, inp = res.solution, res.inputs
-    w, ww, wu = sol.omega, sol.weights_wave, sol.weights_wind
-    ch = {c: (sol.x_wave[:, i], sol.x_wind[:, i]) for i, c in enumerate(COORDS)}
+    w = sol.omega
+    src = sol.sources()
+    weights = [wt for _, _, wt in src]
+    ch = {c: tuple(x[:, i] for _, x, _ in src) for i, c in enumerate(COORDS)}
     mean = {c: float(sol.mean_pose[i]) for i, c in enumerate(COORDS)}
     rotor = sol.rotor
+    extra: dict[str, list] = {}  # output-only variance parts [(|Y|^2, weights)]
     if rotor is not None:
         ch.update(_rotor_channels(res))
         mean.update(thrust=rotor.op.thrust, power=rotor.op.power, blade_pitch=rotor.op.pitch)
         spec, qs = rotor.spec, rotor.op.gen_torque * rotor.spec.gearbox_ratio
         thrust = rotor.op.thrust
+        for key, name in (("power", "power"), ("pitch", "blade_pitch")):
+            if key in rotor.residual:
+                extra[name] = [(np.ones_like(w), rotor.residual[key])]
     else:
         from fastmode.turbine import turbine_setup
 
@@ -56,12 +66,13 @@ def fill(res, dw) -> None:
     maps, per_t, per_q = linear_maps(spec, w)
     tb = {}
     for key in ("my", "mx", "fz"):
-        yw = np.einsum("wi,wi->w", maps[key], sol.x_wave)
-        yu = np.einsum("wi,wi->w", maps[key], sol.x_wind)
-        if rotor is not None:
-            yw = yw + per_t[key] * ch["thrust"][0] + per_q[key] * ch["shaft"][0]
-            yu = yu + per_t[key] * ch["thrust"][1] + per_q[key] * ch["shaft"][1]
-        tb[key] = (yw, yu)
+        ys = []
+        for k, (_, x, _) in enumerate(src):
+            y = np.einsum("wi,wi->w", maps[key], x)
+            if rotor is not None:
+                y = y + per_t[key] * ch["thrust"][k] + per_q[key] * ch["shaft"][k]
+            ys.append(y)
+        tb[key] = tuple(ys)
     bend = max(ml["moment"], 1e-9)
     ch["tower_moment"] = tuple((ml["mx"] * a + ml["my"] * c) / bend
                                for a, c in zip(tb["mx"], tb["my"], strict=True))  # fmt: skip
@@ -80,25 +91,25 @@ def fill(res, dw) -> None:
         ch[f"flap{i}_pto_torque"] = tuple(-(c * miw + k) * y for y in ch[f"flap{i}"])
         mean[f"flap{i}_pto_power"] = float(
             sum(np.sum(c * w**2 * np.abs(y) ** 2 * wt)
-                for y, wt in zip(ch[f"flap{i}"], (ww, wu), strict=True))
+                for y, wt in zip(ch[f"flap{i}"], weights, strict=True))
         )  # fmt: skip
     res.channels = ch
     # the variance seen within one record of length T (about its own mean): the input's weights
     # times 1 - sinc^2(w T / 2); periods longer than the run show as a shifted mean instead
     rec = 1.0 - np.sinc(w * inp.duration / (2 * np.pi)) ** 2
-    for name, (yw, yu) in ch.items():
-        parts = [(np.abs(yw) ** 2, ww * rec), (np.abs(yu) ** 2, wu * rec)]
-        mo = stats.moments(w, parts)
+    random = sum(wt.sum() for wt in weights[1:]) > 0
+    for name, ys in ch.items():
+        parts = [(np.abs(y) ** 2, wt) for y, wt in zip(ys, weights, strict=True)]
+        parts += extra.get(name, [])
+        mo = stats.moments(w, [(p, wt * rec) for p, wt in parts])
         res.std[name] = math.sqrt(mo[0])
-        regular = res.regular and wu.sum() == 0
+        regular = res.regular and not random
         res.expected_max[name] = stats.expected_max(mo[0], mo[2], inp.duration, regular)
-        res.spectra[name] = stats.one_sided(
-            w, [(p, wt) for (p, _), wt in zip(parts, (ww, wu), strict=True)], dw
-        )  # the stationary spectrum (no record window)
+        res.spectra[name] = stats.one_sided(w, parts, dw)  # stationary (no record window)
     for name in ch:
         mean.setdefault(name, 0.0)
     res.mean = mean
-    if rotor is not None and wu.sum() > 0:
+    if rotor is not None and sol.weights_wind.sum() > 0:
         # quasi-steady mean power: the steady power curve averaged over the apparent wind
         from fastmode.turbine import steady_power_curve
 

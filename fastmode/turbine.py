@@ -244,3 +244,35 @@ def ensemble_response(
     parts = [(w, rotor_response(op, spec, params, omega)) for w, op in ens]
     names = [f.name for f in dataclasses.fields(RotorResponse)]
     return RotorResponse(**{k: sum(w * getattr(r, k) for w, r in parts) for k in names})
+
+
+def hermite_residuals(
+    tab: RotorTables,
+    spec: TurbineSpec,
+    ctl: BuiltinController,
+    mean: float,
+    sigma: float,
+    names: tuple[str, ...] = ("thrust", "power", "pitch"),
+    n_max: int = 6,
+    n_grid: int = 481,
+) -> dict[str, Array]:
+    """Variance of each order n = 2..n_max of the steady curves f(U + sigma x) in Hermite
+    polynomials (Wiener-Hermite expansion of a Gaussian input): n! c_n^2 per order. What a
+    linearisation loses: near rated the thrust curve is a hump, whose output variance is mostly
+    second order in the wind (the quasi-steady part only; the order-1 part is the dynamic
+    linear model's)."""
+    from numpy.polynomial import hermite_e
+
+    x = np.linspace(-6.0, 6.0, n_grid)
+    pdf = np.exp(-0.5 * x**2) / math.sqrt(2 * math.pi)
+    ops = [operating_point(tab, spec, ctl, float(v)) if v > 3.5 else None for v in mean + sigma * x]
+    out = {}
+    for name in names:
+        f = np.array([getattr(op, name) if op is not None else 0.0 for op in ops])
+        var = []
+        for n in range(2, n_max + 1):
+            he = hermite_e.hermeval(x, [0.0] * n + [1.0])
+            c = np.trapezoid(f * he * pdf, x) / math.factorial(n)
+            var.append(math.factorial(n) * c**2)
+        out[name] = np.array(var)
+    return out

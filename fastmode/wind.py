@@ -45,3 +45,21 @@ def rotor_wind_spectrum(
     coh = np.exp(-12 * np.sqrt((f[:, None, None] * d / mean) ** 2 + (0.12 * d / lc) ** 2))
     avg = np.einsum("j,wjk,k->w", w, coh, w)
     return kaimal_spectrum(f, ti * mean, mean, lu) * avg / (2 * math.pi)
+
+
+def chaos_spectra(omega: Array, dw: Array, spectrum: Array, n_max: int = 6) -> list[Array]:
+    """Per-cell weights (summing to 1) of the spectra of He_n(x(t)) for n = 2..n_max, x the
+    unit-variance Gaussian process of ``spectrum``: the spectrum of rho(tau)^n (rho the
+    normalised autocorrelation), by FFT on a uniform grid."""
+    d = 0.001
+    wu = np.arange(0.0, 4 * float(omega[-1]) + d, d)
+    su = np.interp(wu, omega, spectrum, left=0.0, right=0.0)
+    rho = np.fft.irfft(su.astype(complex), n=2 * (wu.size - 1))  # R(tau_j), up to a factor
+    rho = rho / rho[0]
+    out = []
+    for n in range(2, n_max + 1):
+        sn = np.fft.rfft(rho**n).real  # one-sided shape on wu
+        sn = np.clip(sn, 0.0, None)
+        cell = np.interp(omega, wu, sn) * dw
+        out.append(cell / cell.sum() if cell.sum() > 0 else cell)
+    return out

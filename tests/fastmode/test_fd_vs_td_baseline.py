@@ -6,10 +6,11 @@ Measured 2026-12-17 (FD / TD mean - 1): heave std -0.5 %, pitch -2.7 %, surge -4
 -3.3 %, flaps 2, 3 -7.5 %, PTO power flap 1 -4.0 %, flaps 2, 3 -12 % (their motion is small and
 the TD's fitted radiation adds its error there), expected max |pitch| +1.3 % (tolerance 10 %:
 Davenport's expectation against one realisation per seed), tower stress max -2.4 %.
-With wind: heave -0.9 %, flap 1 -5.9 %, PTO power flap 1 -5.0 %, turbine power +1.9 %, mean
-pitch +1.5 %, tower stress mean +1.0 %, max -2.1 %; but pitch std -38 %, surge std -58 %, flaps
-2, 3 std -15 % and power -16 %: the wind-driven motion is what the linearised rotor + controller
-near rated wind gets wrong (xfail below, strict).
+With wind (rotor statistically linearised + the thrust curve's Wiener-Hermite orders >= 2 as an
+extra input): heave -0.9 %, surge +2.9 %, flaps 1-3 -1.5 %, PTO power -3 / -8.5 / -9 %, turbine
+power +0.6 %, mean pitch +1.5 %, tower stress mean +1.0 %, expected max |pitch| +9 %, tower
+stress max +13 %; pitch std +22 % (xfail below, strict): the wind-driven pitch near rated wind
+is what the linearised rotor + controller still gets wrong.
 """
 
 from __future__ import annotations
@@ -79,7 +80,7 @@ def test_fd_power_flaps_2_3(td_fd, key):
     assert fd[key] == pytest.approx(td[key], rel=0.10)
 
 
-@pytest.mark.parametrize("key", ["heave", "flap1", "P1"])
+@pytest.mark.parametrize("key", ["heave", "flap1", "flap2", "flap3", "P1", "P2", "P3"])
 def test_fd_within_10_percent_of_td_with_wind(td_fd_wind, key):
     td, fd = td_fd_wind
     assert fd[key] == pytest.approx(td[key], rel=0.10)
@@ -90,8 +91,8 @@ def test_fd_turbine_power_within_3_percent(td_fd_wind):
     assert fd["power"] == pytest.approx(td["power"], rel=0.03)
 
 
-@pytest.mark.xfail(strict=True, reason="measured: pitch -38 %, flaps 2/3 -15 %, P2/P3 -16 %")
-@pytest.mark.parametrize("key", ["pitch", "flap2", "flap3", "P2", "P3"])
-def test_fd_wind_driven_motion(td_fd_wind, key):
+@pytest.mark.xfail(strict=True, reason="measured: pitch std +22 %")
+def test_fd_wind_driven_pitch(td_fd_wind):
+    key = "pitch"
     td, fd = td_fd_wind
     assert fd[key] == pytest.approx(td[key], rel=0.10)
