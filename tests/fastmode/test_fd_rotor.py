@@ -57,3 +57,60 @@ def test_rotor_transfer_functions_above_rated(w):
     td_T, td_P = _td_amplitudes(U, 0.2, w)
     assert abs(r.thrust_v[0]) == pytest.approx(abs(td_T), rel=0.05)
     assert abs(r.power_v[0]) == pytest.approx(abs(td_P), rel=0.10, abs=2e3)
+
+
+@pytest.mark.slow
+def test_rotor_in_gaussian_wind_near_rated():
+    """Near rated (11.35 m/s, TI 0.174, the baseline), fixed platform: the turbine model driven by
+    a uniform Gaussian wind of fast mode's rotor-effective spectrum (2400 s) against fast mode's
+    statistical linearisation + Wiener-Hermite residual: mean thrust and power within 3 %,
+    std of thrust, power and blade pitch within 15 % (the linearisation at the mean wind alone
+    is 7x off in thrust std). ~15-40 s: slow."""
+    from fastmode.api import frequency_grid
+    from fastmode.turbine import (
+        ensemble_mean,
+        ensemble_response,
+        gaussian_ensemble,
+        hermite_residuals,
+    )
+    from fastmode.wind import rotor_wind_spectrum
+    from turbine_fmu.controller import BuiltinController
+    from turbine_fmu.turbine import Turbine, WindSetup
+    from turbine_fmu.wind import WindField
+
+    U, ti = 11.35, 0.174
+    tab, spec, params = turbine_setup({})
+    ctl = BuiltinController(tab, spec, params)
+    w, dw = frequency_grid()
+    S = rotor_wind_spectrum(w, U, ti, spec.hub_body[2], spec.rotor_radius)
+    sigma = float(np.sqrt(np.sum(S * dw)))
+    ens = gaussian_ensemble(tab, spec, ctl, U, sigma)
+    r = ensemble_response(ens, spec, params, w)
+    resid = hermite_residuals(tab, spec, ctl, U, sigma)
+    fd = {}
+    for name, h, key in (("thrust", r.thrust_v, "thrust"), ("power", r.power_v, "power"),
+                         ("pitch", r.pitch_v, "pitch")):  # fmt: skip
+        var = np.sum(np.abs(h) ** 2 * S * dw) + np.sum(resid[key])
+        fd[name] = np.sqrt(var)
+    mean = ensemble_mean(ens, U)
+    # the time domain: uniform field, 2400 s after 200 s
+    rng = np.random.default_rng(1)
+    dt, n = 0.05, 48000
+    wf = 2 * np.pi * np.fft.rfftfreq(n, dt)
+    s = np.interp(wf, w, S, left=0, right=0)
+    c = np.sqrt(2 * s * (wf[1] - wf[0])) / 2 * np.exp(2j * np.pi * rng.random(wf.size)) * n
+    u = U + np.fft.irfft(c, n)
+    field = WindField(np.repeat(np.repeat(u[:, None, None], 2, 1), 2, 2), dt, -200.0, 400.0,
+                      -200.0, 600.0)  # fmt: skip
+    tb = Turbine(tab, spec, WindSetup(kind=1, speed=U, field=field, ref_height=90.0), params)
+    tb.set_inputs([0.0] * 18)
+    rec = []
+    for k in range(n):
+        tb.step(dt)
+        if k * dt > 200:
+            rec.append((tb.thrust, tb.power_elec, tb.pitch))
+    rec = np.array(rec)
+    assert mean.thrust == pytest.approx(rec[:, 0].mean(), rel=0.03)
+    assert mean.power == pytest.approx(rec[:, 1].mean(), rel=0.03)
+    for k, name in enumerate(("thrust", "power", "pitch")):
+        assert fd[name] == pytest.approx(rec[:, k].std(), rel=0.15), name
