@@ -4,16 +4,19 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from fastmode.codesign import main, pareto_mask
 
 
+@pytest.mark.independent
 def test_pareto_mask_known_front():
     # maximise column 0, minimise column 1
     v = np.array([[1.0, 1.0], [2.0, 2.0], [2.0, 1.0], [0.5, 0.5], [1.5, 3.0]])
     assert pareto_mask(v, ["max", "min"]).tolist() == [False, False, True, True, False]
 
 
+@pytest.mark.smoke
 def test_codesign_study_runs(tmp_path, capsys):
     assert main(["--n", "3", "--out", str(tmp_path)]) == 0
     t = pd.read_csv(tmp_path / "co-design.csv")

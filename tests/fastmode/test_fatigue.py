@@ -12,6 +12,8 @@ import pytest
 
 from fastmode.fatigue import dirlik_del, rainflow_del
 
+pytestmark = pytest.mark.independent  # tests/kinds.toml's kinds
+
 
 def test_rainflow_two_block_sine():
     """10 cycles of range 2, then 20 cycles of range 4: DEL^m = (10 2^m + 20 4^m) / N."""

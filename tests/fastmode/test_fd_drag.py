@@ -15,6 +15,8 @@ from fastmode.drag import DragTerm
 from fastmode.model import solve
 from fastmode.mooring import Mooring
 
+pytestmark = pytest.mark.independent  # tests/kinds.toml's kinds
+
 C_HEAVE = 1.0e6  # N s^2/m^2
 PTO = np.array([2.0e7, 1.0e7, 1.0e7])
 

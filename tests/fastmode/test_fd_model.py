@@ -32,6 +32,7 @@ def _scen(kind="jonswap", speed=0.0):
     return parse_scenario(SEA.format(kind=kind, speed=speed))
 
 
+@pytest.mark.regression
 def test_still_water_mean_offset_is_the_rest_pose():
     """No waves, no wind: Q0 + mooring at rest balance (the database's design), offset ~0."""
     r = evaluate(_scen("none"))
@@ -40,6 +41,7 @@ def test_still_water_mean_offset_is_the_rest_pose():
     assert r.summary["wec_power_W"] == 0.0
 
 
+@pytest.mark.independent
 def test_mean_thrust_offset_balanced_by_moorpy():
     """At the mean offset under the steady thrust (found with the FMU's mooring table), MoorPy's
     own catenary solve of the line system pulls back the thrust's surge component (1 %): only
@@ -55,6 +57,7 @@ def test_mean_thrust_offset_balanced_by_moorpy():
     assert -fx == pytest.approx(thrust_x, rel=0.01)
 
 
+@pytest.mark.independent
 def test_regular_wave_power_matches_single_dof_absorption_bound():
     """PTO power in regular waves never exceeds the flap's own absorption bound
     |F|^2 / (8 B_rad) (Falnes, Ocean Waves and Oscillating Systems, eq. 6.38) of flap 1 alone."""
@@ -72,6 +75,7 @@ def test_regular_wave_power_matches_single_dof_absorption_bound():
     assert 0 < p1 <= bound
 
 
+@pytest.mark.regression
 def test_response_spectrum_integrates_to_the_variance():
     """The std is the one of a record of the run's length: the spectrum times 1 - sinc^2."""
     r = evaluate(_scen())
@@ -83,6 +87,7 @@ def test_response_spectrum_integrates_to_the_variance():
     assert var == pytest.approx(r.std["heave"] ** 2, rel=1e-9)
 
 
+@pytest.mark.regression
 def test_summary_keys_match_hexsim_summary():
     from orchestrator import summary
 
@@ -94,6 +99,7 @@ def test_summary_keys_match_hexsim_summary():
     assert "summarize" in dir(summary)
 
 
+@pytest.mark.regression
 def test_bad_inputs_are_named():
     with pytest.raises(HexsimInputError, match="waves.kind"):
         evaluate(parse_scenario(SEA.format(kind="spectrum", speed=0.0).replace(
@@ -104,6 +110,7 @@ def test_bad_inputs_are_named():
         evaluate(s)
 
 
+@pytest.mark.regression
 def test_cli_json(capsys, tmp_path):
     from orchestrator.cli import main
 
@@ -115,6 +122,7 @@ def test_cli_json(capsys, tmp_path):
     assert main(["fd", str(tmp_path / "missing.toml")]) == 2
 
 
+@pytest.mark.smoke
 def test_no_wind_no_pto_damping_no_power():
     db = database_for()
     w, _ = frequency_grid()

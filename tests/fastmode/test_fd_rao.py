@@ -19,6 +19,8 @@ from fastmode.api import database_for, frequency_grid
 from fastmode.model import solve
 from fastmode.mooring import Mooring
 
+pytestmark = pytest.mark.independent  # tests/kinds.toml's kinds
+
 DW = 0.05  # rad/s: the multi-sine's spacing; its period 2 pi / DW = 125.7 s
 W = np.arange(6, 31) * DW  # 0.30 .. 1.50 rad/s
 PTO = np.array([2.0e7, 1.0e7, 1.0e7])  # N m s/rad, damper PTO on the flaps

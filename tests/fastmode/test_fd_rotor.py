@@ -12,6 +12,8 @@ import pytest
 
 from fastmode.turbine import operating_point, rotor_response, turbine_setup
 
+pytestmark = pytest.mark.independent  # tests/kinds.toml's kinds
+
 
 def _td_amplitudes(U: float, a: float, w: float, n_periods: int = 6):
     from turbine_fmu.controller import BuiltinController  # noqa: F401 (the model's own)

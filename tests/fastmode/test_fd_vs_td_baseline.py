@@ -20,7 +20,7 @@ import pytest
 
 from orchestrator.scenarios import builtin_text, parse_scenario
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.independent]
 ANGLES = {"heave": "hydro.z", "pitch": "hydro.pitch", "flap1": "hydro.flap1_angle",
           "flap2": "hydro.flap2_angle", "flap3": "hydro.flap3_angle"}  # fmt: skip
 
@@ -47,6 +47,7 @@ def _compare(tmp_path_factory, wind: bool):
         d.update({f"P{i}": a[f"hydro.flap{i}_pto_power"].mean() for i in (1, 2, 3)})
         d["pitch_max"] = np.degrees(np.abs(a["hydro.pitch"]).max())
         d["power"] = a["turbine.power_elec"].mean()
+        d["stress_max"] = a["turbine.tower_base_stress"].max()
         stats.append(d)
     td = {k: np.mean([s[k] for s in stats]) for k in stats[0]}
     r = evaluate(_scenario(1, wind))
@@ -54,6 +55,7 @@ def _compare(tmp_path_factory, wind: bool):
     fd.update({f"P{i}": r.mean[f"flap{i}_pto_power"] for i in (1, 2, 3)})
     fd["pitch_max"] = r.summary["pitch_max_deg"]
     fd["power"] = r.summary["turbine_power_W"]
+    fd["stress_max"] = r.summary["tower_stress_max_Pa"]
     return td, fd
 
 
@@ -96,3 +98,12 @@ def test_fd_wind_driven_pitch(td_fd_wind):
     key = "pitch"
     td, fd = td_fd_wind
     assert fd[key] == pytest.approx(td[key], rel=0.10)
+
+
+# Expected maxima: Davenport's expectation against the mean of 3 sample maxima (550 s each). The
+# largest peak of a Gaussian record scatters by ~ pi / sqrt(6) / sqrt(2 ln(nu0 T)) ~ 0.4 sigma,
+# i.e. ~11 % of a ~3.5-sigma maximum per record, ~6.5 % over 3 seeds: tolerance 15 % (2.3 x).
+@pytest.mark.parametrize("key", ["pitch_max", "stress_max"])
+def test_expected_maxima_within_15_percent(td_fd, td_fd_wind, key):
+    for td, fd in (td_fd, td_fd_wind):
+        assert fd[key] == pytest.approx(td[key], rel=0.15)

@@ -8,6 +8,7 @@ import pytest
 from fastmode.study_case import fd_case, select_for_time_domain
 
 
+@pytest.mark.regression
 def test_select_for_time_domain_keeps_the_best_and_the_baselines():
     t = pd.DataFrame({
         "status": ["ok", "ok", "ok", "ok", "error"],
@@ -18,6 +19,7 @@ def test_select_for_time_domain_keeps_the_best_and_the_baselines():
     assert select_for_time_domain(t, within=10.0) == [("h_f", -0.2), ("l_f", 0.0), ("l_f", 0.2)]
 
 
+@pytest.mark.smoke
 def test_fd_case_gives_the_summary_keys():
     from orchestrator.studies.cases import builtin_scenario, with_changes
 
