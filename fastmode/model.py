@@ -111,14 +111,22 @@ class Solution:
 
 
 def mean_offset(
-    q0: Array, C: Array, kpto: Array, mooring: Mooring, rotor: Rotor | None, tol: float = 1e-9
+    q0: Array,
+    C: Array,
+    kpto: Array,
+    mooring: Mooring,
+    rotor: Rotor | None,
+    tol: float = 1e-9,
+    sigma: Array | None = None,
 ) -> Array:
-    """Static equilibrium q (9,) by Newton iterations (mooring Jacobian from its table)."""
+    """Static equilibrium q (9,) by Newton iterations (mooring Jacobian from its table); with
+    ``sigma`` (6,) the mooring load is its mean over Gaussian motions of those stds."""
     q = np.zeros(N)
 
     def residual(q):
         f = q0 - (C + kpto) @ q
-        ext = mooring.loads(q[:6]) + (rotor.mean_loads(q[:6]) if rotor else 0.0)
+        moor = mooring.loads(q[:6]) if sigma is None else mooring.mean_loads(q[:6], sigma)
+        ext = moor + (rotor.mean_loads(q[:6]) if rotor else 0.0)
         f[:6] += ext
         return f
 
@@ -176,16 +184,56 @@ def solve(
     max_iter: int = 30,
     hydro: HydroFD | None = None,
     weights_res: Array | None = None,
+    mooring_statistics: bool = False,
 ) -> Solution:
-    """Mean offset, impedance and responses (see the module docstring)."""
+    """Mean offset, impedance and responses (see the module docstring). ``mooring_statistics``:
+    a second pass with the mooring's load and stiffness averaged over the first pass's motion
+    (statistical linearisation of the catenary; random seas/wind only). Off by default: on the
+    baseline with wind it brings the mean surge from +21 % to +4 % of the time domain's but the
+    surge std from +3 % to -24 % (the equivalent stiffness of the hardening catenary)."""
     hy = hydro if hydro is not None else hydro_fd(db, omega, heading)
     kpto, bpto = np.zeros((N, N)), np.zeros((N, N))
     kpto[6:, 6:] = np.diag(pto_stiffness)
     bpto[6:, 6:] = np.diag(pto_damping)
     q0 = static_force_at_rest(db, hy.jacobian)
     qm = mean_offset(q0, hy.stiffness, kpto, mooring, rotor)
+    args = (db, omega, weights_wave, weights_wind, pto_damping, pto_stiffness, mooring, rotor,
+            drag, drag_tol, max_iter, hy, weights_res, kpto, bpto)  # fmt: skip
+    sol = _respond(qm, mooring.stiffness(qm[:6]), *args)
+    random = weights_wind.sum() > 0 or weights_wave.sum() > 0
+    if mooring_statistics and random:
+        # the catenary is nonlinear: its mean load and stiffness averaged over the motion
+        sig = np.sqrt(sum((np.abs(x[:, :6]) ** 2 * w[:, None]).sum(axis=0)
+                          for _, x, w in sol.sources()))  # fmt: skip
+        qm = mean_offset(q0, hy.stiffness, kpto, mooring, rotor, sigma=sig)
+        k = mooring.stiffness(qm[:6]) + mooring.stiffness_correction(qm[:6], sig)
+        sol = _respond(qm, k, *args)
+        sol.extra["motion_std_for_mooring"] = sig
+    return sol
+
+
+def _respond(
+    qm,
+    kmoor6,
+    db,
+    omega,
+    weights_wave,
+    weights_wind,
+    pto_damping,
+    pto_stiffness,
+    mooring,
+    rotor,
+    drag,
+    drag_tol,
+    max_iter,
+    hy,
+    weights_res,
+    kpto,
+    bpto,
+) -> Solution:
+    """Impedance about ``qm`` with the mooring stiffness ``kmoor6``, and the responses."""
     kmoor = np.zeros((N, N))
-    kmoor[:6, :6] = mooring.stiffness(qm[:6])
+    kmoor[:6, :6] = kmoor6
     bmoor = np.zeros((N, N))
     bmoor[:6, :6] = mooring.damping
     w2 = omega[:, None, None] ** 2

@@ -65,6 +65,37 @@ class Mooring:
         ms.solve(np.asarray(pose, dtype=float))
         return np.asarray(ms.system.getCoupledStiffnessA(lines_only=True), dtype=float)
 
+    def mean_loads(self, pose: Array, sigma: Array, n: int = 5) -> Array:
+        """(6,) mean load over independent Gaussian motions of std ``sigma`` about ``pose``:
+        F(p) + sum_i (E F(p + sigma_i x e_i) - F(p)) (Gauss-Hermite, each coordinate alone: the
+        diagonal second-order terms, the catenary's hardening in surge first)."""
+        x, w = np.polynomial.hermite_e.hermegauss(n)
+        w = w / w.sum()
+        f0 = self.loads(pose)
+        out = f0.copy()
+        for i in range(6):
+            if sigma[i] <= 0:
+                continue
+            e = np.zeros(6)
+            e[i] = sigma[i]
+            out += sum(wk * self.loads(pose + xk * e) for xk, wk in zip(x, w, strict=True)) - f0
+        return out
+
+    def stiffness_correction(self, pose: Array, sigma: Array, n: int = 5) -> Array:
+        """E K(p + motion) - K(p) of the table's stiffness, as :meth:`mean_loads` (6x6)."""
+        x, w = np.polynomial.hermite_e.hermegauss(n)
+        w = w / w.sum()
+        k0 = self._table_stiffness(pose)
+        out = np.zeros((6, 6))
+        for i in range(6):
+            if sigma[i] <= 0:
+                continue
+            e = np.zeros(6)
+            e[i] = sigma[i]
+            out += sum(wk * self._table_stiffness(pose + xk * e)
+                       for xk, wk in zip(x, w, strict=True)) - k0  # fmt: skip
+        return out
+
     def _table_stiffness(self, pose: Array, dx: float = 0.1, dth: float = 1e-3) -> Array:
         """Central differences of the table (a table without its line system)."""
         K = np.zeros((6, 6))

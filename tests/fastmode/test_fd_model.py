@@ -129,3 +129,21 @@ def test_no_wind_no_pto_damping_no_power():
     sol = solve(db, w, 0.0, np.ones_like(w) * 1e-3, np.zeros_like(w), np.zeros(3), np.zeros(3),
                 Mooring())  # fmt: skip
     assert np.all(np.isfinite(sol.x_wave))
+
+
+@pytest.mark.independent
+def test_mooring_mean_load_over_gaussian_surge_matches_quadrature_of_moorpy():
+    """The table's mean surge load over a Gaussian surge (Gauss-Hermite, 5 points) against a fine
+    trapezoid quadrature of MoorPy's own catenary solve (0.5 %): the hardening catenary's mean
+    pull exceeds its pull at the mean."""
+    from fastmode.mooring import _system
+
+    m = Mooring()
+    pose, sig = np.array([5.0, 0, 0, 0, 0.04, 0]), np.array([3.0, 0, 0, 0, 0, 0])
+    fm = m.mean_loads(pose, sig)[0]
+    ms = _system(json.dumps(m.table.line_system, sort_keys=True))
+    x = np.linspace(-5, 5, 201)
+    fx = np.array([ms.solve(pose + [3.0 * xi, 0, 0, 0, 0, 0])[0][0] for xi in x])
+    ref = np.trapezoid(fx * np.exp(-0.5 * x**2), x) / np.sqrt(2 * np.pi)
+    assert fm == pytest.approx(ref, rel=0.005)
+    assert abs(fm) > abs(m.loads(pose)[0])
