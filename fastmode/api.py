@@ -33,13 +33,16 @@ def _read_db(path: str) -> HydroDatabase:
     return load_database(path)
 
 
-def database_for(design: str | Path | None = None, database_file: str = "") -> HydroDatabase:
-    """The hydro database: of a design TOML (BEM cache), a database file, or the FMU's baseline."""
+def database_for(
+    design: str | Path | None = None, database_file: str = "", resolution: str = "default"
+) -> HydroDatabase:
+    """The hydro database: of a design TOML (BEM cache, solved at ``resolution`` if absent), a
+    database file, or the FMU's baseline."""
     if design is not None:
         from hydro_fmu.bem import build_hydro_database
         from hydro_fmu.design import load_design
 
-        return build_hydro_database(load_design(design))
+        return build_hydro_database(load_design(design), resolution)
     if database_file:
         return _read_db(str(database_file))
     from hydro_fmu.bemio import BASELINE_FILE
@@ -172,6 +175,7 @@ def evaluate(
     design: str | Path | None = None,
     drag: bool | None = None,
     linearisation: str = "statistical",
+    resolution: str = "default",
     **solve_kw,
 ) -> FDResult:
     """Solve ``scenario`` (name, path or Scenario) in the frequency domain.
@@ -186,7 +190,7 @@ def evaluate(
     t0 = time.perf_counter()
     scen = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     inp = from_scenario(scen)
-    db = database_for(design, inp.hydro.get("database_file", ""))
+    db = database_for(design, inp.hydro.get("database_file", ""), resolution)
     omega, dw = frequency_grid()
     omega, dw, w_wave, regular = wave_weights(inp, omega, dw)
     rotor, w_wind = _rotor(inp, omega, dw, linearisation)

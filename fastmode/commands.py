@@ -65,7 +65,7 @@ def plot(r, out: Path) -> list[Path]:
 def run_fd(args: argparse.Namespace) -> int:
     from fastmode.api import evaluate
 
-    r = evaluate(args.scenario, design=args.design)
+    r = evaluate(args.scenario, design=args.design, resolution=args.resolution)
     if args.json:
         keys = {"summary": r.summary, "mean": r.mean, "std": r.std,
                 "expected_max": r.expected_max}  # fmt: skip
@@ -82,6 +82,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("fd", help="a scenario in the frequency domain (fast mode)")
     p.add_argument("scenario", help="built-in scenario name or TOML file")
     p.add_argument("--design", help="design TOML (default: the FMU's baseline database)")
+    p.add_argument(
+        "--resolution", default="default", help="BEM mesh of a --design not cached (coarse, ...)"
+    )
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.add_argument("--plot", metavar="DIR", help="write RAO and spectrum plots into DIR")
     p.set_defaults(func=run_fd)
