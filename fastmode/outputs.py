@@ -73,8 +73,16 @@ def fill(res, dw) -> None:
                 y = y + per_t[key] * ch["thrust"][k] + per_q[key] * ch["shaft"][k]
             ys.append(y)
         tb[key] = tuple(ys)
-    bend = max(ml["moment"], 1e-9)
-    ch["tower_moment"] = tuple((ml["mx"] * a + ml["my"] * c) / bend
+    # |M| = hypot(M_x, M_y) linearised along the mean moment, or with a near-zero mean (no
+    # wind) along the direction of the largest fluctuation (then folded: see _fold)
+    cov = np.array([[sum(np.sum((np.conj(a) * b).real * wt) for a, b, wt in
+                         zip(tb[p], tb[q], weights, strict=True)) for q in ("mx", "my")]
+                    for p in ("mx", "my")])  # fmt: skip
+    e = np.array([ml["mx"], ml["my"]])
+    if np.hypot(*e) < 1e-3 * math.sqrt(max(np.trace(cov), 0.0)):
+        e = np.linalg.eigh(cov)[1][:, -1]
+    e = e / max(np.hypot(*e), 1e-30)
+    ch["tower_moment"] = tuple(e[0] * a + e[1] * c
                                for a, c in zip(tb["mx"], tb["my"], strict=True))  # fmt: skip
     sec = section(spec)
     sign = 1.0 if ml["fz"] >= 0 else -1.0
@@ -108,6 +116,7 @@ def fill(res, dw) -> None:
         res.spectra[name] = stats.one_sided(w, parts, dw)  # stationary (no record window)
     for name in ch:
         mean.setdefault(name, 0.0)
+    _fold(res, mean, sec, ml)
     res.mean = mean
     if rotor is not None and sol.weights_wind.sum() > 0:
         # quasi-steady mean power: the steady power curve averaged over the apparent wind
@@ -119,6 +128,24 @@ def fill(res, dw) -> None:
         pdf = np.exp(-0.5 * x**2) / math.sqrt(2 * math.pi)
         mean["power"] = float(np.trapezoid(p * pdf, x))
     res.summary = summary(res)
+
+
+def _fold(res, mean: dict, sec: dict, ml: dict) -> None:
+    """Mean and std of |M| for a Gaussian M of mean mu and std sigma (folded normal), and the
+    stress mean with it: with a mean well above sigma (wind) nothing changes; with a near-zero
+    mean (no wind) E|M| = sigma sqrt(2/pi), not 0."""
+    mu, s = abs(mean["tower_moment"]), res.std["tower_moment"]
+    if s <= 0:
+        return
+    from scipy.stats import norm
+
+    em = s * math.sqrt(2 / math.pi) * math.exp(-0.5 * (mu / s) ** 2) + mu * (
+        1 - 2 * norm.cdf(-mu / s)
+    )
+    res.std["tower_moment"] = math.sqrt(max(mu**2 + s**2 - em**2, 0.0))
+    mean["tower_stress_at_mean_moment"] = mean["tower_stress"]  # the maxima are about it
+    mean["tower_stress"] += (em - mu) / sec["modulus"]
+    mean["tower_moment"] = em
 
 
 def _absmax(res, name, scale=1.0):
@@ -144,7 +171,8 @@ def summary(res) -> dict:
         "pitch_max_deg": _absmax(res, "pitch", DEG),
         "roll_max_deg": _absmax(res, "roll", DEG),
         "tower_stress_mean_Pa": res.mean["tower_stress"],
-        "tower_stress_max_Pa": res.mean["tower_stress"] + res.expected_max["tower_stress"],
+        "tower_stress_max_Pa": res.mean.get("tower_stress_at_mean_moment", res.mean["tower_stress"])
+        + res.expected_max["tower_stress"],
         "tower_del_Nm": dels["tower_moment"],
         "flap_torque_del_Nm": [dels[f"flap{i}_pto_torque"] for i in (1, 2, 3)],
         "woehler": {"tower": fatigue.WOEHLER_TOWER, "flap_torque": fatigue.WOEHLER_WELDED},
