@@ -24,6 +24,7 @@ COMMAND_MODULES = (
     "orchestrator.commands",  # run, summary
     "orchestrator.study_commands",  # study, report
     "orchestrator.view_commands",  # plot, compare, export
+    "fastmode.commands",  # fd
 )
 
 

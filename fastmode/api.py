@@ -1,0 +1,212 @@
+"""Python API of fast mode: ``evaluate(scenario, design=None) -> FDResult``.
+
+from fastmode import api
+r = api.evaluate("baseline-0deg")            # a built-in scenario, a TOML path or a Scenario
+r.summary["wec_power_W"], r.std["pitch"], r.rao("pitch")
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fastmode.inputs import FDInputs, from_scenario
+from fastmode.model import Rotor, Solution, solve
+from hexsim_common.errors import HexsimInputError
+from hydro_fmu.database import HydroDatabase
+
+Array = NDArray[np.float64]
+COORDS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "flap1", "flap2", "flap3")
+W_MIN, W_MAX = 2 * math.pi / 1200.0, 6.0  # rad/s: the wind field's period (1200 s) .. 6 rad/s
+
+
+@lru_cache(maxsize=4)
+def _read_db(path: str) -> HydroDatabase:
+    from hydro_fmu.hydro_model import load_database
+
+    return load_database(path)
+
+
+def database_for(
+    design: str | Path | None = None, database_file: str = "", resolution: str = "default"
+) -> HydroDatabase:
+    """The hydro database: of a design TOML (BEM cache, solved at ``resolution`` if absent), a
+    database file, or the FMU's baseline."""
+    if design is not None:
+        from hydro_fmu.bem import build_hydro_database
+        from hydro_fmu.design import load_design
+
+        return build_hydro_database(load_design(design), resolution)
+    if database_file:
+        return _read_db(str(database_file))
+    from hydro_fmu.bemio import BASELINE_FILE
+
+    return _read_db(str(BASELINE_FILE))
+
+
+def frequency_grid(n_low: int = 240, n_high: int = 330) -> tuple[Array, Array]:
+    """(cell centres, cell widths): fine below 0.6 rad/s (mooring and wind), then to 6 rad/s."""
+    edges = np.unique(np.r_[np.linspace(W_MIN, 0.6, n_low + 1), np.linspace(0.6, W_MAX, n_high)])
+    return 0.5 * (edges[1:] + edges[:-1]), np.diff(edges)
+
+
+def wave_weights(inp: FDInputs, omega: Array, dw: Array) -> tuple[Array, Array, Array, bool]:
+    """(omega, dw, variance weights of the wave amplitude, regular?) for the sea state."""
+    from hydro_fmu.waves import jonswap_spectrum
+
+    if inp.wave_kind == 0 or inp.wave_height <= 0:
+        return omega, dw, np.zeros_like(omega), False
+    if inp.wave_period <= 0:
+        raise HexsimInputError("waves.period", f"must be > 0, got {inp.wave_period}")
+    wp = 2 * math.pi / inp.wave_period
+    if inp.wave_kind == 1:
+        omega, dw = np.r_[omega, wp], np.r_[dw, 0.0]
+        order = np.argsort(omega)
+        w = np.zeros_like(omega)
+        w[-1] = (inp.wave_height / 2) ** 2 / 2
+        return omega[order], dw[order], w[order], True
+    # JONSWAP on the FMU's band 0.5 wp .. 5 wp, scaled to Hm0 over it (as hydro_fmu.waves)
+    lo, hi = 0.5 * wp, 5.0 * wp
+    edges_lo, edges_hi = omega - dw / 2, omega + dw / 2
+    frac = np.clip((np.minimum(edges_hi, hi) - np.maximum(edges_lo, lo)) / dw, 0.0, 1.0)
+    w = jonswap_spectrum(omega, inp.wave_height, inp.wave_period, inp.wave_gamma) * dw * frac
+    if w.sum() > 0:
+        w *= inp.wave_height**2 / 16 / w.sum()
+    return omega, dw, w, False
+
+
+@dataclass
+class FDResult:
+    """One frequency-domain evaluation: the solution, statistics and the summary keys."""
+
+    inputs: FDInputs
+    solution: Solution
+    mean: dict[str, float] = field(default_factory=dict)
+    std: dict[str, float] = field(default_factory=dict)
+    expected_max: dict[str, float] = field(default_factory=dict)
+    summary: dict = field(default_factory=dict)
+    spectra: dict[str, Array] = field(default_factory=dict)
+    channels: dict = field(default_factory=dict)  # name -> (Y_wave, Y_wind) (nw,) complex
+    regular: bool = False
+
+    def rao(self, name: str) -> Array:
+        """|response| per unit wave amplitude of a channel on the model's frequencies."""
+        return np.abs(self.channels[name][0])
+
+
+def _pto(inp: FDInputs, db: HydroDatabase) -> Array:
+    """PTO damping per flap with the FMU's rule: < 0 -> K_p,opt at the wave period (0 without)."""
+    from hydro_fmu.pto_tuning import optimal_pto_damping
+
+    d = np.asarray(inp.pto_damping, dtype=float).copy()
+    if np.any(d < 0):
+        if inp.wave_period > 0 and inp.wave_kind != 0:
+            auto = optimal_pto_damping(db, inp.wave_period)
+            d[d < 0] = auto[d < 0]
+        else:
+            d[d < 0] = 0.0
+    return d
+
+
+def _rotor(inp: FDInputs, omega: Array, dw: Array, linearisation: str) -> tuple:
+    """(Rotor or None, variance weights of the rotor-effective wind)."""
+    from fastmode.turbine import ensemble_mean, gaussian_ensemble, operating_point, turbine_setup
+    from fastmode.wind import rotor_wind_spectrum
+    from turbine_fmu.controller import BuiltinController
+
+    w_wind = np.zeros_like(omega)
+    if inp.wind_speed <= 3.0:
+        return None, w_wind
+    tab, spec, params = turbine_setup(inp.turbine)
+    ctl = _controller(tab, spec, params, BuiltinController)
+    if inp.wind_kind == 1 and inp.turbulence_intensity > 0:
+        s = rotor_wind_spectrum(omega, inp.wind_speed, inp.turbulence_intensity,
+                                spec.hub_body[2], spec.rotor_radius)  # fmt: skip
+        w_wind = s * dw
+    op = operating_point(tab, spec, ctl, inp.wind_speed)
+    ens, residual = [], {}
+    if linearisation not in ("statistical", "mean"):
+        raise HexsimInputError("linearisation", f"statistical or mean, got {linearisation!r}")
+    if linearisation == "statistical" and w_wind.sum() > 0:
+        from fastmode.turbine import hermite_residuals
+        from fastmode.wind import chaos_spectra
+
+        sigma = float(np.sqrt(w_wind.sum()))
+        ens = gaussian_ensemble(tab, spec, ctl, inp.wind_speed, sigma)
+        op = ensemble_mean(ens, inp.wind_speed)
+        shapes = chaos_spectra(omega, dw, w_wind / np.where(dw > 0, dw, 1.0))
+        var = hermite_residuals(tab, spec, ctl, inp.wind_speed, sigma)
+        residual = {k: sum(vn * sh for vn, sh in zip(v, shapes, strict=True))
+                    for k, v in var.items()}  # fmt: skip
+    return Rotor(op, spec, params, inp.wind_direction, tab, ctl, ens, residual), w_wind
+
+
+_CTL: dict = {}
+_HYDRO: dict = {}
+
+
+def _hydro(db: HydroDatabase, omega: Array, heading: float):
+    """The 9-DOF coefficients of ``db`` on ``omega`` (kept for the last database and grid)."""
+    from fastmode.hydro import hydro_fd
+
+    key = (id(db), float(heading), omega.size, float(omega[0]), float(omega[-1]), omega.sum())
+    if key not in _HYDRO:
+        _HYDRO.clear()
+        _HYDRO[key] = (db, hydro_fd(db, omega, heading))  # db kept alive: its id stays unique
+    return _HYDRO[key][1]
+
+
+def _controller(tab, spec, params, cls):
+    key = (id(tab.data), repr(spec), repr(params))
+    if key not in _CTL:
+        _CTL.clear()
+        _CTL[key] = cls(tab, spec, params)
+    return _CTL[key]
+
+
+def evaluate(
+    scenario,
+    design: str | Path | None = None,
+    drag: bool | None = None,
+    linearisation: str = "statistical",
+    resolution: str = "default",
+    **solve_kw,
+) -> FDResult:
+    """Solve ``scenario`` (name, path or Scenario) in the frequency domain.
+
+    ``linearisation`` of the rotor in turbulent wind: "statistical" (slopes and means averaged
+    over the rotor-effective wind's Gaussian distribution) or "mean" (at the mean wind only).
+    ``drag``: None follows the scenario's hydro.viscous_drag (default on when available)."""
+    from fastmode.drag import morison_term
+    from fastmode.mooring import Mooring
+    from orchestrator.scenarios import Scenario, load_scenario
+
+    t0 = time.perf_counter()
+    scen = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    inp = from_scenario(scen)
+    db = database_for(design, inp.hydro.get("database_file", ""), resolution)
+    omega, dw = frequency_grid()
+    omega, dw, w_wave, regular = wave_weights(inp, omega, dw)
+    rotor, w_wind = _rotor(inp, omega, dw, linearisation)
+    m = inp.mooring
+    mooring = Mooring(m.get("table_file") or None, np.diag([
+        float(m.get(k, 0.0)) for k in ("damping_x", "damping_y", "damping_z", "damping_roll",
+                                       "damping_pitch", "damping_yaw")]))  # fmt: skip
+    use_drag = bool(inp.hydro.get("viscous_drag", True)) if drag is None else drag
+    term = morison_term(db, omega, inp.wave_heading) if use_drag else None
+    hydro = _hydro(db, omega, inp.wave_heading)
+    w_res = rotor.residual.get("thrust") if rotor is not None and rotor.residual else None
+    sol = solve(db, omega, inp.wave_heading, w_wave, w_wind, _pto(inp, db), inp.pto_stiffness,
+                mooring, rotor, term, hydro=hydro, weights_res=w_res, **solve_kw)  # fmt: skip
+    res = FDResult(inp, sol, regular=regular)
+    from fastmode.outputs import fill
+
+    fill(res, dw)
+    res.summary["wall_time_s"] = time.perf_counter() - t0
+    return res
