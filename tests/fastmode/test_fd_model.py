@@ -100,10 +100,12 @@ def test_summary_keys_match_hexsim_summary():
 
 
 @pytest.mark.regression
-def test_bad_inputs_are_named():
+def test_bad_inputs_are_named(tmp_path):
+    sea = tmp_path / "sea.csv"
+    sea.write_text("f,S\n0.05,0.0\n0.1,1.0\n0.2,0.0\n")
     with pytest.raises(HexsimInputError, match="waves.kind"):
         evaluate(parse_scenario(SEA.format(kind="spectrum", speed=0.0).replace(
-            "[wind]", 'file = "x.csv"\n[wind]')))  # fmt: skip
+            "[wind]", f'file = "{sea}"\n[wind]')))  # fmt: skip
     with pytest.raises(HexsimInputError, match="hydro.pto_mode"):
         s = _scen()
         s.parameters["hydro.pto_mode"] = 1
