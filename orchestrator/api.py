@@ -37,6 +37,8 @@ __all__ = [
     "load_scenario",
     "parse_scenario",
     "run",
+    "resume",
+    "branch",
     "open_result",
 ]
 
@@ -149,12 +151,16 @@ def run(
     out: str | Path | None = None,
     progress: Callable[[float], None] | None = None,
     force: bool = False,
+    checkpoint_every: float | None = None,
+    keep_checkpoints: int = 2,
 ) -> Result:
     """Run ``scenario`` on ``system`` (None: the scenario's own system); write ``out``.
 
     Without ``out`` the result goes to a temporary file (``result.path``). An FMU error or a
     diverging state ends the run early: the result is then incomplete and ``result.outcome.error``
     says why. An existing ``out`` that is not a hexsim result is refused unless ``force``.
+    ``checkpoint_every`` [s]: save the system's state in ``out`` that often (the newest
+    ``keep_checkpoints`` kept), for :func:`resume` and :func:`branch`.
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
@@ -164,7 +170,85 @@ def run(
         target = system.description
     else:
         target = system  # a path, or None for the scenario's own system
-    outcome = run_scenario(scenario, out, system=target, progress=progress, force=force)
+    outcome = run_scenario(scenario, out, system=target, progress=progress, force=force,
+                           checkpoint_every=checkpoint_every,
+                           keep_checkpoints=keep_checkpoints)  # fmt: skip
+    return Result(out, outcome)
+
+
+def _description(system: System | str | Path | None):
+    return system.description if isinstance(system, System) else system
+
+
+def resume(
+    path: str | Path,
+    system: System | str | Path | None = None,
+    scenario: Scenario | str | Path | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> Result:
+    """Continue the stopped run in ``path`` from its newest checkpoint, in the same file; the
+    result is bit-identical to an uninterrupted run's. ``system`` (default: the run's system
+    file) must hold the same FMUs (GUIDs); a ``scenario``, if given, must be the run's."""
+    from orchestrator.runner import resume_run
+
+    if scenario is not None and not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    outcome = resume_run(path, system=_description(system), scenario=scenario, progress=progress)
+    return Result(path, outcome)
+
+
+def branch(
+    checkpoint: str | Path,
+    overrides: dict[str, Any] | None = None,
+    out: str | Path | None = None,
+    duration: float | None = None,
+    system: System | str | Path | None = None,
+    force: bool = False,
+) -> Result:
+    """A variant started from the newest checkpoint of result file ``checkpoint``: ``out`` gets
+    the parent's rows up to the checkpoint, then the continuation from its restored state with
+    ``overrides`` ({"comp.var": value}) set at that time, for ``duration`` s after it (default:
+    to the parent's stop time).
+
+    The FMUs are instantiated and initialised with the parent's start values, then given the
+    saved states, so FMI 2.0 lets only **tunable parameters and inputs no connection drives**
+    change; any other override (a fixed parameter such as ``hydro.wave_height``, a connected
+    input) is refused with an error naming it -- run such a variant from the start. Without
+    overrides a branch is bit-identical to the parent's own continuation.
+    """
+    import shutil as _shutil
+
+    from orchestrator import checkpoints
+    from orchestrator.results import check_writable
+    from orchestrator.runner import resume_run
+
+    src = Path(checkpoint)
+    if not src.is_file():
+        raise HexsimInputError(str(src), "no such result file")
+    ckpt = checkpoints.read_latest(src)
+    meta = read_meta(src)
+    if duration is not None:
+        if not (isinstance(duration, int | float) and duration > 0):
+            raise HexsimInputError("duration", f"must be > 0 s, got {duration!r}")
+        stop = ckpt.time + float(duration)
+    else:
+        stop = float(meta["run_settings"]["stop_time"])
+        if not stop > ckpt.time:
+            raise HexsimInputError(
+                "duration", f"the checkpoint is at the run's end (t = {ckpt.time:g} s): give one"
+            )
+    if out is None:
+        out = Path(tempfile.mkdtemp(prefix="hexsim_branch_")) / f"{src.stem}-branch.h5"
+    out = Path(out)
+    if out.resolve() == src.resolve():
+        raise HexsimInputError(str(out), "is the parent file: a branch needs its own")
+    check_writable(out, force)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    _shutil.copyfile(src, out)
+    extra = {"branch_of": str(src), "branch_time": ckpt.time,
+             "branch_overrides": dict(overrides or {})}  # fmt: skip
+    outcome = resume_run(out, system=_description(system), overrides=overrides or {},
+                         stop_time=stop, extra_meta=extra)  # fmt: skip
     return Result(out, outcome)
 
 

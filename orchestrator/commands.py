@@ -9,17 +9,30 @@ import sys
 def _run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from orchestrator.runner import run_scenario
+    from hexsim_common.errors import HexsimInputError
+    from orchestrator.runner import resume_run, run_scenario
     from orchestrator.scenarios import load_scenario
     from orchestrator.summary import format_summary, summarize
 
-    scenario = load_scenario(args.scenario, duration=args.duration, step=args.dt)
-    out = Path(args.out or f"results/{scenario.name}.h5")
+    if args.resume:
+        for flag in ("out", "duration", "dt", "checkpoint_every"):
+            if getattr(args, flag) is not None:
+                said = "cannot change on --resume (the run's own is used)"
+                raise HexsimInputError(f"--{flag.replace('_', '-')}", said)
+        out = Path(args.resume)
+        scenario = load_scenario(args.scenario) if args.scenario else None
+        label, total = out.stem, None
+    elif not args.scenario:
+        raise HexsimInputError("scenario", "give a scenario to run (or --resume FILE)")
+    else:
+        scenario = load_scenario(args.scenario, duration=args.duration, step=args.dt)
+        out = Path(args.out or f"results/{scenario.name}.h5")
+        label, total = scenario.name, round(scenario.duration, 6)
     bar = None
-    if not args.no_progress:
+    if not args.no_progress and total is not None:
         from tqdm import tqdm
 
-        bar = tqdm(total=round(scenario.duration, 6), unit="s", desc=scenario.name,
+        bar = tqdm(total=total, unit="s", desc=label,
                    bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s [{elapsed}<{remaining}]",
                    file=sys.stderr)  # fmt: skip
         last = [scenario.start]
@@ -29,10 +42,14 @@ def _run(args: argparse.Namespace) -> int:
             last[0] = t
 
     try:
-        outcome = run_scenario(
-            scenario, out, fmus_dir=args.fmus, progress=progress if bar else None,
-            force=args.force,
-        )
+        if args.resume:
+            outcome = resume_run(out, scenario=scenario)
+        else:
+            outcome = run_scenario(
+                scenario, out, fmus_dir=args.fmus, progress=progress if bar else None,
+                force=args.force, checkpoint_every=args.checkpoint_every,
+                keep_checkpoints=args.keep_checkpoints,
+            )  # fmt: skip
     except KeyboardInterrupt as exc:
         if bar:
             bar.close()
@@ -70,7 +87,9 @@ def _summary(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("run", help="run a coupled scenario (built-in name or TOML file)")
-    p.add_argument("scenario", help="still-water, baseline-0deg, baseline-60deg, or a TOML file")
+    p.add_argument("scenario", nargs="?",
+                   help="still-water, baseline-0deg, baseline-60deg, or a TOML file "
+                        "(with --resume: optional, then checked against the run's)")  # fmt: skip
     p.add_argument("--out", help="result HDF5 file (default: results/<scenario>.h5)")
     p.add_argument("--duration", type=float, help="override the duration [s]")
     p.add_argument("--dt", type=float, help="override the communication step [s]")
@@ -79,6 +98,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--force", action="store_true", help="replace --out even if it is not a hexsim result"
     )
+    p.add_argument("--checkpoint-every", type=float, metavar="SECONDS",
+                   help="save the system's state in the result file every SECONDS of simulated "
+                        "time (and on Ctrl-C/SIGTERM), for --resume")  # fmt: skip
+    p.add_argument("--keep-checkpoints", type=int, default=2, metavar="N",
+                   help="newest checkpoints kept in the file (default 2)")  # fmt: skip
+    p.add_argument("--resume", metavar="FILE",
+                   help="continue the stopped run of FILE from its newest checkpoint")  # fmt: skip
     p.set_defaults(func=_run)
 
     p = sub.add_parser("summary", help="summarise a result file")

@@ -473,6 +473,27 @@ class FmuInstance:
             return False
         return bool(value.value) and self.worst < 3
 
+    def can_serialize(self) -> bool:
+        """Whether the model description declares fmi2Get/SetFMUstate and their serialisation."""
+        cs = self.md.coSimulation
+        return bool(cs.canGetAndSetFMUstate and cs.canSerializeFMUstate)
+
+    def serialized_state(self, t: float) -> bytes:
+        """``fmi2GetFMUstate`` + ``fmi2SerializeFMUstate``: the FMU's whole state as bytes."""
+        state = self.call(t, "getFMUState")
+        try:
+            return bytes(self.call(t, "serializeFMUState", state))
+        finally:
+            self.call(t, "freeFMUState", state)
+
+    def restore_state(self, t: float, blob: bytes) -> None:
+        """``fmi2DeSerializeFMUstate`` + ``fmi2SetFMUstate`` of :meth:`serialized_state`'s bytes."""
+        state = self.call(t, "deserializeFMUState", blob)
+        try:
+            self.call(t, "setFMUState", state)
+        finally:
+            self.call(t, "freeFMUState", state)
+
     def free(self) -> None:
         if self.instantiated and not self.fatal:
             try:
@@ -728,11 +749,19 @@ class Master:
         sink: Callable[[np.ndarray], None] | None = None,
         progress: Callable[[float], None] | None = None,
         progress_every: int = 50,
+        checkpoint: Callable[[Master], None] | None = None,
+        checkpoint_every: int = 0,
+        resume: Callable[[Master], None] | None = None,
     ) -> RunResult:
         """Initialise and step to the end; ``sink(row)`` gets [t, recorded...] rows (numeric
         records as float64: Real, then Integer, then Boolean), ``sink(row, strings)`` when String
         variables are recorded too. An FMU that ends the run itself ends it normally
         (``stop_reason`` says which and when).
+
+        ``checkpoint(master)`` is called every ``checkpoint_every`` communication steps (the
+        end included: a branch point) and on Ctrl-C/SIGTERM before stopping; ``resume(master)``,
+        called after initialisation instead of recording the first row, restores a checkpoint
+        (FMU states and :meth:`set_master_state`): the loop goes on from its ``steps_done``.
 
         Errors (FmuError, DivergenceError, KeyboardInterrupt -- also for SIGTERM) propagate after
         ``self.end_time`` and ``self.steps_done`` are updated, so the caller can close its file.
@@ -743,7 +772,8 @@ class Master:
         reason = ""
         with _deferred_signals() as interrupted:
             try:
-                self._loop(sink, progress, progress_every, interrupted)
+                self._loop(sink, progress, progress_every, interrupted,
+                           checkpoint, checkpoint_every, resume)  # fmt: skip
             except FmuEndedRun as ended:  # a normal end, at the last communication point
                 reason = str(ended)
                 log.info("%s", reason)
@@ -752,7 +782,8 @@ class Master:
             True, reason, self.end_time, self.steps_done, self.wall_time_s, self.fmu_times()
         )
 
-    def _loop(self, sink, progress, progress_every, interrupted) -> None:
+    def _loop(self, sink, progress, progress_every, interrupted, checkpoint=None,
+              checkpoint_every=0, resume=None) -> None:  # fmt: skip
         s = self.settings
         t0, h = s.start_time, s.step
         n_steps = int(round((s.stop_time - t0) / h))
@@ -764,15 +795,19 @@ class Master:
         every = s.record_every
         c_init = _time.perf_counter()
         self.initialize()
+        k0 = 0
+        if resume is not None:
+            resume(self)
+            k0 = self.steps_done
         self.init_time_s = _time.perf_counter() - c_init
-        if sink is not None:
+        if sink is not None and resume is None:
             strings = self._fill_row(row, t0)
             sink(row) if strings is None else sink(row, strings)
         gauss_seidel = s.algorithm == "gauss-seidel"
         insts = self.order if gauss_seidel else self.instances
         subs = [(inst, inst.substeps, h / inst.substeps) for inst in insts]
         clock = _time.perf_counter
-        for k in range(n_steps):
+        for k in range(k0, n_steps):
             t = t0 + k * h
             if gauss_seidel:
                 for inst, m, hs in subs:
@@ -811,6 +846,10 @@ class Master:
                     sink(row) if strings is None else sink(row, strings)
             if progress is not None and (k + 1) % progress_every == 0:
                 progress(t1)
+            if checkpoint is not None and (
+                interrupted or (checkpoint_every and (k + 1) % checkpoint_every == 0)
+            ):
+                checkpoint(self)
             if interrupted:
                 raise KeyboardInterrupt(f"{interrupted[0]} at t = {t1:.6g} s")
 

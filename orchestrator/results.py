@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import json
 import platform
+import time
 from collections.abc import Mapping
 from datetime import UTC, datetime
 from pathlib import Path
@@ -109,6 +110,34 @@ class ResultWriter:
         )
         self.append = self.table.append  # the master's sink
 
+    @classmethod
+    def reopen(cls, path: str | Path, n_rows: int, meta: Mapping[str, Any] | None = None,
+               chunk_rows: int = 4096) -> ResultWriter:  # fmt: skip
+        """An existing result file to append to, its rows after the first ``n_rows`` removed
+        (a resumed run's rows after its checkpoint), marked incomplete; ``meta`` added to the
+        root attributes."""
+        self = cls.__new__(cls)
+        self.path = Path(path)
+        self.table = _ReopenedTable(self.path, n_rows, chunk_rows)
+        f = self.table.file
+        if "stop_reason" in f.attrs:
+            del f.attrs["stop_reason"]
+        for k, v in (meta or {}).items():
+            f.attrs[k] = json.dumps(v) if isinstance(v, dict | list) else v
+        f.flush()
+        self.append = self.table.append
+        return self
+
+    def write_checkpoint(self, ckpt_of_master, keep: int = 2) -> float:
+        """Flush the rows, then save the master's checkpoint (see :mod:`orchestrator.checkpoints`)
+        with the row count; returns its time."""
+        from orchestrator import checkpoints
+
+        self.table.flush()
+        ckpt = checkpoints.capture(ckpt_of_master, self.table.n_rows)
+        checkpoints.write(self.table.file, ckpt, keep)
+        return ckpt.time
+
     def close(self, complete: bool, reason: str = "", **final: Any) -> None:
         """Write the final attributes, flush, mark (in)complete and close. Idempotent."""
         f = self.table.file
@@ -116,6 +145,39 @@ class ResultWriter:
             for k, v in final.items():
                 f.attrs[k] = json.dumps(v) if isinstance(v, dict | list) else v
         self.table.close(complete, reason)
+
+
+class _ReopenedTable(BufferedH5Table):
+    """A :class:`BufferedH5Table` over a file it wrote earlier, cut to its first ``n_rows``."""
+
+    def __init__(self, path: Path, n_rows: int, chunk_rows: int = 4096,
+                 flush_seconds: float = 2.0):  # fmt: skip
+        self.path = Path(path)
+        self._file = h5py.File(self.path, "a")
+        self._group = self._file[GROUP]
+        names = [str(n) for n in self._group.attrs["columns"]]
+        text = [n for n in names if h5py.check_string_dtype(self._group[n].dtype)]
+        self.string_columns = text
+        self.columns = [n for n in names if n not in text]
+        self._dsets = [self._group[n] for n in self.columns]
+        self._sdsets = [self._group[n] for n in text]
+        have = self._dsets[0].shape[0]
+        if n_rows > have:
+            raise HexsimInputError(
+                str(path), f"holds {have} rows, fewer than its checkpoint's {n_rows}: damaged"
+            )
+        for ds in self._dsets + self._sdsets:
+            ds.resize((n_rows,))
+        self.n_rows = n_rows
+        self.chunk_rows = int(chunk_rows)
+        self.flush_seconds = float(flush_seconds)
+        self._buf = np.empty((self.chunk_rows, len(self.columns)), dtype=np.float64)
+        self._sbuf = np.empty((self.chunk_rows, len(text)), dtype=object)
+        self._n_buf = 0
+        self._file.attrs["complete"] = False
+        self._file.attrs["n_rows"] = n_rows
+        self._file.flush()
+        self._flushed_at = time.monotonic()
 
 
 def read_meta(path: str | Path) -> dict[str, Any]:
@@ -135,6 +197,9 @@ def read_meta(path: str | Path) -> dict[str, Any]:
                 "fmu_time_s",
                 "fmu_init_s",
                 "check_notes",
+                "run_settings",
+                "resumed_at",
+                "branch_overrides",
             ):
                 v = json.loads(v)
             out[k] = v
