@@ -290,7 +290,8 @@ def _same_scenario(scenario: Scenario, settings: MasterSettings, start_values, p
         a, b = theirs.get(comp, {}), start_values.get(comp, {})
         for var in sorted(set(a) | set(b)):
             if a.get(var) != b.get(var):
-                said = f"{a.get(var)!r} here, {b.get(var)!r} in the run"
+                here, there = (repr(x[var]) if var in x else "not set" for x in (a, b))
+                said = f"{here} here, {there} in the run"
                 problems.append(HexsimInputError(f"{comp}.{var}", said))
     if problems:
         raise HexsimInputErrors(problems, context=f"resume of {path}: a different scenario")
