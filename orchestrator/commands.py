@@ -15,12 +15,15 @@ def _run(args: argparse.Namespace) -> int:
     from orchestrator.summary import format_summary, summarize
 
     if args.resume:
-        for flag in ("out", "duration", "dt", "checkpoint_every"):
+        fixed = ("out", "checkpoint_every") + (() if args.scenario else ("duration", "dt"))
+        for flag in fixed:
             if getattr(args, flag) is not None:
                 said = "cannot change on --resume (the run's own is used)"
                 raise HexsimInputError(f"--{flag.replace('_', '-')}", said)
         out = Path(args.resume)
-        scenario = load_scenario(args.scenario) if args.scenario else None
+        scenario = None
+        if args.scenario:  # checked against the run's
+            scenario = load_scenario(args.scenario, duration=args.duration, step=args.dt)
         label, total = out.stem, None
     elif not args.scenario:
         raise HexsimInputError("scenario", "give a scenario to run (or --resume FILE)")

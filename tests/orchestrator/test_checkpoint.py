@@ -27,6 +27,7 @@ from orchestrator.runner import resume_run, run_scenario
 from orchestrator.scenarios import load_scenario, parse_scenario
 from orchestrator.ssp import Component, Connector, SystemDescription
 
+pytestmark = pytest.mark.regression  # two of our own paths agreeing; the analytic one below
 ROOT = Path(__file__).resolve().parents[2]
 DURATION, EVERY = 20.0, 5.0
 ENV = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
@@ -188,6 +189,23 @@ def test_resume_refuses_a_file_without_checkpoint(osc_ssp, tmp_path):
         api.resume(path)
 
 
+def test_cli_resume_refusals(osc_ssp, tmp_path, capsys):
+    from orchestrator.cli import main
+
+    path = _stopped_osc(osc_ssp, tmp_path / "r.h5", every=None)
+    assert main(["run", "--resume", str(path)]) == 2
+    assert "has no checkpoint to continue from" in capsys.readouterr().err
+    assert main(["run", "--resume", str(path), "--out", "x.h5"]) == 2
+    assert "--out: cannot change on --resume" in capsys.readouterr().err
+    assert main(["run", "--resume", str(tmp_path / "none.h5")]) == 2
+    assert "no such result file" in capsys.readouterr().err
+
+
+def test_resume_refuses_a_complete_run(reference):
+    with pytest.raises(HexsimInputError, match="is a complete run: nothing to continue"):
+        api.resume(reference)
+
+
 def test_resume_refuses_another_scenario(osc_ssp, tmp_path):
     path = _stopped_osc(osc_ssp, tmp_path / "r.h5")
     other = parse_scenario(OSC_TOML + '[parameters]\n"mass1.k" = 2.0\n')
@@ -241,6 +259,7 @@ def _free_mass(test_fmus) -> SystemDescription:
     return SystemDescription("free-mass", [comp], [], step_size=0.001)
 
 
+@pytest.mark.independent
 def test_branch_sets_a_free_input_at_the_branch_point(test_fmus, tmp_path):
     """Guarantee: a branch restores the saved state, then sets the overrides (here the free
     input F = 2 N from t_b = 1 s); checked against the analytic response of m x'' + k x = F
