@@ -7,13 +7,16 @@ Layout of a result file::
                             system_ssd (the SystemStructure.ssd text), fmu_guids (JSON),
                             start_values (JSON), algorithm, step, start_time, stop_time,
                             software (JSON versions), created (UTC), check_notes (JSON: what
-                            the system check noted, e.g. inputs kept at their start value), and
-                            at the end
+                            the system check noted, e.g. inputs kept at their start value),
+                            run_settings (JSON: the master's settings), checkpoint_every [s],
+                            keep_checkpoints, after a resume/branch resumed_at (JSON), branch_of,
+                            branch_time, branch_overrides (JSON), and at the end
                             end_time, n_steps, wall_time_s, fmu_time_s and fmu_init_s (JSON, seconds
                             per FMU stepping and initialising)
     /timeseries/time        float64 [s]
     /timeseries/<comp.var>  float64 (Real), int32 (Integer, enumeration), bool (Boolean) or UTF-8
                             string (String); attrs unit, description (from the model description)
+    /checkpoints/<n>        saved states of the run (:mod:`orchestrator.checkpoints`)
 
 The file is marked incomplete from the start and flushed a chunk at a time, so a run that stops
 early (Ctrl-C, an FMU error, a diverging state) leaves everything up to then readable.
