@@ -1,7 +1,7 @@
 """Checkpoint benchmarks on the real system (baseline-0deg: JONSWAP waves, turbulent wind).
 
     python tests/benchmarks/bench_checkpoint.py                       # 60-s warm-up, 3 x 20 s
-    python tests/benchmarks/bench_checkpoint.py --warmup 300 --after 600 --variants 10
+    python tests/benchmarks/bench_checkpoint.py --warmup 300 --after 100 --variants 3 --every 100
 
 1. Branching: ``variants`` runs of warm-up + ``after`` seconds from the start, against one
    warm-up run checkpointed at its end and ``variants`` :func:`orchestrator.api.branch` calls of
@@ -50,6 +50,7 @@ def main() -> int:
     ap.add_argument("--after", type=float, default=20.0, help="each variant after it [s]")
     ap.add_argument("--variants", type=int, default=3)
     ap.add_argument("--every", type=float, default=5.0, help="checkpoint interval of part 2 [s]")
+    ap.add_argument("--repeat", type=int, default=2, help="alternated repeats of part 1")
     args = ap.parse_args()
     ssp = hx.ensure_built(hx.default_fmus_dir())
     total = args.warmup + args.after
@@ -59,33 +60,41 @@ def main() -> int:
         def scen(duration):
             return load_scenario("baseline-0deg", duration=duration)
 
-        # 1. branching
-        def from_start():
+        # 1. branching (the two ways alternated --repeat times; the fastest run of each kind kept)
+        warm = d / "warm.h5"
+        full_runs, warm_runs, branch_runs = [], [], []
+        for _ in range(args.repeat):
             for k in range(args.variants):
-                assert run_scenario(scen(total), d / f"full{k}.h5", system=ssp).complete
-
-        _, t_full = timed(from_start)
-
-        def warm_then_branch():
-            warm = d / "warm.h5"
-            assert run_scenario(scen(args.warmup), warm, system=ssp,
-                                checkpoint_every=args.warmup).complete  # fmt: skip
+                res, t = timed(lambda k=k: run_scenario(scen(total), d / f"full{k}.h5",
+                                                        system=ssp))  # fmt: skip
+                assert res.complete
+                full_runs.append(t)
+            res, t = timed(lambda: run_scenario(scen(args.warmup), warm, system=ssp,
+                                                checkpoint_every=args.warmup))  # fmt: skip
+            assert res.complete
+            warm_runs.append(t)
             for k in range(args.variants):
-                assert api.branch(warm, out=d / f"branch{k}.h5", duration=args.after).complete
-
-        _, t_branch = timed(warm_then_branch)
+                b, t = timed(lambda k=k: api.branch(warm, out=d / f"branch{k}.h5",
+                                                    duration=args.after, force=True))  # fmt: skip
+                assert b.complete
+                branch_runs.append(t)
+        init = sum(b.outcome.fmu_init_s.values())
+        n = args.variants
+        t_full = n * min(full_runs)
+        t_branch = min(warm_runs) + n * min(branch_runs)
         ref = rows(d / "full0.h5")
         same = all(
-            all(np.array_equal(v, ref[n]) for n, v in rows(d / f"branch{k}.h5").items())
-            for k in range(args.variants)
+            all(np.array_equal(v, ref[name]) for name, v in rows(d / f"branch{k}.h5").items())
+            for k in range(n)
         )
-        print(f"branching: {args.variants} variants of {args.warmup:g} s warm-up + "
-              f"{args.after:g} s (h = {scen(1.0).step:g} s)")  # fmt: skip
-        print(f"  from the start            {t_full:8.2f} s wall")
-        print(f"  warm-up once + branches   {t_branch:8.2f} s wall")
+        print(f"branching: {n} variants of {args.warmup:g} s warm-up + {args.after:g} s "
+              f"(h = {scen(1.0).step:g} s; fastest of {args.repeat} repeats)")  # fmt: skip
+        print(f"  from the start            {t_full:8.2f} s wall ({n} x {min(full_runs):.2f} s)")
+        print(f"  warm-up once + branches   {t_branch:8.2f} s wall ({min(warm_runs):.2f} s + "
+              f"{n} x {min(branch_runs):.2f} s; FMU initialisation {init:.2f} s a branch)")
         print(f"  ratio                     {t_full / t_branch:8.2f} x")
-        ideal = args.variants * total / (args.warmup + args.variants * args.after)
-        print(f"  (simulated-time ratio     {ideal:8.2f} x; the rest is per-run start-up)")
+        ideal = n * total / (args.warmup + n * args.after)
+        print(f"  (simulated-time ratio     {ideal:8.2f} x; the rest: each run's initialisation)")
         print(f"  branch rows == from-start rows, bit for bit: {same}")
 
         # 2. cost of checkpointing
