@@ -1,0 +1,175 @@
+"""Build a device FMU (``hexsim device build``) and run a device scenario (``hexsim device run``).
+
+The FMU's resources: ``device.toml`` (the device file, its ``[database]`` pointing at
+``database.h5``: the device's database, whatever its format, written as our BEMIO h5 so the FMU
+needs only h5py), any hull meshes it names, and ``device_radiation.npz`` (the radiation fit, keyed
+by the device and database bytes, so the FMU initialises without refitting). A device scenario
+(``data/devices/scenarios.toml`` or a TOML file of the same keys) is simulated with FMPy alone.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import re
+import tempfile
+import tomllib
+from pathlib import Path
+
+from hexsim_common.errors import HexsimInputError, HexsimInputErrors, check_positive
+from hydro_fmu.device import DEVICES_DIR, load_device
+
+REQUIREMENTS = ["numpy>=2", "scipy>=1.11", "h5py>=3.10"]
+DATABASE_FILE = "database.h5"  # the device's database in the FMU, as our BEMIO h5
+SCENARIOS_FILE = DEVICES_DIR / "scenarios.toml"
+SCENARIO_KEYS = {
+    "device",
+    "description",
+    "wave_height",
+    "wave_period",
+    "wave_heading",
+    "ramp",
+    "duration",
+    "step",
+}
+
+
+def radiation_key(database: Path) -> str:
+    """Key of a device's shipped radiation fit: the database file's SHA-1."""
+    return hashlib.sha1(Path(database).read_bytes()).hexdigest()
+
+
+def _local_device_text(path: Path, db_name: str) -> str:
+    """The device file with its ``[database]`` table replaced by ``db_name`` (our BEMIO h5)."""
+    text = path.read_text()
+    pattern = r"^\[database\][ \t]*(#.*)?$.*?(?=^\s*\[)"
+    table = f'[database]\nfile = "{db_name}"\nformat = "bemio"\n\n'
+    new, n = re.subn(pattern, lambda m: table, text, count=1, flags=re.S | re.M)
+    if n != 1:
+        raise HexsimInputError(f"device file {path}", "no [database] table followed by others")
+    return new
+
+
+def build_device_fmu(
+    device: str | Path, dest: str | Path | None = None, platform_as_today: bool = True
+) -> Path:
+    """Build the FMU of ``device`` (a device file or a shipped name) at ``dest``
+    (default ``fmus/<name>.fmu``). Our platform's device file (``hexsim device platform``) gives
+    today's hydro FMU with that database (today's variable names, its full model), unless
+    ``platform_as_today`` is False (then the general device FMU, e.g. to compare their cost)."""
+    from hydro_fmu.bemio import write_bemio_h5
+    from hydro_fmu.device_dynamics import DeviceDynamics
+    from hydro_fmu.device_model import build_device_model, load_database
+    from hydro_fmu.device_slave import DEVICE_FILE, RADIATION_FILE
+    from hydro_fmu.platform_device import is_platform_device
+    from orchestrator.fmu_build import build_fmu
+
+    dev = load_device(device)
+    dest = Path(dest) if dest is not None else Path("fmus") / f"{dev.name}.fmu"
+    if platform_as_today and is_platform_device(
+        dev
+    ):  # our platform: today's hydro FMU, its names and results
+        from hydro_fmu.build import build_hydro_fmu
+
+        return build_hydro_fmu(dest, dev.database_file)
+    src = Path(dev.source)
+    with tempfile.TemporaryDirectory(prefix="hexsim_device_") as tmp:
+        tmp = Path(tmp)
+        db_file = write_bemio_h5(load_database(dev), tmp / DATABASE_FILE)
+        text = _local_device_text(src, DATABASE_FILE)
+        for b in dev.bodies:  # hull meshes: local names too
+            if b.hydrostatics_mesh is not None:
+                text = text.replace(
+                    str(b.hydrostatics_mesh.relative_to(src.parent)), b.hydrostatics_mesh.name
+                )
+        (tmp / DEVICE_FILE).write_text(text)
+        resources = {DEVICE_FILE: tmp / DEVICE_FILE, DATABASE_FILE: db_file}
+        for b in dev.bodies:
+            if b.hydrostatics_mesh is not None:
+                resources[b.hydrostatics_mesh.name] = b.hydrostatics_mesh
+        model = build_device_model(dev)
+        rad = DeviceDynamics(model).rad
+        rad.save(tmp / RADIATION_FILE, key=radiation_key(db_file))
+        resources[RADIATION_FILE] = tmp / RADIATION_FILE
+        return build_fmu(
+            "hydro_fmu",
+            "device_slave",
+            dest,
+            requirements=REQUIREMENTS,
+            resources=resources,
+            exclude=("data",),  # the device's own files are resources
+        )
+
+
+def is_device_scenario(name_or_path: str) -> bool:
+    """A built-in device scenario name, or a TOML file with a top-level ``device`` key."""
+    p = Path(name_or_path)
+    if p.suffix == ".toml" and p.exists():
+        try:
+            return "device" in tomllib.loads(p.read_text())
+        except tomllib.TOMLDecodeError:
+            return False
+    return name_or_path in tomllib.loads(SCENARIOS_FILE.read_text())
+
+
+def load_device_scenario(name_or_path: str) -> dict:
+    """A device scenario: a built-in name (``rm3-regular``) or a TOML file; checked."""
+    p = Path(name_or_path)
+    if p.suffix == ".toml" and p.exists():
+        data, source = tomllib.loads(p.read_text()), str(p)
+    else:
+        builtin = tomllib.loads(SCENARIOS_FILE.read_text())
+        if name_or_path not in builtin:
+            raise HexsimInputError(
+                "device scenario", f"{name_or_path!r}: not a file, nor one of {sorted(builtin)}"
+            )
+        data, source = builtin[name_or_path], f"built-in {name_or_path}"
+    errors = [
+        HexsimInputError(f"{source}.{k}", "unknown key") for k in data if k not in SCENARIO_KEYS
+    ]
+    for k in ("device", "wave_height", "wave_period", "duration", "step"):
+        if k not in data:
+            errors.append(HexsimInputError(f"{source}.{k}", "missing"))
+    for k in ("wave_period", "duration", "step"):
+        if k in data:
+            try:
+                check_positive(f"{source}.{k}", data[k])
+            except HexsimInputError as e:
+                errors.append(e)
+    if errors:
+        raise HexsimInputErrors(errors, context=f"device scenario {source}")
+    return dict(data, name=p.stem if source == str(p) else name_or_path)
+
+
+def run_device_scenario(scenario: dict, fmu: str | Path, out: str | Path | None = None):
+    """Simulate ``fmu`` (the scenario's device) with FMPy; the result (numpy structured array)
+    and, if ``out`` is given, a CSV of every output."""
+    import math
+
+    import numpy as np
+    from fmpy import simulate_fmu
+
+    start = {
+        "wave_kind": 1,
+        "wave_height": float(scenario["wave_height"]),
+        "wave_period": float(scenario["wave_period"]),
+        "wave_heading": math.radians(float(scenario.get("wave_heading", 0.0))),
+        "ramp_time": float(scenario.get("ramp", 0.0)),
+        "internal_step": float(scenario["step"]),
+    }
+    res = simulate_fmu(
+        str(fmu),
+        stop_time=float(scenario["duration"]),
+        output_interval=float(scenario["step"]),
+        start_values=start,
+    )
+    if out is not None:
+        out = Path(out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        np.savetxt(
+            out,
+            np.column_stack([res[n] for n in res.dtype.names]),
+            delimiter=",",
+            header=",".join(res.dtype.names),
+            comments="",
+        )
+    return res
