@@ -247,9 +247,12 @@ def resume_run(
         if isinstance(system, SystemDescription):
             desc = system
         else:
-            ssp = Path(system or meta.get("system_file") or "")
+            if not (system or meta.get("system_file")):
+                raise HexsimInputError(str(path), "was run on a system made in Python (no system "
+                                       "file): give it, api.resume(path, system=...)")  # fmt: skip
+            ssp = Path(system or meta["system_file"])
             if not ssp.is_file():
-                raise HexsimInputError(str(ssp), "the run's system file is missing (give system)")
+                raise HexsimInputError(str(ssp), "the run's system file is missing")
             desc = read_ssp(ssp, workdir)
         master = Master(desc, settings, start_values, workdir / "run")
         try:
