@@ -5,11 +5,11 @@
 
 1. Branching: ``variants`` runs of warm-up + ``after`` seconds from the start, against one
    warm-up run checkpointed at its end and ``variants`` :func:`orchestrator.api.branch` calls of
-   ``after`` seconds each (wall time of each way, their ratio, and whether the branches' rows
+   ``after`` seconds each (CPU time of each way, their ratio, and whether the branches' rows
    equal the from-start run's bit for bit -- they must, the FMUs' parameters being fixed).
 2. Cost of checkpointing: one run of warm-up + after seconds without checkpoints and with one
-   every ``--every`` s (wall-time ratio, milliseconds per checkpoint, file sizes).
-All figures are measured in this one process, one after the other; they go to stdout.
+   every ``--every`` s (CPU-time ratio, milliseconds per checkpoint, file sizes).
+All figures are CPU seconds of this one process, measured one after the other; to stdout.
 """
 
 from __future__ import annotations
@@ -39,9 +39,11 @@ def rows(path: Path) -> dict[str, np.ndarray]:
 
 
 def timed(fn):
-    t0 = time.perf_counter()
+    """fn's result and the CPU time [s] this process spent in it (the machine may be shared:
+    CPU time is less disturbed by other processes than wall time)."""
+    t0 = time.process_time()
     out = fn()
-    return out, time.perf_counter() - t0
+    return out, time.process_time() - t0
 
 
 def main() -> int:
@@ -89,8 +91,8 @@ def main() -> int:
         )
         print(f"branching: {n} variants of {args.warmup:g} s warm-up + {args.after:g} s "
               f"(h = {scen(1.0).step:g} s; fastest of {args.repeat} repeats)")  # fmt: skip
-        print(f"  from the start            {t_full:8.2f} s wall ({n} x {min(full_runs):.2f} s)")
-        print(f"  warm-up once + branches   {t_branch:8.2f} s wall ({min(warm_runs):.2f} s + "
+        print(f"  from the start            {t_full:8.2f} s CPU ({n} x {min(full_runs):.2f} s)")
+        print(f"  warm-up once + branches   {t_branch:8.2f} s CPU ({min(warm_runs):.2f} s + "
               f"{n} x {min(branch_runs):.2f} s; FMU initialisation {init:.2f} s a branch)")
         print(f"  ratio                     {t_full / t_branch:8.2f} x")
         ideal = n * total / (args.warmup + n * args.after)
@@ -104,11 +106,11 @@ def main() -> int:
         write = ResultWriter.write_checkpoint
 
         def timed_write(self, *a, **k):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             try:
                 return write(self, *a, **k)
             finally:
-                spent.append(time.perf_counter() - t0)
+                spent.append(time.process_time() - t0)
 
         ResultWriter.write_checkpoint = timed_write
         _, t_ckpt = timed(lambda: run_scenario(scen(total), out, system=ssp,
@@ -120,7 +122,7 @@ def main() -> int:
             state_bytes = {k: g[k].size for k in g}
         print(f"checkpointing: {total:g} s, one every {args.every:g} s ({n_ckpt} checkpoints)")
         ratio = t_ckpt / t_plain
-        print(f"  without {t_plain:7.2f} s, with {t_ckpt:7.2f} s wall: ratio {ratio:.3f}")
+        print(f"  without {t_plain:7.2f} s, with {t_ckpt:7.2f} s CPU: ratio {ratio:.3f}")
         print(f"  per checkpoint (rows flushed, FMU states got and serialised, HDF5 written): "
               f"median {1e3 * np.median(spent):.1f} ms, {1e3 * sum(spent):.0f} ms in all "
               f"= {100 * sum(spent) / t_ckpt:.1f} % of the run")  # fmt: skip
