@@ -20,6 +20,10 @@ An FMU may end the run itself: ``fmi2DoStep`` returning ``fmi2Discard`` with
 end) stops the run normally at the last communication point, ``complete`` with a ``stop_reason``
 naming the FMU and the time.
 
+A run can be checkpointed and resumed (:mod:`orchestrator.checkpoints`): :meth:`Master.run` calls
+a ``checkpoint`` hook every n steps and can start from a restored state (``resume``); the
+master's own part of a checkpoint is :meth:`Master.master_state`.
+
 Any FMI call returning a status worse than warning (an exception inside one of our pythonfmu
 slaves gives ``fmi2Discard`` or ``fmi2Error`` with a logged message) stops the run with an
 :class:`FmuError` naming the FMU, the time, the call and the messages the FMU logged. A NaN,
