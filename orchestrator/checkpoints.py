@@ -76,6 +76,9 @@ def restore(master, ckpt: Checkpoint) -> None:
 def write(f: h5py.File, ckpt: Checkpoint, keep: int = 2) -> int:
     """Add ``ckpt`` to the open result file ``f`` (flushed), drop all but the newest ``keep``."""
     root = f.require_group(GROUP)
+    for name in list(root):  # an incomplete one left by a kill while writing
+        if not root[name].attrs.get("complete", False):
+            del root[name]
     numbers = _complete_numbers(root)
     n = max(numbers, default=-1) + 1
     g = root.create_group(str(n))
@@ -91,9 +94,6 @@ def write(f: h5py.File, ckpt: Checkpoint, keep: int = 2) -> int:
     f.flush()
     for old in sorted(numbers)[: max(0, len(numbers) + 1 - keep)]:
         del root[str(old)]
-    for name in list(root):  # an incomplete one left by a kill while writing
-        if not root[name].attrs.get("complete", False):
-            del root[name]
     f.flush()
     return n
 

@@ -280,3 +280,24 @@ def test_branch_sets_a_free_input_at_the_branch_point(test_fmus, tmp_path):
     assert math.isclose(after["mass.x"].max(), 2.0 + math.hypot(xb - 2.0, vb), rel_tol=2e-3)
     with pytest.raises(HexsimInputError, match="mass.c: a fixed parameter"):
         api.branch(parent, {"mass.c": 0.1}, out=tmp_path / "c.h5", duration=1.0, system=desc)
+
+
+def test_a_checkpoint_left_half_written_is_ignored_and_only_the_newest_are_kept(tmp_path):
+    """A kill while writing leaves a group without ``complete``: the newest complete one is
+    read, and the next write removes the broken one and all but the newest ``keep``."""
+    from orchestrator import checkpoints
+
+    def ckpt(t):
+        return checkpoints.Checkpoint(t, int(t), int(t) + 1, {"time": t}, {"a": bytes([1, 2, 3])})
+
+    path = tmp_path / "c.h5"
+    with h5py.File(path, "w") as f:
+        checkpoints.write(f, ckpt(1.0), keep=2)
+        checkpoints.write(f, ckpt(2.0), keep=2)
+        f["checkpoints"].create_group("2")  # half written (the next number): no 'complete'
+    got = checkpoints.read_latest(path)
+    assert (got.time, got.n_rows, got.fmu_states) == (2.0, 3, {"a": b"\x01\x02\x03"})
+    with h5py.File(path, "a") as f:
+        checkpoints.write(f, ckpt(3.0), keep=2)
+        assert sorted(f["checkpoints"]) == ["1", "2"]  # 0 dropped (keep 2), the broken 2 replaced
+    assert checkpoints.read_latest(path).time == 3.0
