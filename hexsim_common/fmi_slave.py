@@ -12,6 +12,11 @@ numpy view of the whole store (for a slave's vectorised reads and writes, by val
 arrays from :meth:`value_references`), and hexsim's FMI runtime (``fmi_runtime/``) copies
 ``fmi2GetReal``/``fmi2SetReal`` values straight between the caller's array and the store, in C.
 The ``_fmi_*`` methods are that runtime's entry points (one Python call per FMI call).
+
+Every FMU of hexsim needs numpy and scipy; both are imported here, when the runtime imports the
+slave at ``fmi2Instantiate``, so that both BLAS libraries are loaded before the runtime limits them
+to one thread. Loaded later (scipy's at the first set-up), one would compute that set-up with the
+host's thread count, and a state restored in a new process would no longer continue bit for bit.
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ from typing import Any
 from xml.etree.ElementTree import Element, SubElement
 
 import numpy as np
+import scipy.linalg  # noqa: F401 - loads scipy's own BLAS now, at instantiation (see below)
 from pythonfmu import (
     Boolean,
     Fmi2Causality,
