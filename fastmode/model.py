@@ -23,25 +23,13 @@ from fastmode.drag import DragTerm
 from fastmode.hydro import HydroFD, hydro_fd
 from fastmode.mooring import Mooring
 from fastmode.turbine import OperatingPoint, RotorResponse, ensemble_response, rotor_response
-from hexsim_common.frames import force_at_point, rotation_matrix, skew
+from hexsim_common.frames import rotation_matrix, skew
 from hydro_fmu.database import HydroDatabase
+from hydro_fmu.dynamics import static_force_at_rest  # Q0: the time domain's own definition
 
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]
 N = 9
-
-
-def static_force_at_rest(db: HydroDatabase, J: Array) -> Array:
-    """Q0 (9,): buoyancy at the centres of buoyancy + weight at the centres of gravity, J^T."""
-    vols = np.asarray(db.displaced_volumes, dtype=float)
-    cob, cog = np.asarray(db.centers_of_buoyancy, dtype=float), db.centers_of_gravity()
-    f24 = np.zeros(24)
-    for b in range(4):
-        ref = db.reference_points[b]
-        fb = np.array([0.0, 0.0, db.rho * db.g * vols[b]])
-        fw = np.array([0.0, 0.0, -db.mass_matrices[b][0, 0] * db.g])
-        f24[6 * b : 6 * b + 6] = force_at_point(fb, cob[b], ref) + force_at_point(fw, cog[b], ref)
-    return J.T @ f24
 
 
 @dataclass
