@@ -29,6 +29,19 @@ def test_study_b_pitch_limits_within_5_deg_of_the_paper(tmp_path):
     assert data["gm_long"][data["pitch_deg"] == 50.0][0] < 0
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="where GM_L turns negative at large pitch is set by the waterplane left (bow up, flap "
+    "1 leaves it: 436 -> 143 m2 at +36 deg; bow down it shrinks steadily, 293 m2 at -50 deg) "
+    "against the system's CoG: our flaps are 5.5 m thick and our masses from hydro_fmu.design, "
+    "neither given by the paper; ours -50 / +36 deg (1 deg grid), the paper's -55 / +40 deg",
+)
+def test_study_b_pitch_limits_of_the_paper():
+    s = st.study_b(baseline(), None)
+    assert s["unstable_below_deg"] == pytest.approx(PAPER_PITCH_BELOW, abs=1.0)  # one grid step
+    assert s["unstable_above_deg"] == pytest.approx(PAPER_PITCH_ABOVE, abs=1.0)
+
+
 @pytest.fixture(scope="module")
 def study_a(tmp_path_factory):
     out = tmp_path_factory.mktemp("study_a")
