@@ -2,13 +2,14 @@
 run of the three FMUs): floating power curve without limit cycles, rated power as on a fixed base,
 parking in a storm, a wind step to 30 m/s stopping the turbine with its reason logged.
 
-Hydrodynamic drag: the steady-wind cases set a quadratic drag on the platform's translations,
-``hydro.drag_translation`` = 0.5 rho Cd A = 4.8e5 N s^2/m^2 with Cd = 1 on A = 940 m^2, the
-submerged frontal area in surge (flaps 25 x 16.6 m, one facing the flow, two at 60 deg to it:
-2 x 415 m^2; the central column 5.5 x 20 m). Without any drag (the hydro FMU's default) the
-slow surge mode (66-100 s) has only radiation damping, nearly zero at 0.07 rad/s, and any
-controller that holds rated power adds negative damping there (dT/dU < 0 at constant power,
--T/U ~ -5e4 N s/m at 13 m/s): the surge then grows near rated whatever the pitch tuning.
+Hydrodynamic drag: the hydro FMU's default Morison drag (hydro_fmu.morison), nothing set by
+hand. In surge its quadratic coefficient (sum of 1/2 rho Cd A over the strips, along x) is
+6.08e5 N s^2/m^2 (flaps 5.32e5, column 3.2e4, pontoons 2.3e4, spokes 2.1e4), more than the
+4.8e5 these tests set by hand before the drag existed. The slow surge mode (66-100 s) has nearly
+no radiation damping, and holding rated power adds negative damping there (dT/dU = -T/U at
+constant power: -5.0e4 N s/m at 12 m/s, -4.0e4 at 13, from the coupled thrust); the drag's
+equivalent damping 8/(3 pi) C S = 5.2e5 S N s/m exceeds it for surge velocity amplitudes
+S > 0.1 m/s, so the start's surge transient decays to a small bounded oscillation.
 """
 
 from __future__ import annotations
@@ -24,7 +25,6 @@ from turbine_fmu.steady import steady_point
 from turbine_fmu.supervisor import PARKED, PRODUCING, TRIPPED
 
 pytestmark = pytest.mark.slow
-DRAG = {"hydro.drag_translation": 4.8e5}
 RATED = 5.0e6
 
 
@@ -68,10 +68,10 @@ def test_floating_power_curve_12_to_25_ms(system, tmp_path):
     of 5 MW from 12.5 m/s up, no limit cycle: blade-pitch spectrum below 0.3 deg amplitude at
     periods of 8-40 s (the platform pitch mode and the pitch loop; the paper's tuning makes
     2-7 deg at 18-20 s near rated) and below 1.5 deg at any period (the start's surge transient,
-    66-100 s, decays slowly under quadratic drag: 1.1 deg at 12 m/s, 0.64 at 13 measured)."""
+    66-100 s, decays slowly under quadratic drag: 1.06 deg at 12 m/s, 0.52 at 13 measured)."""
     rows = []
     for v in [12.0, 12.5] + [float(u) for u in range(13, 26)]:
-        t, df = _run(system, tmp_path, 600.0, v, DRAG)
+        t, df = _run(system, tmp_path, 600.0, v, {})
         sel = t >= 400.0
         pitch_std = math.degrees(float(np.std(df["hydro.pitch"].to_numpy()[sel])))
         power = float(np.mean(df["turbine.power_elec"].to_numpy()[sel]))
@@ -96,7 +96,7 @@ def test_floating_rated_wind_within_half_a_metre_of_fixed_base(system, tmp_path,
     fixed = np.array([steady_point(tables, v, duration=200.0).power_elec for v in speeds])
     floating = []
     for v in speeds:
-        t, df = _run(system, tmp_path, 600.0, float(v), DRAG)
+        t, df = _run(system, tmp_path, 600.0, float(v), {})
         floating.append(float(np.mean(df["turbine.power_elec"].to_numpy()[t >= 400.0])))
     v_fixed, v_float = rated_wind(speeds, fixed), rated_wind(speeds, np.array(floating))
     print(f"\n99.5 % of rated: fixed base {v_fixed:.2f} m/s, floating {v_float:.2f} m/s")
@@ -106,9 +106,10 @@ def test_floating_rated_wind_within_half_a_metre_of_fixed_base(system, tmp_path,
 
 def test_paper_tuning_still_limit_cycles_at_13_ms(system, tmp_path):
     """The paper's tuning (PAPER_TUNING) in the same case: the platform-pitch limit cycle the
-    default tuning removes (issue 13: -2.6..+7.5 deg at 13 m/s without drag)."""
+    default tuning removes (issue 13: -2.6..+7.5 deg at 13 m/s without drag; it persists with
+    the default Morison drag)."""
     params = {f"turbine.{k}": v for k, v in PAPER_TUNING.items()}
-    t, df = _run(system, tmp_path, 600.0, 13.0, {**DRAG, **params})
+    t, df = _run(system, tmp_path, 600.0, 13.0, params)
     sel = t >= 400.0
     assert math.degrees(float(np.std(df["hydro.pitch"].to_numpy()[sel]))) > 0.5
 
@@ -117,9 +118,11 @@ def test_storm_parked_50_year_style(system, tmp_path):
     """Parked from the start (IEC DLC 6.1 style): 40 m/s turbulent wind, JONSWAP Hm0 10 m,
     Tp 14 s. The rotor stays braked (< 0.1 rad/s), no power, the parked rotor's thrust is a small
     fraction of the operating peak (820 kN). The tower-base stress is reported: it is set by the
-    platform's pitch response, not by the rotor (measured: pitch up to 15 deg at its 14.7-s
-    resonance, 710 MPa; with drag 4.8e5 N s^2/m^2 and 2e9 N m s^2 still 13.7 deg, 591 MPa: the
-    hydro model's damping in such a sea is an open hydro question)."""
+    platform's motion, not by the rotor. Measured with the default Morison drag: pitch max
+    12.6 deg (15 deg without drag), stress mean 92 MPa, 99.9th percentile 292 MPa, max 2564 MPa
+    in one 0.1-s sample where flap 1 hits its end stop (1.05 rad at 0.48 rad/s, stop torque
+    3.8e9 N m, platform surge acceleration 44 m/s^2): the tower's inertial load is that of a
+    rigid tower, which overstates a 0.1-s shock (the tower's first mode is ~3 s)."""
     changes = {
         "waves.kind": "jonswap", "waves.height": 10.0, "waves.period": 14.0,
         "waves.period_type": "Tp", "wind.kind": "turbulent", "wind.turbulence_intensity": 0.11,
@@ -137,7 +140,7 @@ def test_storm_parked_50_year_style(system, tmp_path):
 
 
 def test_steady_30_ms_parked(system, tmp_path):
-    t, df = _run(system, tmp_path, 300.0, 30.0, DRAG)
+    t, df = _run(system, tmp_path, 300.0, 30.0, {})
     assert (df["turbine.turbine_state"].to_numpy() == PARKED).all()
     assert np.abs(df["turbine.rotor_speed"].to_numpy()).max() < 0.1
     assert np.abs(df["turbine.power_elec"].to_numpy()).max() == 0.0
@@ -147,7 +150,7 @@ def test_steady_30_ms_parked(system, tmp_path):
 
 
 def test_wind_step_20_to_30_ms_stops_with_the_reason_logged(system, tmp_path, caplog):
-    params = {**DRAG, "turbine.wind_kind": 3, "turbine.wind_steps": "0:20, 100:30"}
+    params = {"turbine.wind_kind": 3, "turbine.wind_steps": "0:20, 100:30"}
     with caplog.at_level(logging.WARNING):
         t, df = _run(system, tmp_path, 300.0, 20.0, params)
     state = df["turbine.turbine_state"].to_numpy()
@@ -181,7 +184,7 @@ def test_rosco_with_the_floating_gains_damps_as_the_builtin(system, tmp_path):
     floating = discon_with_builtin_gains(stock, tmp_path / "DISCON_floating.IN")
 
     def pitch_std(params):
-        t, df = _run(system, tmp_path, 600.0, 13.0, {**DRAG, **params})
+        t, df = _run(system, tmp_path, 600.0, 13.0, params)
         return math.degrees(float(np.std(df["hydro.pitch"].to_numpy()[t >= 400.0])))
 
     ext = {"turbine.controller_kind": 1, "turbine.discon_library": str(lib)}
@@ -194,20 +197,25 @@ def test_rosco_with_the_floating_gains_damps_as_the_builtin(system, tmp_path):
     assert s_stock > 3 * s_rosco
 
 
-# `hexsim run baseline-0deg` before issue 13 (commit 443a5d6: paper tuning, 6.0-m tower base)
-BASELINE_BEFORE = {"turbine_power_W": 4.411e6, "wec_power_W": 0.466e6, "pitch_max_deg": 4.893,
-                   "tower_stress_mean_Pa": 95.96e6, "tower_stress_max_Pa": 167.58e6}  # fmt: skip
+# `hexsim run baseline-0deg` with the paper's choices (linear hydrostatics, no viscous drag) at
+# 5add7a5: main just before issue 13's turbine merge (its turbine: 443a5d6's paper tuning and
+# 6.0-m tower base; its hydro and mooring: today's). At 443a5d6 itself (older radiation kernel and
+# mooring table, both since changed under issue 14) the pitch max was 4.893 deg, stress max 167.6
+# MPa: the hydro/mooring changes, not the turbine, moved those (5add7a5: 6.07 deg, 186.3 MPa).
+BASELINE_BEFORE = {"turbine_power_W": 4.397e6, "wec_power_W": 0.4714e6, "pitch_max_deg": 6.069,
+                   "tower_stress_mean_Pa": 96.16e6, "tower_stress_max_Pa": 186.32e6}  # fmt: skip
 
 
 def test_paper_preset_reproduces_the_baseline(system, tmp_path):
-    """baseline-0deg with PAPER_TUNING against the figures before issue 13: turbine and WEC power
-    within 1 %; platform pitch max within 3 % (the OC4 tower is 12.6 t heavier: measured -2.5 %);
-    tower-base stress = before x the ratio of the section moduli (6.0 -> 6.5 m base, 0.851)
-    within 2 % (measured +1.0 % mean, +0.5 % max)."""
+    """baseline-0deg with ``preset = "paper"`` against the same run before issue 13's turbine
+    work: turbine and WEC power within 1 % (measured -0.1 %, -0.1 %); platform pitch max within
+    3 % (the OC4 tower is 12.6 t heavier: measured -0.4 %); tower-base stress = before x the
+    ratio of the section moduli (6.0 -> 6.5 m base, 0.851) within 2 % (measured +1.0 % mean,
+    -1.1 % max)."""
     from orchestrator import api
 
     sc = api.load_scenario("baseline-0deg")
-    sc.parameters.update({f"turbine.{k}": v for k, v in PAPER_TUNING.items()})
+    sc.preset = "paper"  # PAPER_TUNING, linear hydrostatics, no viscous drag (as before issue 13)
     s = api.run(system, sc, out=tmp_path / "paper.h5").summary()
     b = BASELINE_BEFORE
     from turbine_fmu.spec import TurbineSpec
