@@ -5,11 +5,14 @@ parking in a storm, a wind step to 30 m/s stopping the turbine with its reason l
 Hydrodynamic drag: the hydro FMU's default Morison drag (hydro_fmu.morison), nothing set by
 hand. In surge its quadratic coefficient (sum of 1/2 rho Cd A over the strips, along x) is
 6.08e5 N s^2/m^2 (flaps 5.32e5, column 3.2e4, pontoons 2.3e4, spokes 2.1e4), more than the
-4.8e5 these tests set by hand before the drag existed. The slow surge mode (66-100 s) has nearly
-no radiation damping, and holding rated power adds negative damping there (dT/dU = -T/U at
-constant power: -5.0e4 N s/m at 12 m/s, -4.0e4 at 13, from the coupled thrust); the drag's
-equivalent damping 8/(3 pi) C S = 5.2e5 S N s/m exceeds it for surge velocity amplitudes
-S > 0.1 m/s, so the start's surge transient decays to a small bounded oscillation.
+4.8e5 these tests set by hand before the drag existed. The slow surge mode (67 s) has nearly
+no radiation damping, and holding rated power adds negative damping there: the thrust's part
+in phase with the surge velocity, fitted over 300-600 s, is +1.5e5 N s/m at 12 m/s and +8.8e4 at
+13 m/s (2-3 x the steady -T/U, 5.0e4 and 4.0e4). Quadratic drag gives 8/(3 pi) C S = 5.2e5 S
+N s/m at surge velocity amplitude S, so it cannot remove that at small amplitude; it bounds it:
+at 12 m/s the surge settles to a +-2.75 m, 67-s oscillation (S = 0.25 m/s; blade pitch
+2.4-4.6 deg, platform pitch std 0.15 deg), at 13 m/s it decays slowly (2.8 -> 2.1 m over
+200-600 s). Without any drag it grows (12 m/s: 6.3 -> 9.9 m; 13 m/s: 8.1 -> 14.6 m).
 """
 
 from __future__ import annotations
@@ -67,8 +70,8 @@ def test_floating_power_curve_12_to_25_ms(system, tmp_path):
     """600 s, steady wind, no waves, last 200 s: platform pitch std < 0.3 deg, mean power >= 99 %
     of 5 MW from 12.5 m/s up, no limit cycle: blade-pitch spectrum below 0.3 deg amplitude at
     periods of 8-40 s (the platform pitch mode and the pitch loop; the paper's tuning makes
-    2-7 deg at 18-20 s near rated) and below 1.5 deg at any period (the start's surge transient,
-    66-100 s, decays slowly under quadratic drag: 1.06 deg at 12 m/s, 0.52 at 13 measured)."""
+    2-7 deg at 18-20 s near rated) and below 1.5 deg at any period (the slow surge, 67 s, bounded
+    by the quadratic drag: 1.06 deg at 12 m/s, 0.52 at 13 measured; see the module docstring)."""
     rows = []
     for v in [12.0, 12.5] + [float(u) for u in range(13, 26)]:
         t, df = _run(system, tmp_path, 600.0, v, {})
