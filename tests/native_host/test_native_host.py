@@ -52,7 +52,9 @@ CASES = {
     # steady wind 11.35 m/s for 20 s (rotor and controller dynamics)
     "turbine": Case(
         ("turbine_fmu.build", "build_turbine_fmu"),
-        start={"wind_speed": 11.35},
+        # no peak shaving (default ps_percent 0.85 takes 6.5 % off at 11.35 m/s): the NREL 5 MW's
+        # torque law is at rated there (Jonkman et al. 2009: rated at 11.4 m/s)
+        start={"wind_speed": 11.35, "ps_percent": 1.0},
         outputs=("rotor_speed", "power_elec"),
         h=0.02,
         steps=1000,
