@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,7 +19,6 @@ from orchestrator.studies.design_coupling import (
 from orchestrator.studies.sensitivity import coupled_cases, design_cases
 
 L_T = 77.6
-FMUS = Path(__file__).resolve().parents[2] / "fmus"
 
 
 def _turbine(design):
@@ -47,10 +45,12 @@ def test_defaults_match_the_turbine_slave_source():
     assert {n: v for n, v, _, _ in _TOWER} == pytest.approx(TURBINE_DEFAULTS, rel=1e-12)
 
 
-@pytest.mark.skipif(not (FMUS / "turbine.fmu").is_file(), reason="FMUs not built")
 def test_overrides_are_parameters_of_the_built_fmus_with_those_defaults():
     from fmpy import read_model_description
 
+    from orchestrator.hexplatform import default_fmus_dir, ensure_built
+
+    FMUS = ensure_built(default_fmus_dir()).parent  # noqa: N806 - built if missing or stale
     from orchestrator.studies.design_coupling import check_names
 
     md = read_model_description(str(FMUS / "turbine.fmu"))
