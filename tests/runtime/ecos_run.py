@@ -7,6 +7,7 @@ step, columns ``component::variable[REAL]``.
 
 from __future__ import annotations
 
+import ctypes
 import os
 import shutil
 import stat
@@ -16,6 +17,15 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+
+def tbb_missing() -> bool:
+    """True when Debian's libtbb12, which ecos links, cannot be loaded."""
+    try:
+        ctypes.CDLL("libtbb.so.12")
+    except OSError:
+        return True
+    return False
 
 
 def ecos_binary() -> Path | None:

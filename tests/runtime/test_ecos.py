@@ -1,7 +1,7 @@
 """The SSP system (fmus/hexplatform.ssp) in ecos, which steps the FMUs on worker threads, without
 OPENBLAS_NUM_THREADS set: it runs to the end every time, with results equal to hexsim's master
 in Jacobi mode (the ecos CLI's CSV holds 6 significant digits; its Python API gives full
-precision: agreement within 1e-10). Skipped without ecos (pip install ecospy; libtbb12)."""
+precision: agreement within 1e-10). Skipped without ecos (pip install ecospy) or libtbb12 (apt)."""
 
 from __future__ import annotations
 
@@ -10,12 +10,22 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.runtime.ecos_run import ecos_binary, max_rel_diff, run_ecos, run_ecospy, run_master
+from tests.runtime.ecos_run import (
+    ecos_binary,
+    max_rel_diff,
+    run_ecos,
+    run_ecospy,
+    run_master,
+    tbb_missing,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 H = 0.02
 
-pytestmark = pytest.mark.skipif(ecos_binary() is None, reason="ecos (ecospy) not installed")
+pytestmark = [
+    pytest.mark.skipif(ecos_binary() is None, reason="ecos (ecospy) not installed"),
+    pytest.mark.skipif(tbb_missing(), reason="ecos needs libtbb12 (apt-get install libtbb12)"),
+]
 
 
 @pytest.fixture(scope="module")
