@@ -2,23 +2,32 @@
 
 The device file and its database ship in the FMU's resources (``device.toml`` and the file it
 names; ``device_radiation.npz``: the radiation fit made at build time). Variable names come from
-the device: per generalized coordinate ``<coordinate>`` and ``<coordinate>_rate`` (e.g.
+the device: per generalized coordinate ``<coordinate>`` and ``<coordinate>_rate`` (m, rad; e.g.
 ``pto_position``), its start value ``<coordinate>_start``; per body its small displacement
 ``<body>_x, _y, _z, _roll, _pitch, _yaw`` (reference point; rotation vector); per PTO joint
-``<joint>_force`` and ``<joint>_power`` (absorbed), parameters ``<joint>_damping`` and
-``<joint>_stiffness`` (default: the file's); per load point the inputs ``<point>_Fx .. _Mz``
-(global, about the point) and the outputs ``<point>_x .. _yaw`` and ``<point>_vx .. _wz``.
+``<joint>_force`` (its own, end stops excluded) and ``<joint>_power`` (absorbed),
+``<joint>_stop_force`` (joints with end stops), parameters ``<joint>_damping`` (< 0: the device
+file's), ``<joint>_stiffness`` and ``<joint>_set_position`` (``pto_mode`` 1, 2); per load point
+the inputs ``<point>_Fx .. _Mz`` (global, about the point) and the outputs ``<point>_x .. _yaw``
+and ``<point>_vx .. _wz``. The file's ``[fmu]`` table (``hydro_fmu.device.interface``) renames
+any of them, splits a load point's inputs into several summed sources, publishes load points'
+accelerations ``<point>_ax .. _alphaz`` and sets parameters' start values.
 Waves: ``wave_kind`` 0 none / 1 regular / 2 JONSWAP (``wave_gamma`` 1: Pierson-Moskowitz,
-``wave_seed``, ``wave_components``), ``wave_height``, ``wave_period``, ``wave_heading`` [rad],
-``ramp_time``; ``internal_step``. With ``joint_reactions`` true: per joint the wrench it
-transmits to its child ``<joint>_reaction_Fx .. _Mz`` (``hydro_fmu.device.reactions``).
-``hydrostatics`` 0 linear (default) / 1 nonlinear: buoyancy and weight from the bodies'
-``hydrostatics_mesh`` at the pose (``hydro_fmu.device.hydrostatics``; every moving body with
-hydrodynamics needs one).
+``wave_seed``, ``wave_components``, ``wave_period_is_te``) / 3 spectrum CSV / 4 elevation CSV
+(``wave_file``), ``wave_height``, ``wave_period``, ``wave_heading`` [rad], ``ramp_time``;
+``internal_step``. ``pto_mode`` 0 the file's PTOs, 1 every PTO joint locked (at 0), 2 held at
+``<joint>_set_position`` by a PI with the file's ``held_gains``. ``end_stops`` false: the file's
+end stops left out; ``drag`` false: its drag members left out. With ``joint_reactions`` true:
+per joint the wrench it transmits to its child ``<joint>_reaction_Fx .. _Mz``
+(``hydro_fmu.device.reactions``). ``hydrostatics`` 0 linear (default) / 1 nonlinear: buoyancy
+and weight from the bodies' ``hydrostatics_mesh`` at the pose (``hydro_fmu.device.hydrostatics``;
+every moving body with hydrodynamics needs one).
 """
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import math
 from pathlib import Path
 
@@ -26,17 +35,28 @@ import numpy as np
 
 from hexsim_common.errors import HexsimInputError, check_positive
 from hexsim_common.fmi_slave import HexsimSlave
-from hexsim_common.signals import LOAD, POSE, VELOCITY, names
+from hexsim_common.signals import ACCELERATION, LOAD, POSE, VELOCITY, names
 
 LOADS = names(LOAD)  # the suffixes of a point's signals: the contract's names
 DEVICE_FILE = "device.toml"
 RADIATION_FILE = "device_radiation.npz"
+ROTATIONS = {"roll", "pitch", "yaw", "angle"}  # coordinate DOFs in rad (the others in m)
 
 
 def resource_dir(resources: str | None) -> Path:
     """The folder holding ``device.toml`` (the FMU's resources; at build time its staging)."""
     base = Path(resources or ".")
     return base if (base / DEVICE_FILE).exists() else base / "extra"
+
+
+def restricted_radiation(rad, keep: list[int]):
+    """The radiation fit ``rad`` of all coordinates seen from coordinates ``keep`` (the others
+    locked at rest: their velocities zero, so the memory states are the same)."""
+    where = {old: new for new, old in enumerate(keep)}
+    fits = [dataclasses.replace(f, i=where[f.i], j=where[f.j]) for f in rad.fits
+            if f.i in where and f.j in where]  # fmt: skip
+    kern = rad.conv_kernel[:, keep][:, :, keep]
+    return dataclasses.replace(rad, b=rad.b[:, keep], c=rad.c[keep], conv_kernel=kern, fits=fits)
 
 
 _CLASSES: dict[str, type] = {}
@@ -65,6 +85,20 @@ class HexsimDevice(HexsimSlave):
             sub = _CLASSES[key] = type(name, (cls,), {})  # the FMU's model name
         return super().__new__(sub)
 
+    # -- variables ------------------------------------------------------------------------------
+    def _d(self, name: str, causality: str, start, unit: str, what: str, **kw) -> None:
+        """Declare the device variable ``name`` under its published name (the file's [fmu])."""
+        pub = self._fmu.name(name)
+        self._pub[name] = pub
+        if causality == "parameter" and name in self._fmu.parameters:
+            start = type(start)(self._fmu.parameters[name])
+            self._set_params.discard(name)
+        self.declare(pub, causality, start, unit, what, **kw)
+
+    def p(self, name: str):
+        """The value of the device parameter ``name``."""
+        return getattr(self, self._pub[name])
+
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         from hydro_fmu.device.file import load_device
@@ -72,158 +106,232 @@ class HexsimDevice(HexsimSlave):
 
         self._dir = resource_dir(self.resources)
         self._device = dev = load_device(self._dir / DEVICE_FILE)
+        self._fmu = dev.fmu
+        self._pub: dict[str, str] = {}
+        self._set_params = set(self._fmu.parameters)
         kin = device_kinematics(dev, np.zeros((len(dev.bodies), 3)))  # names only
-        d = self.declare
-        d("wave_kind", "parameter", 0, "", "0 none, 1 regular, 2 JONSWAP", kind="integer")
+        d = self._d
+        d("wave_kind", "parameter", 0, "", "0 none, 1 regular, 2 JONSWAP, 3 spectrum CSV, "
+          "4 elevation CSV", kind="integer")  # fmt: skip
         d("wave_height", "parameter", 0.0, "m", "regular: height H; JONSWAP: Hm0")
-        d("wave_period", "parameter", 0.0, "s", "regular: period T; JONSWAP: Tp")
+        d("wave_period", "parameter", 0.0, "s", "regular: period T; JONSWAP: Tp (or Te)")
+        d("wave_period_is_te", "parameter", False, "", "JONSWAP: wave_period is Te",
+          kind="boolean")  # fmt: skip
         d("wave_gamma", "parameter", 3.3, "1", "JONSWAP peak factor (1: Pierson-Moskowitz)")
         d("wave_seed", "parameter", 1, "", "random seed of the irregular phases", kind="integer")
         d("wave_components", "parameter", 200, "", "irregular wave components", kind="integer")
+        d("wave_file", "parameter", "", "", "CSV: f [Hz], S [m2/Hz] (kind 3) or t [s], eta [m] "
+          "(kind 4)", kind="string")  # fmt: skip
         d("wave_heading", "parameter", 0.0, "rad", "direction the waves travel to, from +x ccw")
         d("ramp_time", "parameter", 20.0, "s", "cosine ramp of the waves")
         d("internal_step", "parameter", 0.1, "s", "fixed internal integration step")
         self._coords = kin.coordinate_names
+        self._cu = {c: "rad" if c.rsplit("_", 1)[1] in ROTATIONS else "m" for c in self._coords}
         for c in self._coords:
-            d(f"{c}_start", "parameter", 0.0, "", f"initial value of {c}")
+            d(f"{c}_start", "parameter", 0.0, self._cu[c], f"initial value of {c}")
         self._ptos = [j for j in dev.joints if j.pto is not None and not j.pto.locked]
+        self._stopped = [j for j in self._ptos if j.pto.end_stops is not None]
         for j in self._ptos:
-            unit = "N.s/m" if j.type == "prismatic" else "N.m.s/rad"
-            d(
-                f"{j.name}_damping",
-                "parameter",
-                -1.0,
-                unit,
-                f"PTO damping of {j.name}; < 0: the device file's",
-            )
-            d(
-                f"{j.name}_stiffness",
-                "parameter",
-                j.pto.stiffness,
-                unit.replace(".s", ""),
-                f"PTO stiffness of {j.name}",
-            )
-        self._inputs = [f"{lp.name}_{n}" for lp in dev.load_points for n in LOADS]
-        for lp in dev.load_points:
+            u = "m" if j.type == "prismatic" else "rad"
+            f = "N" if j.type == "prismatic" else "N.m"
+            d(f"{j.name}_damping", "parameter", -1.0, f"{f}.s/{u}",
+              f"PTO damping of {j.name}; < 0: the device file's")  # fmt: skip
+            d(f"{j.name}_stiffness", "parameter", float(j.pto.stiffness), f"{f}/{u}",
+              f"PTO stiffness of {j.name}")  # fmt: skip
+            d(f"{j.name}_set_position", "parameter", 0.0, u,
+              f"held position of {j.name} (pto_mode 1, 2)")  # fmt: skip
+        d("pto_mode", "parameter", 0, "", "0 the file's PTOs, 1 PTO joints locked, 2 held by PI",
+          kind="integer")  # fmt: skip
+        d("end_stops", "parameter", True, "", "the device file's end stops", kind="boolean")
+        d("drag", "parameter", True, "", "the device file's Morison drag members", kind="boolean")
+        sources = self._fmu.sources([lp.name for lp in dev.load_points])
+        self._sources = [pt for _, pt in sources]  # the load point of each source
+        inputs = []
+        for prefix, pt in sources:
             for sig in LOAD:
-                d(f"{lp.name}_{sig.name}", "input", 0.0, sig.unit, f"load {sig.name} at {lp.name}, "
+                d(f"{prefix}_{sig.name}", "input", 0.0, sig.unit, f"load {sig.name} at {pt}, "
                   "global")  # fmt: skip
-        self._outputs: list[str] = []
+                inputs.append(self._pub[f"{prefix}_{sig.name}"])
+        self._inputs = inputs
+        outputs: dict[str, list[str]] = {}
 
-        def out(name: str, unit: str, what: str) -> None:
+        def out(group: str, name: str, unit: str, what: str) -> None:
             d(name, "output", 0.0, unit, what)
-            self._outputs.append(name)
+            outputs.setdefault(group, []).append(self._pub[name])
 
         for c in self._coords:
-            out(c, "", f"generalized coordinate {c}")
+            out("lin", c, self._cu[c], f"generalized coordinate {c}")
         for c in self._coords:
-            out(f"{c}_rate", "", f"rate of {c}")
+            out("lin", f"{c}_rate", self._cu[c] + "/s", f"rate of {c}")
         for b in dev.bodies:
             for sig in POSE:
-                out(f"{b.name}_{sig.name}", sig.unit, f"{b.name} displacement {sig.name} "
-                    "(reference point)")  # fmt: skip
-        for j in self._ptos:
-            out(f"{j.name}_force", "", f"PTO force/torque of {j.name} on its coordinate")
-            out(f"{j.name}_power", "W", f"absorbed PTO power of {j.name}")
+                out("lin", f"{b.name}_{sig.name}", sig.unit, f"{b.name} displacement "
+                    f"{sig.name} (reference point)")  # fmt: skip
         for lp in dev.load_points:
             for sig in POSE:
-                out(f"{lp.name}_{sig.name}", sig.unit, f"{lp.name} displacement {sig.name}")
+                out("lin", f"{lp.name}_{sig.name}", sig.unit, f"{lp.name} displacement {sig.name}")
             for sig in VELOCITY:
-                out(f"{lp.name}_{sig.name}", sig.unit, f"{lp.name} velocity {sig.name}")
-        out("wave_elevation", "m", "incident wave elevation at the origin")
+                out("lin", f"{lp.name}_{sig.name}", sig.unit, f"{lp.name} velocity {sig.name}")
+        for j in self._ptos:
+            f = "N" if j.type == "prismatic" else "N.m"
+            out("force", f"{j.name}_force", f, f"PTO force/torque of {j.name} (stops excluded)")
+            out("power", f"{j.name}_power", "W", f"absorbed PTO power of {j.name}")
+        for j in self._stopped:
+            f = "N" if j.type == "prismatic" else "N.m"
+            out("stop", f"{j.name}_stop_force", f, f"end-stop force of {j.name} (0 inside)")
+        for pt in self._fmu.accelerations:
+            for sig in ACCELERATION:
+                out("acc", f"{pt}_{sig.name}", sig.unit, f"{pt} acceleration {sig.name}")
+        out("eta", "wave_elevation", "m", "incident wave elevation at the origin")
         d("joint_reactions", "parameter", False, "", "compute <joint>_reaction_*", kind="boolean")
         d("hydrostatics", "parameter", 0, "", "0 linear, 1 nonlinear (hull meshes)", kind="integer")
-        self._reaction_names = [f"{j.name}_reaction_{n}" for j in dev.joints for n in LOADS]
         for j in dev.joints:
             for sig in LOAD:
                 what = f"reaction {sig.name} of {j.name} on {j.child} (about the joint, global)"
-                d(f"{j.name}_reaction_{sig.name}", "output", 0.0, sig.unit,
-                  what + "; 0 unless joint_reactions")  # fmt: skip
+                out("reaction", f"{j.name}_reaction_{sig.name}", sig.unit,
+                    what + "; 0 unless joint_reactions")  # fmt: skip
+        unknown = sorted(set(self._fmu.names) - set(self._pub)) + sorted(self._set_params)
+        if unknown:
+            raise HexsimInputError(f"device file {dev.source} [fmu]",
+                                   f"not variables of this device: {unknown}")  # fmt: skip
+        self._in = self.real_block(self._inputs)
+        self._vr = {g: self.value_references(n) for g, n in outputs.items()}
         self._dyn = None
+
+    # -- set-up ---------------------------------------------------------------------------------
+    def _device_now(self):
+        """The device file's device with the PTO parameters applied (a copy)."""
+        dev = copy.deepcopy(self._device)
+        mode = int(self.p("pto_mode"))
+        if mode not in (0, 1, 2):
+            raise HexsimInputError(self._pub["pto_mode"], f"must be 0, 1 or 2, got {mode}")
+        period = float(self.p("wave_period"))
+        for j in dev.joints:
+            if j.pto is None or j.pto.locked:
+                continue
+            p, name = j.pto, j.name
+            damping = self.p(f"{name}_damping")
+            if damping >= 0:
+                p.damping = float(damping)
+            elif p.damping == "optimal" and p.optimal_period == "wave_period":
+                if period > 0:
+                    p.optimal_period = period
+                elif int(self.p("wave_kind")) != 0:
+                    raise HexsimInputError(self._pub["wave_period"], "needed for the optimal "
+                                           f"PTO damping of {name}")  # fmt: skip
+                else:
+                    p.damping = 0.0  # no waves, no period: no damping
+            p.stiffness = float(self.p(f"{name}_stiffness"))
+            if not self.p("end_stops"):
+                p.end_stops = None
+            held = float(self.p(f"{name}_set_position"))
+            if mode == 1:
+                if held != 0.0:
+                    raise HexsimInputError(self._pub[f"{name}_set_position"],
+                                           f"pto_mode 1 locks at 0 only here, got {held}")
+                p.held, p.held_by, p.held_position = True, "constraint", 0.0
+            elif mode == 2:
+                if p.held_gains is None:
+                    raise HexsimInputError(self._pub["pto_mode"], f"2 needs held_gains of joint "
+                                           f"{name} in the device file")  # fmt: skip
+                p.held, p.held_by, p.held_position = True, "pi", held
+        return dev
+
+    def _waves(self, db):
+        from hydro_fmu.timedomain.waves import make_waves
+
+        kind = int(self.p("wave_kind"))
+        if kind not in (0, 1, 2, 3, 4):
+            raise HexsimInputError(self._pub["wave_kind"], f"0 .. 4, got {kind}")
+        band = None if kind == 2 and self._fmu.jonswap_band == "peak" else (
+            float(db.omega[0]), float(db.omega[-1]))  # fmt: skip
+        p = self.p
+        return make_waves(
+            kind, p("wave_height"), p("wave_period"), p("wave_heading"), p("wave_gamma"),
+            int(p("wave_seed")), p("ramp_time"), int(p("wave_components")),
+            bool(p("wave_period_is_te")), str(p("wave_file")), w_range=band,
+        )  # fmt: skip
 
     def initialize(self) -> None:
         from hydro_fmu.device.build import radiation_key
         from hydro_fmu.device.dynamics import DeviceDynamics
         from hydro_fmu.device.model import build_device_model
         from hydro_fmu.timedomain.radiation import RadiationModel
-        from hydro_fmu.timedomain.waves import make_waves
 
-        check_positive("internal_step", self.internal_step)
-        dev = self._device
-        for j in self._ptos:
-            damping = getattr(self, f"{j.name}_damping")
-            if damping >= 0:
-                j.pto.damping = float(damping)
-            j.pto.stiffness = float(getattr(self, f"{j.name}_stiffness"))
+        check_positive(self._pub["internal_step"], self.p("internal_step"))
+        dev = self._device_now()
         model = build_device_model(dev)
-        kind = int(self.wave_kind)
-        if kind not in (0, 1, 2):
-            raise HexsimInputError("wave_kind", f"0 none, 1 regular or 2 JONSWAP, got {kind}")
-        w = model.db.omega
-        waves = make_waves(
-            kind,
-            self.wave_height,
-            self.wave_period,
-            self.wave_heading,
-            self.wave_gamma,
-            int(self.wave_seed),
-            self.ramp_time,
-            int(self.wave_components),
-            w_range=(float(w[0]), float(w[-1])) if kind == 2 else None,
-        )
+        waves = self._waves(model.db)
         rad = None
         cache = self._dir / RADIATION_FILE
         if cache.exists():  # the fit made at build time (None if for another device)
             rad = RadiationModel.load(cache, key=radiation_key(dev.database_file))
-        react = [j.name for j in dev.joints] if self.joint_reactions else []
-        hs = int(self.hydrostatics)
+        keep = [self._coords.index(c) for c in model.coordinate_names]
+        if rad is not None and len(keep) < len(self._coords):
+            rad = restricted_radiation(rad, keep)
+        react = [j.name for j in dev.joints] if self.p("joint_reactions") else []
+        hs = int(self.p("hydrostatics"))
         if hs not in (0, 1):
-            raise HexsimInputError("hydrostatics", f"0 linear or 1 nonlinear, got {hs}")
-        self._dyn = DeviceDynamics(
-            model, waves, self.internal_step, radiation=rad, reactions=react,
+            raise HexsimInputError(self._pub["hydrostatics"], f"0 linear or 1 nonlinear, got {hs}")
+        dyn = self._dyn = DeviceDynamics(
+            model, waves, self.p("internal_step"), radiation=rad, reactions=react,
             hydrostatics=("linear", "nonlinear")[hs],
         )  # fmt: skip
-        self._dyn.X[: model.n_q] = [getattr(self, f"{c}_start") for c in self._coords]
-        self._model = model
-        self._out_matrix = self._output_matrix()
-        self._publish()
-
-    def step(self, t: float, dt: float) -> None:
-        loads = {}
-        for lp in self._device.load_points:
-            w = [getattr(self, f"{lp.name}_{n}") for n in LOADS]
-            if not all(math.isfinite(v) for v in w):
-                raise HexsimInputError(f"{lp.name} load", f"must be finite, got {w}")
-            loads[lp.name] = np.array(w)
-        self._dyn.step(t, dt, loads)
-        self._publish()
-
-    def _output_matrix(self):
-        """(n_out, 2 n_q) of the outputs linear in (q, u); PTO rows filled per step."""
-        dyn = self._dyn
-        n = dyn.n
-        rows = [np.eye(2 * n)]
-        rows.append(np.hstack([dyn.body_maps, np.zeros_like(dyn.body_maps)]))
-        rows.append(np.zeros((2 * len(self._ptos), 2 * n)))
+        if not self.p("drag"):
+            dyn.drag = None
+        dyn.X[: model.n_q] = [self.p(f"{c}_start") for c in model.coordinate_names]
+        # the published coordinates (all of the file's; locked ones at 0) from the model's
+        n, nf = model.n_q, len(self._coords)
+        E = np.zeros((nf, n))
+        E[keep, np.arange(n)] = 1.0
+        Z = np.zeros_like(dyn.body_maps)
+        rows = [np.block([[E, np.zeros_like(E)], [np.zeros_like(E), E]]),
+                np.hstack([dyn.body_maps, Z])]  # fmt: skip
         for m in dyn.load_maps.values():
             rows.append(np.block([[m, np.zeros_like(m)], [np.zeros_like(m), m]]))
-        return np.vstack(rows)
+        self._lin = np.ascontiguousarray(np.vstack(rows))
+        self._acc = [dyn.load_maps[pt] for pt in self._fmu.accelerations]
+        channel = {p.name: k for k, p in enumerate(dyn.ptos)}  # locked joints have none
+        self._own = [channel.get(j.name) for j in self._ptos]
+        self._stop_idx = [dyn.ptos[channel[j.name]].index if j.name in channel else None
+                          for j in self._stopped]  # fmt: skip
+        dyn.track_acceleration = bool(self._acc)
+        if self._acc:
+            dyn.update_acceleration(None)
+        self._publish()
+
+    # -- stepping -------------------------------------------------------------------------------
+    def _loads(self) -> dict:
+        f = self._in
+        if not math.isfinite(np.add.reduce(f)):
+            for name, v in zip(self._inputs, f.tolist(), strict=True):
+                if not math.isfinite(v):
+                    raise HexsimInputError(name, f"must be finite, got {v}")
+        loads: dict = {}
+        for k, pt in enumerate(self._sources):
+            w = f[6 * k : 6 * k + 6]
+            loads[pt] = w if pt not in loads else loads[pt] + w
+        return loads
+
+    def step(self, t: float, dt: float) -> None:
+        self._dyn.step(t, dt, self._loads())
+        self._publish()
 
     def _publish(self) -> None:
-        dyn = self._dyn
-        vals = self._out_matrix @ dyn.X[: 2 * dyn.n]
-        k0 = 2 * dyn.n + dyn.body_maps.shape[0]
+        dyn, rv, vr = self._dyn, self.real_values, self._vr
+        rv[vr["lin"]] = self._lin @ dyn.X[: 2 * dyn.n]
         if self._ptos:
-            vals[k0 : k0 + 2 * len(self._ptos) : 2] = dyn.pto_force()
-            vals[k0 + 1 : k0 + 2 * len(self._ptos) : 2] = dyn.pto_power()
-        vals = vals.tolist()
-        vals.append(float(dyn.eta))
-        for name, v in zip(self._outputs, vals, strict=True):
-            setattr(self, name, v)
+            own, power = dyn.pto_own_force(), dyn.pto_power()
+            rv[vr["force"]] = [0.0 if k is None else own[k] for k in self._own]
+            rv[vr["power"]] = [0.0 if k is None else power[k] for k in self._own]
+        if self._stopped:
+            fs = dyn.stop_force()
+            rv[vr["stop"]] = [0.0 if i is None else fs[i] for i in self._stop_idx]
+        if self._acc:
+            rv[vr["acc"]] = np.concatenate([m @ dyn.acc for m in self._acc])
+        rv[vr["eta"]] = dyn.eta
         if dyn.reactions:
-            r = np.concatenate([dyn.reaction(j) for j in dyn.reactions]).tolist()
-            for name, v in zip(self._reaction_names, r, strict=True):
-                setattr(self, name, v)
+            rv[vr["reaction"]] = np.concatenate([dyn.reaction(j) for j in dyn.reactions])
 
     def get_state(self):
         return {} if self._dyn is None else self._dyn.get_state()

@@ -53,28 +53,19 @@ def _local_device_text(path: Path, db_name: str) -> str:
     return new
 
 
-def build_device_fmu(
-    device: str | Path, dest: str | Path | None = None, platform_as_today: bool = True
-) -> Path:
+def build_device_fmu(device: str | Path, dest: str | Path | None = None) -> Path:
     """Build the FMU of ``device`` (a device file or a shipped name) at ``dest``
-    (default ``fmus/<name>.fmu``). Our platform's device file (``hexsim device platform``) gives
-    today's hydro FMU with that database (today's variable names, its full model), unless
-    ``platform_as_today`` is False (then the general device FMU, e.g. to compare their cost)."""
+    (default ``fmus/<name>.fmu``): the general device FMU (``device_slave``), with the file's
+    ``[fmu]`` interface (our platform's file from ``hexsim device platform``: today's hydro FMU
+    names and results)."""
     from fmu_packaging.builder import build_fmu
     from hydro_fmu.device.dynamics import DeviceDynamics
     from hydro_fmu.device.model import build_device_model, load_database
-    from hydro_fmu.device.platform import is_platform_device
     from hydro_fmu.device_slave import DEVICE_FILE, RADIATION_FILE
     from hydro_fmu.io.bemio import write_bemio_h5
 
     dev = load_device(device)
     dest = Path(dest) if dest is not None else Path("fmus") / f"{dev.name}.fmu"
-    if platform_as_today and is_platform_device(
-        dev
-    ):  # our platform: today's hydro FMU, its names and results
-        from hydro_fmu.build import build_hydro_fmu
-
-        return build_hydro_fmu(dest, dev.database_file)
     src = Path(dev.source)
     with tempfile.TemporaryDirectory(prefix="hexsim_device_") as tmp:
         tmp = Path(tmp)
@@ -90,7 +81,7 @@ def build_device_fmu(
         for b in dev.bodies:
             if b.hydrostatics_mesh is not None:
                 resources[b.hydrostatics_mesh.name] = b.hydrostatics_mesh
-        model = build_device_model(dev)
+        model = build_device_model(_fixed_period(dev))
         rad = DeviceDynamics(model).rad
         rad.save(tmp / RADIATION_FILE, key=radiation_key(db_file))
         resources[RADIATION_FILE] = tmp / RADIATION_FILE
@@ -103,6 +94,18 @@ def build_device_fmu(
             exclude=("data",),  # the device's own files are resources
             bundle_as=DEVICE_BUNDLE,  # not hydro.fmu's name: both may run in one process
         )
+
+
+def _fixed_period(dev):
+    """``dev`` with the optimal damping at the FMU's wave period resolved to 10 s (the radiation
+    fit does not depend on the PTO)."""
+    import copy
+
+    dev = copy.deepcopy(dev)
+    for j in dev.joints:
+        if j.pto is not None and j.pto.optimal_period == "wave_period":
+            j.pto.optimal_period = 10.0
+    return dev
 
 
 def is_device_scenario(name_or_path: str) -> bool:

@@ -39,7 +39,7 @@ def _platform(args: argparse.Namespace) -> int:
     out = Path(args.out)
     rel = Path(os.path.relpath(db_file.resolve(), out.resolve().parent))
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(platform_device_toml(read_database(db_file), rel))
+    out.write_text(platform_device_toml(read_database(db_file), rel, fmu_interface=True))
     print(f"wrote {out} (database {db_file})")
     return 0
 

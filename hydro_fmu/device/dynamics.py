@@ -204,6 +204,7 @@ class DeviceDynamics:
         self.q0 = q0 + f_set
         self.X = np.zeros(self.nx)
         self.acc = np.zeros(n)  # generalized acceleration at self.t
+        self.track_acceleration = False  # keep acc current (always with reactions)
         self.h_used = self.h  # the internal step of the last communication step
         self.reactions: dict[str, JointReaction] = {}
         self._loads: dict | None = None  # the external loads of the last step
@@ -405,9 +406,23 @@ class DeviceDynamics:
         self._f_last = (self.t, f0)
         self.eta = eta
         self._loads = loads
-        if self.reactions:  # the acceleration at t + dt (the last sub-step's forcing)
+        if self.reactions or self.track_acceleration:  # at t + dt (the last sub-step's forcing)
             f = f0 + extra + (self.stop_force() if self._stops else 0.0)
             self.acc = self.A[self.iu] @ self.X + self.minv @ f
+
+    def update_acceleration(self, loads: dict[str, Array] | None = None) -> Array:
+        """Set :attr:`acc` to the generalized acceleration at the current time and state with
+        the external ``loads`` (as a step ends: the drag and residual statics at the state)."""
+        f = self.exc.at(self.t)[0] + self.external_force(loads) + self.q0 + self.drag_force()
+        if self.hydrostatics is not None:
+            f = f + self.hydrostatic_residual()
+        if self._stops:
+            f = f + self.stop_force()
+        conv = self._conv.get(round(self.h_used, 12)) if self._conv else None
+        if conv is not None:
+            f = f - conv.force()
+        self.acc = self.A[self.iu] @ self.X + self.minv @ f
+        return self.acc
 
     # -- outputs ------------------------------------------------------------------------------
     def body_motion(self) -> Array:
@@ -416,6 +431,10 @@ class DeviceDynamics:
 
     def body_velocity(self) -> Array:
         return (self.body_maps @ self.u).reshape(-1, 6)
+
+    def pto_own_force(self) -> Array:
+        """Force/torque of each PTO on its coordinate, end stops excluded."""
+        return self._pto_linear()
 
     def _pto_linear(self) -> Array:
         """The PTOs' own force/torque on their coordinates (damper + spring, or the PI's

@@ -34,7 +34,8 @@ the same list with examples); paths are relative to the device file:
                     reference point for fixed/free/planar, required for revolute/prismatic
   ``axis``          revolute/prismatic: direction (normalised)
   ``[joints.pto]``  revolute/prismatic only: ``damping`` [N s/m or N m s/rad] or
-                    ``"optimal"`` (single-DOF optimum at ``optimal_period`` [s]), ``stiffness``
+                    ``"optimal"`` (single-DOF optimum at ``optimal_period`` [s], or
+                    ``"wave_period"``: the FMU's wave period, none without one), ``stiffness``
                     (default 0), ``held`` (lock at ``held_position``, default 0; ``held_by``
                     ``constraint`` (default: coordinate removed) or ``pi`` with ``held_gains``
                     [kp, ki, kd]: -kp e - ki int e - kd de/dt, e = q - held_position), ``end_stops``
@@ -44,6 +45,8 @@ the same list with examples); paths are relative to the device file:
                     ``timedomain.pto.buffer_push``)
 ``[[load_points]]`` named points where other FMUs' loads enter and whose motion is published:
   ``name``, ``body``, ``point`` [m] global at rest
+``[fmu]``           optional: the FMU's interface (published names, load sources, start
+                    values; ``hydro_fmu.device.interface``)
 
 Every problem of a file is collected and reported at once (``HexsimInputErrors``).
 """
@@ -59,6 +62,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hexsim_common.errors import HexsimInputError, HexsimInputErrors
+from hydro_fmu.device.interface import FmuInterface, parse_interface
 
 Array = NDArray[np.float64]
 JOINT_TYPES = ("fixed", "free", "planar", "revolute", "prismatic")
@@ -69,6 +73,7 @@ DEVICES_DIR = Path(__file__).resolve().parent.parent / "data" / "devices"
 
 
 DRAG_TYPES = ("plane", "cylinder")
+WAVE_PERIOD = "wave_period"  # optimal_period: the FMU's wave period
 
 
 @dataclass
@@ -96,7 +101,7 @@ class Body:
 @dataclass
 class PTO:
     damping: float | str = 0.0  # or "optimal"
-    optimal_period: float | None = None
+    optimal_period: float | str | None = None  # [s] or "wave_period" (the FMU's)
     stiffness: float = 0.0
     held: bool = False
     held_position: float = 0.0
@@ -147,6 +152,7 @@ class Device:
     rho: float = 1000.0
     description: str = ""
     source: str = ""
+    fmu: FmuInterface = field(default_factory=FmuInterface)
 
     def body(self, name: str) -> Body:
         return next(b for b in self.bodies if b.name == name)
@@ -244,6 +250,8 @@ def _parse_pto(c: _Collector, where: str, t) -> PTO | None:
         p.damping = "optimal"
         if "optimal_period" not in t:
             c.add(f"{where}.optimal_period", 'needed with damping = "optimal"')
+        elif t["optimal_period"] == WAVE_PERIOD:
+            p.optimal_period = WAVE_PERIOD
         else:
             p.optimal_period = c.number(
                 f"{where}.optimal_period", t["optimal_period"], positive=True
@@ -446,9 +454,8 @@ def _check_tree(c: _Collector, bodies: list[Body], joints: list[Joint]) -> None:
 def device_from_dict(data: dict, base: Path, source: str = "") -> Device:
     """Build and check a Device from parsed TOML; raises HexsimInputErrors listing all problems."""
     c = _Collector()
-    _known_keys(
-        c, "device", data, {"name", "description", "database", "bodies", "joints", "load_points"}
-    )
+    top = {"name", "description", "database", "bodies", "joints", "load_points", "fmu"}
+    _known_keys(c, "device", data, top)
     name = c.name("name", data.get("name"))
     db = data.get("database")
     db_file, fmt, rho = None, None, 1000.0
@@ -492,6 +499,7 @@ def device_from_dict(data: dict, base: Path, source: str = "") -> Device:
         c.add(f"load point {n}", "name used twice")
     for n in set(ln) & (bnames | {j.name for j in joints}):
         c.add(f"load point {n}", "a body or joint has this name (their FMU variables would clash)")
+    fmu = parse_interface(c, data.get("fmu"), set(ln))
     if c.errors:
         raise HexsimInputErrors(c.errors, context=f"device file {source or base}")
     return Device(
@@ -504,6 +512,7 @@ def device_from_dict(data: dict, base: Path, source: str = "") -> Device:
         rho=rho,
         description=str(data.get("description", "")),
         source=source,
+        fmu=fmu,
     )
 
 

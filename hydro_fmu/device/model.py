@@ -454,6 +454,12 @@ def _apply_pto(model: DeviceModel) -> None:
             continue
         model.K_pto[i, i] = j.pto.stiffness
         if j.pto.damping == "optimal":
+            if not isinstance(j.pto.optimal_period, float | int):
+                raise HexsimInputError(
+                    f"joint {j.name}.pto.optimal_period",
+                    f"{j.pto.optimal_period!r}: the FMU's wave period (give one in seconds "
+                    "outside an FMU)",
+                )
             w = 2 * np.pi / j.pto.optimal_period
             model.B_pto[i, i] = optimal_damping(
                 w,

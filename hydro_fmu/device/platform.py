@@ -8,6 +8,10 @@ mass matrices (which the design's mass model made). The joint tree gives today's
 (``kinematics.body_jacobian`` at q = 0). A load point ``reference_point`` at the origin is where
 the turbine and mooring loads enter. Drag members: today's Morison strips of the design
 (``timedomain.morison``), one member each; optional PTOs: dampers and today's end stops.
+With ``fmu_interface`` the file is today's hydro FMU as a device FMU: the optimal damping at the
+FMU's wave period (today's default), today's end stops and PI gains (``pto_mode`` 2), and an
+``[fmu]`` table publishing today's variable names (``hydro_fmu.parameters``,
+``hexsim_common.signals``) and start values.
 """
 
 from __future__ import annotations
@@ -83,21 +87,94 @@ def end_stop_settings(db: HydroDatabase) -> list[tuple[float, float]]:
     return [(float(k[i]), float(FLAP_BUFFER.damping_factor * k[i])) for i in range(3)]
 
 
+def pi_gains(db: HydroDatabase) -> list[tuple[float, float, float]]:
+    """(kp, ki, kd) of each flap's PI as today's hydro FMU makes them (``pto_mode`` 2:
+    ``pto.design_pto`` with the flaps' hinge stiffness and (M + A_inf)_ii)."""
+    from hydro_fmu.timedomain.pto import design_pto
+    from hydro_fmu.timedomain.reduction import ReducedModel
+
+    m = ReducedModel.from_database(db)
+    k_hinge = np.maximum(np.diag(m.stiffness)[6:9], 1.0)
+    inert = np.diag(m.mass + m.added_mass_inf)[6:9]
+    p = design_pto(np.zeros(3), np.zeros(3), 2, np.zeros(3), False, k_hinge, inert)
+    return [(float(p.kp[i]), float(p.ki[i]), float(p.kd[i])) for i in range(3)]
+
+
+def todays_names() -> dict[str, str]:
+    """Device variable -> today's hydro FMU name, of the platform's device FMU."""
+    from hexsim_common.signals import ACCELERATION, POSE, VELOCITY
+    from hydro_fmu.device.kinematics import FREE_DOFS
+    from hydro_fmu.parameters import (
+        FLAP_ANGLE,
+        FLAP_RATE,
+        FLAPS,
+        PTO_POWER,
+        PTO_TORQUE,
+        STOP_TORQUE,
+        HydroParameters,
+    )
+
+    out = {}
+    for k, dof in enumerate(FREE_DOFS):
+        out[f"{FREE_JOINT}_{dof}"] = POSE[k].name
+        out[f"{FREE_JOINT}_{dof}_rate"] = VELOCITY[k].name
+        out[f"{LOAD_POINT}_{ACCELERATION[k].name}"] = ACCELERATION[k].name
+    for i, hinge in enumerate(HINGES):
+        out |= {
+            f"{hinge}_angle": FLAP_ANGLE[i].name,
+            f"{hinge}_angle_rate": FLAP_RATE[i].name,
+            f"{hinge}_force": PTO_TORQUE[i].name,
+            f"{hinge}_power": PTO_POWER[i].name,
+            f"{hinge}_stop_force": STOP_TORQUE[i].name,
+        }
+        for mine, today in (("damping", "pto_damping"), ("stiffness", "pto_stiffness"),
+                            ("set_position", "pto_angle")):  # fmt: skip
+            out[f"{hinge}_{mine}"] = f"{today}_{FLAPS[i]}"
+    out["drag"] = "viscous_drag"
+    fields = set(HydroParameters.__dataclass_fields__)
+    missing = {v for k, v in out.items() if k.endswith(("_damping", "_stiffness", "_position"))
+               or k == "drag"} - fields  # fmt: skip
+    if missing:
+        raise RuntimeError(f"not hydro parameters: {sorted(missing)}")
+    return out
+
+
+def _fmu_table() -> list[str]:
+    from hexsim_common.signals import AERO_LOAD, LOAD, MOOR_LOAD
+    from hydro_fmu.parameters import HydroParameters
+
+    def prefix(group) -> str:
+        return group[0].name.removesuffix("_" + LOAD[0].name)
+
+    step = HydroParameters().internal_step
+    lines = ["", "[fmu]", 'jonswap_band = "peak"', f'accelerations = ["{LOAD_POINT}"]',
+             f"parameters = {{ internal_step = {step!r} }}", "", "[fmu.names]"]  # fmt: skip
+    lines += [f'{k} = "{v}"' for k, v in todays_names().items()]
+    for group in (AERO_LOAD, MOOR_LOAD):
+        lines += ["", "[[fmu.load_inputs]]", f'point = "{LOAD_POINT}"',
+                  f'prefix = "{prefix(group)}"']  # fmt: skip
+    return lines
+
+
 def platform_device_toml(
     db: HydroDatabase,
     database_file: str | Path,
     pto_damping: Sequence[float] | None = None,
     end_stops: bool = False,
     held: tuple[str, Sequence[float], Sequence[Sequence[float]] | None] | None = None,
+    fmu_interface: bool = False,
 ) -> str:
     """The device file (TOML text) of the platform whose hydro database is ``db``
     (stored at ``database_file``, our BEMIO h5), with the Morison drag members of its design;
     ``pto_damping`` [N m s/rad] per flap adds a damper PTO on each hinge, ``end_stops`` today's
     end-stop buffers on it (engaging at +-50 deg), ``held`` = (held_by, angles [rad], gains
     (kp, ki, kd) per flap or None) holds the flaps (today's pto_mode 1: ``constraint``,
-    2: ``pi``)."""
+    2: ``pi``); ``fmu_interface``: today's hydro FMU (its damping rule, end stops, PI gains,
+    names: the module's docstring; ``pto_damping`` None)."""
     from hydro_fmu.timedomain.pto import FLAP_BUFFER
 
+    if fmu_interface:
+        end_stops, gains = True, pi_gains(db)
     drag = drag_members(db)
     stops = end_stop_settings(db) if end_stops else None
     lines = [
@@ -143,8 +220,12 @@ def platform_device_toml(
             f"point = {_vec(db.reference_points[i + 1])}",
             f"axis = {_vec(db.hinge_axes[i])}",
         ]
-        if pto_damping is not None or stops is not None or held is not None:
+        if pto_damping is not None or stops is not None or held is not None or fmu_interface:
             lines += ["", "[joints.pto]"]
+        if fmu_interface and pto_damping is None:
+            lines += ['damping = "optimal"', 'optimal_period = "wave_period"']
+        if fmu_interface and held is None:
+            lines += [f"held_gains = {_vec(gains[i])}"]
         if held is not None:
             by, angles, gains = held
             lines += ["held = true", f'held_by = "{by}"', f"held_position = {float(angles[i])!r}"]
@@ -165,9 +246,10 @@ def platform_device_toml(
         f'name = "{LOAD_POINT}"',
         'body = "platform"',
         f"point = {_vec(db.reference_points[0])}",
-        "",
     ]
-    return "\n".join(lines)
+    if fmu_interface:
+        lines += _fmu_table()
+    return "\n".join(lines + [""])
 
 
 def platform_device(
@@ -176,36 +258,12 @@ def platform_device(
     pto_damping: Sequence[float] | None = None,
     end_stops: bool = False,
     held: tuple[str, Sequence[float], Sequence[Sequence[float]] | None] | None = None,
+    fmu_interface: bool = False,
 ) -> Device:
     """The platform's Device (parsed from its generated TOML; see ``platform_device_toml``)."""
     import tomllib
 
     path = Path(database_file)
-    data = tomllib.loads(platform_device_toml(db, path.name, pto_damping, end_stops, held))
+    text = platform_device_toml(db, path.name, pto_damping, end_stops, held, fmu_interface)
+    data = tomllib.loads(text)
     return device_from_dict(data, path.parent, source="generated platform device")
-
-
-def is_platform_device(device: Device) -> bool:
-    """Is ``device`` our platform over one of our databases, as ``platform_device`` makes it
-    (same bodies, joints and masses to 1e-9)? Then today's hydro FMU is its FMU."""
-    import numpy as np
-
-    from hydro_fmu.device.model import build_device_model
-    from hydro_fmu.io.bemio import read_database
-
-    if device.database_format != "bemio" or [b.name for b in device.bodies] != list(BODIES):
-        return False
-    try:
-        db = read_database(device.database_file)
-    except (OSError, ValueError, KeyError):
-        return False
-    ref = build_device_model(platform_device(db, device.database_file), db)
-    mine = build_device_model(device, db)
-    if mine.coordinate_names != ref.coordinate_names or any(
-        j.pto is not None for j in device.joints
-    ):
-        return False
-    return bool(
-        np.array_equal(mine.J, ref.J)
-        and np.allclose(mine.M, ref.M, rtol=0, atol=1e-9 * np.abs(ref.M).max())
-    )

@@ -136,7 +136,7 @@ def main() -> None:
         ]
         for label, device, h, inputs in cases:
             name = label.split()[0]
-            fmu = build_device_fmu(device, tmp / f"{name}.fmu", platform_as_today=False)
+            fmu = build_device_fmu(device, tmp / f"{name}.fmu")
             c = bench_fmu(fmu, inputs=inputs, internal_step=h)
             print(f"  {label:22s} (internal step {h} s) {c * 1e6:9.1f} us  {c / today:6.2f}x")
 

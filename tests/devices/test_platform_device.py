@@ -60,22 +60,28 @@ def test_platform_device_reproduces_todays_baseline_with_drag():
     assert drag_effect > 1e-3 * scale.max()
 
 
-def test_generated_platform_file_is_recognised(tmp_path):
-    """``hexsim device platform`` writes a file that reads back as our platform (so its FMU is
-    today's hydro FMU), with the design's 190 drag members; a changed mass is not."""
+def test_generated_platform_file_declares_todays_fmu(tmp_path):
+    """``hexsim device platform`` writes a file that reads back with the design's 190 drag
+    members, today's damping rule (optimal at the FMU's wave period), end stops and PI gains,
+    and an [fmu] table publishing today's hydro FMU names."""
     from hydro_fmu.device.file import load_device
-    from hydro_fmu.device.platform import is_platform_device
+    from hydro_fmu.device.platform import pi_gains
     from orchestrator.cli import main
 
     out = tmp_path / "platform.toml"
     assert main(["device", "platform", "--out", str(out)]) == 0
-    assert is_platform_device(load_device(out))
-
     dev = load_device(out)
     assert sum(len(b.drag) for b in dev.bodies) == 190
     assert {m.type for m in dev.bodies[0].drag} == {"cylinder", "plane"}
-    dev.bodies[2].mass *= 1.01
-    assert not is_platform_device(dev)
+    pto = dev.joints[1].pto
+    assert (pto.damping, pto.optimal_period) == ("optimal", "wave_period")
+    assert pto.end_stops is not None and pto.held_gains == pi_gains(load_baseline())[0]
+    names = dev.fmu.names
+    assert names["platform_motion_surge"] == "x" and names["hinge2_force"] == "flap2_pto_torque"
+    assert dev.fmu.sources(["reference_point"]) == [
+        ("aero", "reference_point"), ("moor", "reference_point")
+    ]
+    assert dev.fmu.parameters == {"internal_step": 0.02} and dev.fmu.jonswap_band == "peak"
 
 
 def _restricted(rad, n):
