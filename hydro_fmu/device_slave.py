@@ -15,8 +15,9 @@ accelerations ``<point>_ax .. _alphaz`` and sets parameters' start values.
 Waves: ``wave_kind`` 0 none / 1 regular / 2 JONSWAP (``wave_gamma`` 1: Pierson-Moskowitz,
 ``wave_seed``, ``wave_components``, ``wave_period_is_te``) / 3 spectrum CSV / 4 elevation CSV
 (``wave_file``), ``wave_height``, ``wave_period``, ``wave_heading`` [rad], ``ramp_time``;
-``internal_step``. ``pto_mode`` 0 the file's PTOs, 1 every PTO joint locked (at 0), 2 held at
-``<joint>_set_position`` by a PI with the file's ``held_gains``. ``end_stops`` false: the file's
+``internal_step``. ``pto_mode`` 0 the file's PTOs, 2 every PTO joint held at
+``<joint>_set_position`` by a PI with the file's ``held_gains`` (1, today's locked flaps, is
+refused: the lock's torque is not computed). ``end_stops`` false: the file's
 end stops left out; ``drag`` false: its drag members left out. With ``joint_reactions`` true:
 per joint the wrench it transmits to its child ``<joint>_reaction_Fx .. _Mz``
 (``hydro_fmu.device.reactions``). ``hydrostatics`` 0 linear (default) / 1 nonlinear: buoyancy
@@ -27,7 +28,6 @@ every moving body with hydrodynamics needs one).
 from __future__ import annotations
 
 import copy
-import dataclasses
 import math
 from pathlib import Path
 
@@ -47,16 +47,6 @@ def resource_dir(resources: str | None) -> Path:
     """The folder holding ``device.toml`` (the FMU's resources; at build time its staging)."""
     base = Path(resources or ".")
     return base if (base / DEVICE_FILE).exists() else base / "extra"
-
-
-def restricted_radiation(rad, keep: list[int]):
-    """The radiation fit ``rad`` of all coordinates seen from coordinates ``keep`` (the others
-    locked at rest: their velocities zero, so the memory states are the same)."""
-    where = {old: new for new, old in enumerate(keep)}
-    fits = [dataclasses.replace(f, i=where[f.i], j=where[f.j]) for f in rad.fits
-            if f.i in where and f.j in where]  # fmt: skip
-    kern = rad.conv_kernel[:, keep][:, :, keep]
-    return dataclasses.replace(rad, b=rad.b[:, keep], c=rad.c[keep], conv_kernel=kern, fits=fits)
 
 
 _CLASSES: dict[str, type] = {}
@@ -140,7 +130,7 @@ class HexsimDevice(HexsimSlave):
               f"PTO stiffness of {j.name}")  # fmt: skip
             d(f"{j.name}_set_position", "parameter", 0.0, u,
               f"held position of {j.name} (pto_mode 1, 2)")  # fmt: skip
-        d("pto_mode", "parameter", 0, "", "0 the file's PTOs, 1 PTO joints locked, 2 held by PI",
+        d("pto_mode", "parameter", 0, "", "0 the file's PTOs, 2 held by the file's PI (1 refused)",
           kind="integer")  # fmt: skip
         d("end_stops", "parameter", True, "", "the device file's end stops", kind="boolean")
         d("drag", "parameter", True, "", "the device file's Morison drag members", kind="boolean")
@@ -226,11 +216,10 @@ class HexsimDevice(HexsimSlave):
                 p.end_stops = None
             held = float(self.p(f"{name}_set_position"))
             if mode == 1:
-                if held != 0.0:
-                    raise HexsimInputError(self._pub[f"{name}_set_position"],
-                                           f"pto_mode 1 locks at 0 only here, got {held}")
-                p.held, p.held_by, p.held_position = True, "constraint", 0.0
-            elif mode == 2:
+                raise HexsimInputError(self._pub["pto_mode"], "1 (locked PTO joints) is not "
+                                       "offered by the device FMU: its lock torque is not "
+                                       "computed (2: held by the file's PI)")  # fmt: skip
+            if mode == 2:
                 if p.held_gains is None:
                     raise HexsimInputError(self._pub["pto_mode"], f"2 needs held_gains of joint "
                                            f"{name} in the device file")  # fmt: skip
@@ -266,9 +255,6 @@ class HexsimDevice(HexsimSlave):
         cache = self._dir / RADIATION_FILE
         if cache.exists():  # the fit made at build time (None if for another device)
             rad = RadiationModel.load(cache, key=radiation_key(dev.database_file))
-        keep = [self._coords.index(c) for c in model.coordinate_names]
-        if rad is not None and len(keep) < len(self._coords):
-            rad = restricted_radiation(rad, keep)
         react = [j.name for j in dev.joints] if self.p("joint_reactions") else []
         hs = int(self.p("hydrostatics"))
         if hs not in (0, 1):
@@ -279,14 +265,8 @@ class HexsimDevice(HexsimSlave):
         )  # fmt: skip
         if not self.p("drag"):
             dyn.drag = None
-        dyn.X[: model.n_q] = [self.p(f"{c}_start") for c in model.coordinate_names]
-        # the published coordinates (all of the file's; locked ones at 0) from the model's
-        n, nf = model.n_q, len(self._coords)
-        E = np.zeros((nf, n))
-        E[keep, np.arange(n)] = 1.0
-        Z = np.zeros_like(dyn.body_maps)
-        rows = [np.block([[E, np.zeros_like(E)], [np.zeros_like(E), E]]),
-                np.hstack([dyn.body_maps, Z])]  # fmt: skip
+        dyn.X[: model.n_q] = [self.p(f"{c}_start") for c in self._coords]
+        rows = [np.eye(2 * model.n_q), np.hstack([dyn.body_maps, np.zeros_like(dyn.body_maps)])]
         for m in dyn.load_maps.values():
             rows.append(np.block([[m, np.zeros_like(m)], [np.zeros_like(m), m]]))
         self._lin = np.ascontiguousarray(np.vstack(rows))

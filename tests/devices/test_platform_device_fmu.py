@@ -3,6 +3,8 @@ give the device FMU (``hydro_fmu.device_slave``) with today's hydro FMU's variab
 causality, units, start values), and in the shipped SSP system in place of hydro.fmu it gives
 today's results on baseline-0deg."""
 
+import re
+
 import numpy as np
 import pytest
 from fmpy import read_model_description
@@ -79,3 +81,61 @@ def test_platform_device_fmu_in_the_ssp_gives_todays_baseline(fmus, tmp_path):
           f"({max(worst, key=worst.get)})")  # fmt: skip
     assert not bad, bad
     assert np.ptp(a["hydro.flap1_angle"].to_numpy()) > 0.05
+
+
+def _simulate(fmu, **start):
+    from fmpy import simulate_fmu
+
+    sv = {"wave_kind": 2, "wave_height": 2.85, "wave_period": 10.04, "ramp_time": 10.0, **start}
+    return simulate_fmu(str(fmu), stop_time=20.0, output_interval=0.02, start_values=sv)
+
+
+@pytest.mark.regression
+@pytest.mark.parametrize(
+    "start",
+    [
+        {"pto_mode": 2, "pto_angle_1": 0.1, "pto_angle_2": -0.05, "pto_angle_3": 0.2},
+        {"wave_kind": 1, "wave_period": 9.0, "wave_height": 2.0, "pto_damping_1": 1e8,
+         "pto_stiffness_2": 1e7, "pto_damping_2": 3e8, "end_stops": False},
+        {"wave_gamma": 1.0, "wave_period_is_te": True, "viscous_drag": False},
+    ],
+    ids=["pi-held", "regular-damping-no-stops", "pm-te-no-drag"],
+)  # fmt: skip
+def test_platform_device_fmu_options_as_todays(fmus, start):
+    """Today's options through FMPy, no inputs, 20 s: today's PI-held flaps (pto_mode 2),
+    regular waves with given damping and stiffness and no end stops, Pierson-Moskowitz from Te
+    without Morison drag: every output within 1e-9 of the range of the outputs of its unit
+    (the sway, roll, yaw of these head seas are round-off, ~1e-14, of either model)."""
+    ssp, fmu = fmus
+    a, b = _simulate(ssp.parent / "hydro.fmu", **start), _simulate(fmu, **start)
+    units = {v.name: v.unit for v in read_model_description(str(fmu)).modelVariables}
+    cols = a.dtype.names[1:]
+    span = {}
+    for c in cols:
+        span[units[c]] = max(span.get(units[c], 0.0), float(np.ptp(a[c])))
+    for c in cols:
+        assert np.abs(a[c] - b[c]).max() <= 1e-9 * span[units[c]], c
+    assert np.ptp(a["flap1_angle"]) > 1e-3
+
+
+@pytest.mark.regression
+@pytest.mark.parametrize(
+    "start, message",
+    [
+        ({"pto_mode": 1}, "bad input: pto_mode: 1 \\(locked PTO joints\\) is not offered"),
+        ({"hydrostatics": 1}, "hydrostatics_mesh"),
+        ({"hydrostatics": 2}, "bad input: hydrostatics: 0 linear or 1 nonlinear, got 2"),
+    ],
+)
+def test_platform_device_fmu_refuses_what_it_cannot_match(fmus, start, message):
+    """Today's locked flaps and its nonlinear hydrostatics (the design's exact statics and
+    Euler-angle rates; the platform's device file names no hull meshes) are refused at
+    initialisation, naming the parameter."""
+    from fmpy import simulate_fmu
+
+    logs = []
+    with pytest.raises(Exception, match="fmi2ExitInitializationMode"):
+        simulate_fmu(str(fmus[1]), stop_time=0.1, start_values=start,
+                     logger=lambda *a: logs.append(a[-1].decode() if isinstance(a[-1], bytes)
+                                                   else str(a[-1])))  # fmt: skip
+    assert any(re.search(message, m) for m in logs), logs
