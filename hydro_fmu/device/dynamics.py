@@ -151,6 +151,7 @@ class DeviceDynamics:
                 np.diag(minf),
             )
         self.rad = radiation
+        self._has_conv = radiation.has_convolution
         self.hydrostatics = None  # MeshHydrostatics when nonlinear
         stiffness = model.C
         if hydrostatics == "nonlinear":
@@ -188,8 +189,13 @@ class DeviceDynamics:
             B[2 * n + k, n + k] = -1.0
             f_set[p.index] = p.stiffness * p.set_point
         self.A, self.B = A, B
+        self._a_u = np.ascontiguousarray(A[self.iu])
         self._disc: dict[float, Array] = {}
         self._stops = [p for p in self.ptos if p.stops is not None]
+        self._stop_index = np.array([p.index for p in self._stops], dtype=np.intp)
+        self._stop_lo = [p.stops[0] for p in self._stops]
+        self._stop_hi = [p.stops[1] for p in self._stops]
+        self._v = np.zeros(self.nx + 2 * n)  # [X | f0 | f1] of the exact step
         # RK4 in contact: the linear part's fastest rate (its stability) and 1 / I_eff per DOF
         self._rate_linear = float(np.abs(np.linalg.eigvals(A)).max()) if self._stops else 0.0
         self._inv_inertia = np.diag(self.minv).copy()
@@ -272,7 +278,7 @@ class DeviceDynamics:
 
     def _convolution(self, h: float):
         """The direct convolution of the pairs the fit left to it, at step h (None if none)."""
-        if not self.rad.has_convolution:
+        if not self._has_conv:
             return None
         key = round(h, 12)
         if key not in self._conv:
@@ -295,7 +301,11 @@ class DeviceDynamics:
         return f
 
     def _in_contact(self, X: Array) -> bool:
-        return any(not p.stops[0] <= X[p.index] <= p.stops[1] for p in self._stops)
+        if not self._stops:
+            return False
+        x = X[self._stop_index].tolist()
+        bounds = zip(x, self._stop_lo, self._stop_hi, strict=True)
+        return any(not lo <= v <= hi for v, lo, hi in bounds)
 
     def hydrostatic_residual(self, q: Array | None = None) -> Array:
         """Nonlinear hydrostatics: Q_mesh(q) - Q_mesh(0) + K_mesh q, the part the exact step
@@ -316,12 +326,6 @@ class DeviceDynamics:
         for name, w in (loads or {}).items():
             f += self.load_maps[name].T @ np.asarray(w, dtype=float)
         return f
-
-    def _advance(self, X: Array, h: float, f0: Array, f1: Array) -> Array:
-        """The exact first-order-hold step of length h from X with forcing f0 -> f1."""
-        d, x_const = self._discrete(h)
-        nx, n = self.nx, self.n
-        return d[:, :nx] @ X + d[:, nx : nx + n] @ f0 + d[:, nx + n :] @ f1 + x_const
 
     def _rate(self, X: Array, f: Array) -> Array:
         """dX/dt at state X with the generalized force f (the end stops at X added)."""
@@ -380,21 +384,36 @@ class DeviceDynamics:
         last = self._f_last
         f0 = last[1] if last is not None and last[0] == t else self.exc.at(t)[0]
         eta = 0.0
+        d, x_const = self._discrete(h)
+        v, nx, n = self._v, self.nx, self.n
+        v0, v1 = v[nx : nx + n], v[nx + n :]  # the forcing at the sub-step's ends
+        has_const = bool(self.set_points.size)
+        c0 = self._in_contact(self.X)
         for i in range(k):
-            f1, eta = self.exc.at_next(t + i * h, h)
+            ti = t + i * h
+            ph = self.exc._phasor  # exp(-i w t_i) when the series is at t_i: the drag's too
+            z = ph[1] if ph is not None and ph[0] == ti else None
+            f1, eta = self.exc.at_next(ti, h)
             extra = f_ext
             if self.drag is not None:  # at the step's start, held over it
-                extra = extra + self.drag.force(t + i * h, self.u)
+                extra = extra + self.drag.force(ti, self.u, z)
             if self.hydrostatics is not None:  # likewise
                 extra = extra + self.hydrostatic_residual()
             if conv is not None:
                 extra = extra - conv.force()
             X0 = self.X
-            X1 = self._advance(X0, h, f0 + extra, f1 + extra)
-            if self._stops and (self._in_contact(X0) or self._in_contact(X1)):
+            v[:nx] = X0
+            np.add(f0, extra, out=v0)
+            np.add(f1, extra, out=v1)
+            X1 = d @ v  # the exact first-order-hold step (_advance)
+            if has_const:
+                X1 += x_const
+            c1 = self._in_contact(X1)
+            if c0 or c1:
                 m = self._contact_substeps(h, X0, X1)
                 X1 = self._advance_in_contact(X0, h, f0 + extra, f1 + extra, m)
-            self.X = X1
+                c1 = self._in_contact(X1)
+            self.X, c0 = X1, c1
             if conv is not None:
                 conv.push(self.u)
             for r in self.reactions.values():
@@ -408,7 +427,7 @@ class DeviceDynamics:
         self._loads = loads
         if self.reactions or self.track_acceleration:  # at t + dt (the last sub-step's forcing)
             f = f0 + extra + (self.stop_force() if self._stops else 0.0)
-            self.acc = self.A[self.iu] @ self.X + self.minv @ f
+            self.acc = self._a_u @ self.X + self.minv @ f
 
     def update_acceleration(self, loads: dict[str, Array] | None = None) -> Array:
         """Set :attr:`acc` to the generalized acceleration at the current time and state with
@@ -421,7 +440,7 @@ class DeviceDynamics:
         conv = self._conv.get(round(self.h_used, 12)) if self._conv else None
         if conv is not None:
             f = f - conv.force()
-        self.acc = self.A[self.iu] @ self.X + self.minv @ f
+        self.acc = self._a_u @ self.X + self.minv @ f
         return self.acc
 
     # -- outputs ------------------------------------------------------------------------------

@@ -71,13 +71,20 @@ def bench_models() -> dict[str, float]:
 
 
 def bench_fmu(
-    fmu: Path, n: int = N, inputs: list[str] = (), internal_step: float | None = None
+    fmu: Path,
+    n: int = N,
+    inputs: list[str] = (),
+    internal_step: float | None = None,
+    outputs: list[str] | None = None,
 ) -> float:
+    """Seconds per doStep + setReal(inputs) + getReal(outputs; default all) in FMPy."""
     from fmpy import extract, instantiate_fmu, read_model_description
 
     md = read_model_description(str(fmu))
     refs = {v.name: v.valueReference for v in md.modelVariables}
     outs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    if outputs is not None:
+        outs = [refs[v] for v in outputs]
     inst = instantiate_fmu(extract(str(fmu)), md)
     inst.setupExperiment(startTime=0.0)
     inst.enterInitializationMode()
@@ -116,29 +123,32 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         loads = [f"{s}_{n}" for s in ("aero", "moor") for n in six]
-        today = bench_fmu(build_hydro_fmu(tmp / "hydro.fmu"), inputs=loads)
+        hydro = build_hydro_fmu(tmp / "hydro.fmu")
+        from fmpy import read_model_description
+
+        todays = [v.name for v in read_model_description(str(hydro)).modelVariables
+                  if v.causality == "output"]  # fmt: skip
+        today = bench_fmu(hydro, inputs=loads)
         print(
             "FMU doStep + setReal(inputs) + getReal(all outputs) in FMPy, ratio to hydro.fmu "
             f"(today's platform FMU, internal step 0.02 s, Morison drag on): {today * 1e6:.1f} us"
         )
-        db = load_baseline()  # the device file with today's drag members and end stops
-        text = platform_device_toml(db, BASELINE_FILE, [2e7, 2e7, 2e7], end_stops=True)
+        db = load_baseline()  # the device file with today's interface (hexsim device platform)
+        text = platform_device_toml(db, BASELINE_FILE, fmu_interface=True)
         (tmp / "platform.toml").write_text(text)
         cases = [
-            ("rm3", "rm3", 0.1, []),
-            ("oswec", "oswec", 0.1, []),
-            (
-                "platform as a device",
-                tmp / "platform.toml",
-                0.02,
-                [f"reference_point_{n}" for n in six],
-            ),
+            ("rm3", "rm3", 0.1, [], None),
+            ("oswec", "oswec", 0.1, [], None),
+            ("platform as a device", tmp / "platform.toml", None, loads, todays),
         ]
-        for label, device, h, inputs in cases:
+        for label, device, h, inputs, outputs in cases:
             name = label.split()[0]
             fmu = build_device_fmu(device, tmp / f"{name}.fmu")
-            c = bench_fmu(fmu, inputs=inputs, internal_step=h)
-            print(f"  {label:22s} (internal step {h} s) {c * 1e6:9.1f} us  {c / today:6.2f}x")
+            c = bench_fmu(fmu, inputs=inputs, internal_step=h, outputs=outputs)
+            step = h or 0.02
+            what = "today's outputs" if outputs else "all outputs"
+            print(f"  {label:22s} (internal step {step} s, {what}) {c * 1e6:9.1f} us  "
+                  f"{c / today:6.2f}x")  # fmt: skip
 
 
 if __name__ == "__main__":
