@@ -249,3 +249,46 @@ def test_generated_buffer_keys_and_bad_exponent():
         pto["end_stop_exponent"] = bad
         with pytest.raises(HexsimInputErrors, match=f"hinge1.*end_stop_exponent: {why}"):
             device_from_dict(data, BASELINE_FILE.parent, source="test")
+
+
+def _write_stl(path, tris) -> None:
+    rows = ["solid hull"]
+    for t in tris:
+        rows += ["facet normal 0 0 0", "outer loop"]
+        rows += [f"vertex {float(x)!r} {float(y)!r} {float(z)!r}" for x, y, z in t]
+        rows += ["endloop", "endfacet"]
+    path.write_text("\n".join(rows + ["endsolid hull", ""]))
+
+
+@pytest.mark.regression
+def test_mesh_hydrostatics_on_the_prisms_match_todays_statics(tmp_path):
+    """The device's nonlinear hydrostatics (``device.hydrostatics``) with each body's mesh made
+    of today's exact prisms (``design.hydrostatics.HydrostaticModel.tris``) give today's Q(q)
+    (buoyancy + weight, the design's statics) at single-axis poses and a heave + flap and a roll
+    + pitch pose within 2e-5 of the largest entry (measured 8.6e-6: a constant 9 N in heave,
+    0.9 kg of the 8.1e6 kg through the database's mass matrices; the moments within 2 N m).
+    Today's hydrostatics = 1 also integrates the Euler-angle rates by RK4, which the device's
+    time domain does not (its kinematics are linear about rest): the FMU refuses it."""
+    import tomllib
+
+    from hydro_fmu.design.hydrostatics import HydrostaticModel
+    from hydro_fmu.design.platform import design_from_dict
+    from hydro_fmu.device.file import device_from_dict
+    from hydro_fmu.device.hydrostatics import MeshHydrostatics
+    from hydro_fmu.device.platform import platform_device_toml
+
+    db = load_baseline()
+    today = HydrostaticModel(design_from_dict(tomllib.loads(db.design_toml), "database design"))
+    data = tomllib.loads(platform_device_toml(db, BASELINE_FILE.name))
+    for b, body in enumerate(data["bodies"]):
+        _write_stl(tmp_path / f"body{b}.stl", today.tris[b] - np.array(body["cog"]))
+        body["hydrostatics_mesh"] = str(tmp_path / f"body{b}.stl")
+    dev = device_from_dict(data, BASELINE_FILE.parent, source="platform with prism meshes")
+    mesh = MeshHydrostatics(build_device_model(dev, db))
+    poses = [np.zeros(9)] + [np.eye(9)[i] * s for i, s in
+                             ((2, 0.5), (2, -1.0), (3, 0.05), (4, 0.05), (5, 0.1), (6, 0.3),
+                              (7, -0.2), (0, 2.0))]  # fmt: skip
+    poses += [np.r_[0, 0, 0.3, 0, 0, 0, 0.2, 0, 0], np.r_[0, 0, 0, 0.03, 0.04, 0, 0, 0, 0]]
+    for q in poses:
+        ref = today.generalized_force(q)
+        assert np.abs(mesh.generalized_force(q) - ref).max() < 2e-5 * np.abs(ref).max(), q
