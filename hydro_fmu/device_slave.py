@@ -271,10 +271,10 @@ class HexsimDevice(HexsimSlave):
             rows.append(np.block([[m, np.zeros_like(m)], [np.zeros_like(m), m]]))
         self._lin = np.ascontiguousarray(np.vstack(rows))
         self._acc = [dyn.load_maps[pt] for pt in self._fmu.accelerations]
-        channel = {p.name: k for k, p in enumerate(dyn.ptos)}  # locked joints have none
-        self._own = [channel.get(j.name) for j in self._ptos]
-        self._stop_idx = [dyn.ptos[channel[j.name]].index if j.name in channel else None
-                          for j in self._stopped]  # fmt: skip
+        if [p.name for p in dyn.ptos] != [j.name for j in self._ptos]:
+            raise RuntimeError("the model's PTO channels are not the device file's PTO joints")
+        channel = {p.name: p.index for p in dyn.ptos}
+        self._stop_idx = np.array([channel[j.name] for j in self._stopped], dtype=np.intp)
         dyn.track_acceleration = bool(self._acc)
         if self._acc:
             dyn.update_acceleration(None)
@@ -300,13 +300,11 @@ class HexsimDevice(HexsimSlave):
     def _publish(self) -> None:
         dyn, rv, vr = self._dyn, self.real_values, self._vr
         rv[vr["lin"]] = self._lin @ dyn.X[: 2 * dyn.n]
-        if self._ptos:
-            own, power = dyn.pto_own_force(), dyn.pto_power()
-            rv[vr["force"]] = [0.0 if k is None else own[k] for k in self._own]
-            rv[vr["power"]] = [0.0 if k is None else power[k] for k in self._own]
+        if self._ptos:  # every PTO joint has its channel (pto_mode 1, locking them, is refused)
+            rv[vr["force"]] = dyn.pto_own_force()
+            rv[vr["power"]] = dyn.pto_power()
         if self._stopped:
-            fs = dyn.stop_force()
-            rv[vr["stop"]] = [0.0 if i is None else fs[i] for i in self._stop_idx]
+            rv[vr["stop"]] = dyn.stop_force()[self._stop_idx]
         if self._acc:
             rv[vr["acc"]] = np.concatenate([m @ dyn.acc for m in self._acc])
         rv[vr["eta"]] = dyn.eta
