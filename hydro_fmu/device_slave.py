@@ -36,11 +36,12 @@ import numpy as np
 from hexsim_common.errors import HexsimInputError, check_positive
 from hexsim_common.fmi_slave import HexsimSlave
 from hexsim_common.signals import ACCELERATION, LOAD, POSE, VELOCITY, names
+from hydro_fmu.device.kinematics import FREE_DOFS
 
 LOADS = names(LOAD)  # the suffixes of a point's signals: the contract's names
 DEVICE_FILE = "device.toml"
 RADIATION_FILE = "device_radiation.npz"
-ROTATIONS = {"roll", "pitch", "yaw", "angle"}  # coordinate DOFs in rad (the others in m)
+ROTATIONS = {*FREE_DOFS[3:], "angle"}  # coordinate DOFs in rad (the others in m)
 
 
 def resource_dir(resources: str | None) -> Path:

@@ -5,7 +5,8 @@ Morison drag, end stops), and of the device FMUs' fmi2DoStep in FMPy.
 
     OPENBLAS_NUM_THREADS=1 python tests/benchmarks/bench_device.py
 
-Prints the figures (ratios within one run); asserts nothing.
+All models, then all FMUs, are timed in alternating blocks of 50 steps (the ratios hold on a
+busy shared machine). Prints the figures (ratios within one run); asserts nothing.
 """
 
 from __future__ import annotations
@@ -21,21 +22,17 @@ sys.path.insert(0, str(ROOT))
 DT, N = 0.1, 2000
 
 
-def per_step(step, n=N) -> float:
-    step(0.0)  # the first step makes the step's matrices: not timed
-    t0 = time.perf_counter()
-    for k in range(1, n + 1):
-        step(k * DT)
-    return (time.perf_counter() - t0) / n
-
-
 def bench_models() -> dict[str, float]:
+    """Seconds per 0.1-s step of the device models and today's, timed in alternating blocks."""
     from hydro_fmu.device.dynamics import DeviceDynamics
     from hydro_fmu.device.model import build_device_model
     from hydro_fmu.device.platform import platform_device
     from hydro_fmu.io.bemio import BASELINE_FILE, load_baseline
     from hydro_fmu.timedomain.assemble import build_dynamics
     from hydro_fmu.timedomain.waves import regular_waves
+
+    def model(step):
+        return (lambda k: step(k * DT)), (lambda: None)
 
     out = {}
     for name in ("rm3", "oswec"):
@@ -44,7 +41,7 @@ def bench_models() -> dict[str, float]:
         out[
             f"{name} device model (n_q {m.n_q}, {d.rad.n_states} radiation states"
             f"{', K(t) convolution' if d.rad.has_convolution else ''})"
-        ] = per_step(lambda t, d=d: d.step(t, DT))
+        ] = model(lambda t, d=d: d.step(t, DT))
     db = load_baseline()
     damping = [2e7, 2e7, 2e7]
     for h in (0.1, 0.02):
@@ -61,23 +58,22 @@ def bench_models() -> dict[str, float]:
         dev = DeviceDynamics(
             m, regular_waves(2.0, 10.0, 0.0, 20.0), internal_step=h, radiation=today.rad
         )
-        out[f"platform today (9 DOF, {today.rad.n_states} states), internal step {h}"] = per_step(
-            lambda t, d=today, f=f: d.step(t, DT, f), 500
+        out[f"platform today (9 DOF, {today.rad.n_states} states), internal step {h}"] = model(
+            lambda t, d=today, f=f: d.step(t, DT, f)
         )
         out[f"platform as a device ({dev.drag.strips.n} drag strips), internal step {h}"] = (
-            per_step(lambda t, d=dev, f=f: d.step(t, DT, {"reference_point": f}), 500)
+            model(lambda t, d=dev, f=f: d.step(t, DT, {"reference_point": f}))
         )
-    return out
+    return interleaved(out, n=500)
 
 
-def bench_fmu(
+def fmu_stepper(
     fmu: Path,
-    n: int = N,
     inputs: list[str] = (),
     internal_step: float | None = None,
     outputs: list[str] | None = None,
-) -> float:
-    """Seconds per doStep + setReal(inputs) + getReal(outputs; default all) in FMPy."""
+):
+    """(step(k): setReal(inputs) + doStep + getReal(outputs; default all) in FMPy, close())."""
     from fmpy import extract, instantiate_fmu, read_model_description
 
     md = read_model_description(str(fmu))
@@ -95,16 +91,35 @@ def bench_fmu(
     inst.exitInitializationMode()
     ins = [refs[v] for v in inputs]
     zeros = [0.0] * len(ins)
-    t0 = time.perf_counter()
-    for k in range(n):
+
+    def step(k: int) -> None:
         if ins:
             inst.setReal(ins, zeros)
         inst.doStep(k * DT, DT)
         inst.getReal(outs)
-    cost = (time.perf_counter() - t0) / n
-    inst.terminate()
-    inst.freeInstance()
-    return cost
+
+    def close() -> None:
+        inst.terminate()
+        inst.freeInstance()
+
+    return step, close
+
+
+def interleaved(steppers: dict, n: int = N, block: int = 50) -> dict[str, float]:
+    """Seconds per step of each (step(k), close()) of ``steppers``, timed in alternating
+    blocks of ``block`` steps (a shared machine's changing load weighs on all alike)."""
+    cost = dict.fromkeys(steppers, 0.0)
+    for step, _ in steppers.values():
+        step(0)  # the first step makes the step's matrices: not timed
+    for b in range(n // block):
+        for name, (step, _) in steppers.items():
+            t0 = time.perf_counter()
+            for k in range(1 + b * block, 1 + (b + 1) * block):
+                step(k)
+            cost[name] += time.perf_counter() - t0
+    for _, close in steppers.values():
+        close()
+    return {k: v / (n // block * block) for k, v in cost.items()}
 
 
 def main() -> None:
@@ -128,11 +143,6 @@ def main() -> None:
 
         todays = [v.name for v in read_model_description(str(hydro)).modelVariables
                   if v.causality == "output"]  # fmt: skip
-        today = bench_fmu(hydro, inputs=loads)
-        print(
-            "FMU doStep + setReal(inputs) + getReal(all outputs) in FMPy, ratio to hydro.fmu "
-            f"(today's platform FMU, internal step 0.02 s, Morison drag on): {today * 1e6:.1f} us"
-        )
         db = load_baseline()  # the device file with today's interface (hexsim device platform)
         text = platform_device_toml(db, BASELINE_FILE, fmu_interface=True)
         (tmp / "platform.toml").write_text(text)
@@ -141,13 +151,21 @@ def main() -> None:
             ("oswec", "oswec", 0.1, [], None),
             ("platform as a device", tmp / "platform.toml", None, loads, todays),
         ]
+        steppers = {"hydro.fmu": fmu_stepper(hydro, inputs=loads)}
         for label, device, h, inputs, outputs in cases:
-            name = label.split()[0]
-            fmu = build_device_fmu(device, tmp / f"{name}.fmu")
-            c = bench_fmu(fmu, inputs=inputs, internal_step=h, outputs=outputs)
-            step = h or 0.02
-            what = "today's outputs" if outputs else "all outputs"
-            print(f"  {label:22s} (internal step {step} s, {what}) {c * 1e6:9.1f} us  "
+            fmu = build_device_fmu(device, tmp / f"{label.split()[0]}.fmu")
+            steppers[label] = fmu_stepper(fmu, inputs=inputs, internal_step=h, outputs=outputs)
+        cost = interleaved(steppers)
+        today = cost.pop("hydro.fmu")
+        print(
+            "FMU setReal(inputs) + doStep + getReal(outputs) in FMPy, timed in alternating "
+            "blocks, ratio to hydro.fmu (today's platform FMU, internal step 0.02 s, Morison "
+            f"drag on, all outputs): {today * 1e6:.1f} us"
+        )
+        for label, _, h, _, outputs in cases:
+            c = cost[label]
+            what = "today's inputs and outputs" if outputs else "all outputs"
+            print(f"  {label:22s} (internal step {h or 0.02} s, {what}) {c * 1e6:9.1f} us  "
                   f"{c / today:6.2f}x")  # fmt: skip
 
 

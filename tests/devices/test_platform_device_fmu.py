@@ -95,9 +95,11 @@ def _simulate(fmu, **start):
     "start",
     [
         {"pto_mode": 2, "pto_angle_1": 0.1, "pto_angle_2": -0.05, "pto_angle_3": 0.2},
-        {"wave_kind": 1, "wave_period": 9.0, "wave_height": 2.0, "pto_damping_1": 1e8,
-         "pto_stiffness_2": 1e7, "pto_damping_2": 3e8, "end_stops": False},
-        {"wave_gamma": 1.0, "wave_period_is_te": True, "viscous_drag": False},
+        pytest.param({"wave_kind": 1, "wave_period": 9.0, "wave_height": 2.0,
+                      "pto_damping_1": 1e8, "pto_stiffness_2": 1e7, "pto_damping_2": 3e8,
+                      "end_stops": False}, marks=pytest.mark.slow),
+        pytest.param({"wave_gamma": 1.0, "wave_period_is_te": True, "viscous_drag": False},
+                     marks=pytest.mark.slow),
     ],
     ids=["pi-held", "regular-damping-no-stops", "pm-te-no-drag"],
 )  # fmt: skip
