@@ -155,3 +155,53 @@ def test_device_info_command(capsys):
     out = capsys.readouterr().out
     assert "coordinates pto_angle" in out and "natural periods [s]: 19.41" in out
     assert main(["device", "info", "no_such_device"]) == 2
+
+
+def test_bad_fmu_table_lists_every_problem():
+    """The [fmu] table of a device file (hydro_fmu.device.interface): each bad key reported at
+    once, naming it."""
+    data = tomllib.loads((DEVICES_DIR / "rm3" / "rm3.toml").read_text())
+    base = DEVICES_DIR / "rm3"
+    data["fmu"] = {
+        "names": {"float_z": "heave", "spar_z": "heave", "pto_force": "1bad"},
+        "load_inputs": [{"point": "nowhere", "prefix": "a"}, {"point": "x"}],
+        "accelerations": ["nowhere"],
+        "parameters": {"internal_step": "fast"},
+        "jonswap_band": "wide",
+        "colour": 1,
+    }
+    with pytest.raises(HexsimInputErrors) as info:
+        device_from_dict(data, base, source="rm3 with a bad [fmu]")
+    text = str(info.value)
+    for e in [
+        "fmu.colour: unknown key",
+        "fmu.names.pto_force: must be an identifier",
+        "fmu.names: 'heave' published for more than one variable",
+        "fmu.load_inputs[0].point: 'nowhere' is not a load point",
+        "fmu.load_inputs[1]: must be a table of point and prefix",
+        "fmu.accelerations: must be a list of load points",
+        "fmu.parameters: must be a table of numbers or booleans",
+        "fmu.jonswap_band: must be one of",
+    ]:
+        assert e in text, e
+    assert load_device("rm3").fmu.names == {}  # the shipped files keep the device's names
+
+
+def test_fmu_names_of_no_variable_are_refused_by_the_slave(tmp_path):
+    """A device FMU whose [fmu] table renames or sets what the device has not: refused when the
+    slave is made (at build time), listing the names."""
+    from hydro_fmu.device_slave import DEVICE_FILE, HexsimDevice
+
+    rm3 = DEVICES_DIR / "rm3"
+    text = (rm3 / "rm3.toml").read_text()
+    for name in ("rm3.out", "float.stl", "plate.stl"):
+        text = text.replace(f'"{name}"', f'"{(rm3 / name).as_posix()}"')
+    text += '\n[fmu]\nparameters = { wave_size = 1.0 }\nnames = { float_q = "heave" }\n'
+    (tmp_path / DEVICE_FILE).write_text(text)
+    with pytest.raises(HexsimInputError, match=r"not variables of this device: \['float_q', "
+                       r"'wave_size'\]"):  # fmt: skip
+        HexsimDevice(instance_name="x", resources=str(tmp_path))
+    (tmp_path / DEVICE_FILE).write_text(text.replace("wave_size", "internal_step")
+                                        .replace("float_q", "float_z"))  # fmt: skip
+    slave = HexsimDevice(instance_name="y", resources=str(tmp_path))
+    assert slave.heave == 0.0 and slave.internal_step == 1.0 and not hasattr(slave, "float_z")
