@@ -271,13 +271,15 @@ class HexsimDevice(HexsimSlave):
         for m in dyn.load_maps.values():
             rows.append(np.block([[m, np.zeros_like(m)], [np.zeros_like(m), m]]))
         self._lin = np.ascontiguousarray(np.vstack(rows))
-        self._acc = [dyn.load_maps[pt] for pt in self._fmu.accelerations]
+        acc = [dyn.load_maps[pt] for pt in self._fmu.accelerations]
+        self._acc = np.vstack(acc) if acc else None
         if [p.name for p in dyn.ptos] != [j.name for j in self._ptos]:
             raise RuntimeError("the model's PTO channels are not the device file's PTO joints")
         channel = {p.name: p.index for p in dyn.ptos}
+        self._pto_rate = np.array([dyn.n + p.index for p in dyn.ptos], dtype=np.intp)
         self._stop_idx = np.array([channel[j.name] for j in self._stopped], dtype=np.intp)
-        dyn.track_acceleration = bool(self._acc)
-        if self._acc:
+        dyn.track_acceleration = self._acc is not None
+        if self._acc is not None:
             dyn.update_acceleration(None)
         self._publish()
 
@@ -302,12 +304,13 @@ class HexsimDevice(HexsimSlave):
         dyn, rv, vr = self._dyn, self.real_values, self._vr
         rv[vr["lin"]] = self._lin @ dyn.X[: 2 * dyn.n]
         if self._ptos:  # every PTO joint has its channel (pto_mode 1, locking them, is refused)
-            rv[vr["force"]] = dyn.pto_own_force()
-            rv[vr["power"]] = dyn.pto_power()
+            own = dyn.pto_own_force()
+            rv[vr["force"]] = own
+            rv[vr["power"]] = -own * dyn.X[self._pto_rate]  # as dyn.pto_power()
         if self._stopped:
-            rv[vr["stop"]] = dyn.stop_force()[self._stop_idx]
-        if self._acc:
-            rv[vr["acc"]] = np.concatenate([m @ dyn.acc for m in self._acc])
+            rv[vr["stop"]] = dyn.stop_force()[self._stop_idx] if dyn.in_contact() else 0.0
+        if self._acc is not None:
+            rv[vr["acc"]] = self._acc @ dyn.acc
         rv[vr["eta"]] = dyn.eta
         if dyn.reactions:
             rv[vr["reaction"]] = np.concatenate([dyn.reaction(j) for j in dyn.reactions])

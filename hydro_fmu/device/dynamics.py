@@ -300,6 +300,10 @@ class DeviceDynamics:
             )
         return f
 
+    def in_contact(self) -> bool:
+        """Is a PTO past one of its end stops at the current state?"""
+        return self._in_contact(self.X)
+
     def _in_contact(self, X: Array) -> bool:
         if not self._stops:
             return False
