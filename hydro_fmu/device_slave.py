@@ -15,9 +15,9 @@ accelerations ``<point>_ax .. _alphaz`` and sets parameters' start values.
 Waves: ``wave_kind`` 0 none / 1 regular / 2 JONSWAP (``wave_gamma`` 1: Pierson-Moskowitz,
 ``wave_seed``, ``wave_components``, ``wave_period_is_te``) / 3 spectrum CSV / 4 elevation CSV
 (``wave_file``), ``wave_height``, ``wave_period``, ``wave_heading`` [rad], ``ramp_time``;
-``internal_step``. ``pto_mode`` 0 the file's PTOs, 2 every PTO joint held at
-``<joint>_set_position`` by a PI with the file's ``held_gains`` (1, today's locked flaps, is
-refused: the lock's torque is not computed). ``end_stops`` false: the file's
+``internal_step``. ``pto_mode`` 0 the file's PTOs, 1 every PTO joint locked at
+``<joint>_set_position`` (``<joint>_force`` the lock's), 2 held there by a PI with the file's
+``held_gains``. ``end_stops`` false: the file's
 end stops left out; ``drag`` false: its drag members left out. With ``joint_reactions`` true:
 per joint the wrench it transmits to its child ``<joint>_reaction_Fx .. _Mz``
 (``hydro_fmu.device.reactions``). ``hydrostatics`` 0 linear (default) / 1 nonlinear: buoyancy
@@ -131,7 +131,7 @@ class HexsimDevice(HexsimSlave):
               f"PTO stiffness of {j.name}")  # fmt: skip
             d(f"{j.name}_set_position", "parameter", 0.0, u,
               f"held position of {j.name} (pto_mode 1, 2)")  # fmt: skip
-        d("pto_mode", "parameter", 0, "", "0 the file's PTOs, 2 held by the file's PI (1 refused)",
+        d("pto_mode", "parameter", 0, "", "0 the file's PTOs, 1 PTO joints locked, 2 held by PI",
           kind="integer")  # fmt: skip
         d("end_stops", "parameter", True, "", "the device file's end stops", kind="boolean")
         d("drag", "parameter", True, "", "the device file's Morison drag members", kind="boolean")
@@ -216,10 +216,8 @@ class HexsimDevice(HexsimSlave):
             if not self.p("end_stops"):
                 p.end_stops = None
             held = float(self.p(f"{name}_set_position"))
-            if mode == 1:
-                raise HexsimInputError(self._pub["pto_mode"], "1 (locked PTO joints) is not "
-                                       "offered by the device FMU: its lock torque is not "
-                                       "computed (2: held by the file's PI)")  # fmt: skip
+            if mode == 1:  # locked where they start (DeviceDynamics locked): no end stops
+                p.end_stops = None
             if mode == 2:
                 if p.held_gains is None:
                     raise HexsimInputError(self._pub["pto_mode"], f"2 needs held_gains of joint "
@@ -260,13 +258,17 @@ class HexsimDevice(HexsimSlave):
         hs = int(self.p("hydrostatics"))
         if hs not in (0, 1):
             raise HexsimInputError(self._pub["hydrostatics"], f"0 linear or 1 nonlinear, got {hs}")
+        pto_index = [model.kin.joint_coordinates(j.name).start for j in self._ptos]
+        locked = pto_index if int(self.p("pto_mode")) == 1 else []
         dyn = self._dyn = DeviceDynamics(
             model, waves, self.p("internal_step"), radiation=rad, reactions=react,
-            hydrostatics=("linear", "nonlinear")[hs],
+            hydrostatics=("linear", "nonlinear")[hs], locked=locked,
         )  # fmt: skip
         if not self.p("drag"):
             dyn.drag = None
         dyn.X[: model.n_q] = [self.p(f"{c}_start") for c in self._coords]
+        for j, i in zip(self._ptos, locked, strict=False):  # locked at their set positions
+            dyn.X[i], dyn.X[model.n_q + i] = self.p(f"{j.name}_set_position"), 0.0
         rows = [np.eye(2 * model.n_q), np.hstack([dyn.body_maps, np.zeros_like(dyn.body_maps)])]
         for m in dyn.load_maps.values():
             rows.append(np.block([[m, np.zeros_like(m)], [np.zeros_like(m), m]]))
@@ -278,8 +280,8 @@ class HexsimDevice(HexsimSlave):
         channel = {p.name: p.index for p in dyn.ptos}
         self._pto_rate = np.array([dyn.n + p.index for p in dyn.ptos], dtype=np.intp)
         self._stop_idx = np.array([channel[j.name] for j in self._stopped], dtype=np.intp)
-        dyn.track_acceleration = self._acc is not None
-        if self._acc is not None:
+        dyn.track_acceleration = self._acc is not None or bool(locked)
+        if dyn.track_acceleration:
             dyn.update_acceleration(None)
         self._publish()
 
@@ -303,8 +305,8 @@ class HexsimDevice(HexsimSlave):
     def _publish(self) -> None:
         dyn, rv, vr = self._dyn, self.real_values, self._vr
         rv[vr["lin"]] = self._lin @ dyn.X[: 2 * dyn.n]
-        if self._ptos:  # every PTO joint has its channel (pto_mode 1, locking them, is refused)
-            own = dyn.pto_own_force()
+        if self._ptos:  # every PTO joint has its channel; locked (pto_mode 1): the lock's force
+            own = dyn.lock_reaction() if dyn.locked.size else dyn.pto_own_force()
             rv[vr["force"]] = own
             rv[vr["power"]] = -own * dyn.X[self._pto_rate]  # as dyn.pto_power()
         if self._stopped:

@@ -22,6 +22,11 @@ contact's time scales (``_contact_substeps``). A joint held by a
 PI (``held_by = "pi"``) keeps its coordinate: -kp (q - x_set) - kd u in K_pto, B_pto and
 -ki e with de/dt = q - x_set an extra state.
 
+``locked`` coordinates (the device FMU's ``pto_mode`` 1, today's held flaps) stay where they
+start, at rest: (M_q + A_inf,q) is inverted over the others only (their rows of the inverse
+zero), the coordinate and its radiation memory kept; ``lock_reaction`` is the generalized force
+the lock exerts, (M_q + A_inf,q) a - (F - C_q q - C_r x_r) on its row.
+
 ``hydrostatics="nonlinear"``: the bodies' buoyancy and weight from their hull meshes at the pose
 (``device.hydrostatics``, exact) replace Q0 - C_q q: Q0 + Q_mesh(q) - Q_mesh(0) (the rest
 balance stays the database's, as in the linear model; a mesh whose volume differs from the
@@ -126,9 +131,13 @@ class DeviceDynamics:
         radiation=None,
         reactions: Sequence[str] = (),
         hydrostatics: str = "linear",
+        locked: Sequence[int] = (),
     ):
         """``reactions``: the joints whose reaction wrenches to compute (``reaction``);
-        ``hydrostatics``: ``"linear"`` (C_q) or ``"nonlinear"`` (the bodies' hull meshes)."""
+        ``hydrostatics``: ``"linear"`` (C_q) or ``"nonlinear"`` (the bodies' hull meshes);
+        ``locked``: coordinates held where they start, at rest (today's locked flaps: no
+        acceleration, (M + A_inf) inverted over the others; the coordinate and its radiation
+        memory kept; ``lock_reaction`` the generalized force that holds them)."""
         self.model = model
         self.h = check_positive("internal_step", internal_step)
         n = self.n = model.n_q
@@ -138,8 +147,13 @@ class DeviceDynamics:
             )
         db, J = model.db, model.J
         self.a_inf = reduce(J, db.added_mass_inf)
-        minf = model.M + self.a_inf
+        minf = self.minf = model.M + self.a_inf
         self.minv = np.linalg.inv(minf)
+        self.locked = np.array(sorted(set(locked)), dtype=np.intp)
+        if self.locked.size:
+            free = np.setdiff1d(np.arange(n), self.locked)
+            self.minv = np.zeros((n, n))
+            self.minv[np.ix_(free, free)] = np.linalg.inv(minf[np.ix_(free, free)])
         if radiation is None:
             radiation = fit_radiation(
                 db.irf_time,
@@ -172,6 +186,7 @@ class DeviceDynamics:
         self.nf = n + npi  # forcing: generalized force, PI set points
         self.iq, self.iu = slice(0, n), slice(n, 2 * n)
         self.ie, self.ir = slice(2 * n, 2 * n + npi), slice(2 * n + npi, self.nx)
+        self.stiffness = stiffness  # the restoring in the exact step (no PTO)
         A = np.zeros((self.nx, self.nx))
         A[self.iq, self.iu] = np.eye(n)
         A[self.iu, self.iq] = -self.minv @ (stiffness + model.K_pto)
@@ -210,7 +225,8 @@ class DeviceDynamics:
         self.q0 = q0 + f_set
         self.X = np.zeros(self.nx)
         self.acc = np.zeros(n)  # generalized acceleration at self.t
-        self.track_acceleration = False  # keep acc current (always with reactions)
+        self.track_acceleration = bool(self.locked.size)  # keep acc current (and reactions)
+        self.force_now = np.zeros(n)  # the generalized force besides the linear terms, with acc
         self.h_used = self.h  # the internal step of the last communication step
         self.reactions: dict[str, JointReaction] = {}
         self._loads: dict | None = None  # the external loads of the last step
@@ -430,7 +446,7 @@ class DeviceDynamics:
         self.eta = eta
         self._loads = loads
         if self.reactions or self.track_acceleration:  # at t + dt (the last sub-step's forcing)
-            f = f0 + extra + (self.stop_force() if self._stops else 0.0)
+            f = self.force_now = f0 + extra + (self.stop_force() if self._stops else 0.0)
             self.acc = self._a_u @ self.X + self.minv @ f
 
     def update_acceleration(self, loads: dict[str, Array] | None = None) -> Array:
@@ -444,8 +460,18 @@ class DeviceDynamics:
         conv = self._conv.get(round(self.h_used, 12)) if self._conv else None
         if conv is not None:
             f = f - conv.force()
+        self.force_now = f
         self.acc = self._a_u @ self.X + self.minv @ f
         return self.acc
+
+    def lock_reaction(self) -> Array:
+        """The generalized force holding each ``locked`` coordinate at the current state:
+        (M + A_inf) acc - (F - C q - C_r x_r) on its row, F the force of the step's end (today's
+        held-flap torque)."""
+        L = self.locked
+        memory = self.rad.c[L] @ self.X[self.ir]
+        rest = self.force_now[L] - self.stiffness[L] @ self.q - memory
+        return self.minf[L] @ self.acc - rest
 
     # -- outputs ------------------------------------------------------------------------------
     def body_motion(self) -> Array:

@@ -95,43 +95,47 @@ def _simulate(fmu, **start):
     "start",
     [
         {"pto_mode": 2, "pto_angle_1": 0.1, "pto_angle_2": -0.05, "pto_angle_3": 0.2},
+        {"pto_mode": 1, "pto_angle_1": 0.3, "pto_angle_3": -0.1},
         pytest.param({"wave_kind": 1, "wave_period": 9.0, "wave_height": 2.0,
                       "pto_damping_1": 1e8, "pto_stiffness_2": 1e7, "pto_damping_2": 3e8,
                       "end_stops": False}, marks=pytest.mark.slow),
         pytest.param({"wave_gamma": 1.0, "wave_period_is_te": True, "viscous_drag": False},
                      marks=pytest.mark.slow),
     ],
-    ids=["pi-held", "regular-damping-no-stops", "pm-te-no-drag"],
+    ids=["pi-held", "locked", "regular-damping-no-stops", "pm-te-no-drag"],
 )  # fmt: skip
 def test_platform_device_fmu_options_as_todays(fmus, start):
-    """Today's options through FMPy, no inputs, 20 s: today's PI-held flaps (pto_mode 2),
-    regular waves with given damping and stiffness and no end stops, Pierson-Moskowitz from Te
-    without Morison drag: every output within 1e-9 of the range of the outputs of its unit
-    (the sway, roll, yaw of these head seas are round-off, ~1e-14, of either model)."""
+    """Today's options through FMPy, no inputs, 20 s: today's PI-held flaps (pto_mode 2), its
+    locked flaps (pto_mode 1, at 0.3, 0, -0.1 rad: the lock's torque too), regular waves with
+    given damping and stiffness and no end stops, Pierson-Moskowitz from Te without Morison
+    drag: every output within 1e-9 of the range of the outputs of its unit, at least 1 kW for the
+    powers (the sway, roll, yaw of these head seas are round-off, ~1e-14, of either model;
+    today's locked flaps drift by 1e-15 rad, their power by 6e-9 W)."""
     ssp, fmu = fmus
     a, b = _simulate(ssp.parent / "hydro.fmu", **start), _simulate(fmu, **start)
     units = {v.name: v.unit for v in read_model_description(str(fmu)).modelVariables}
     cols = a.dtype.names[1:]
     span = {}
     for c in cols:
-        span[units[c]] = max(span.get(units[c], 0.0), float(np.ptp(a[c])))
+        span[units[c]] = max(span.get(units[c], 1e3 if units[c] == "W" else 0.0),
+                             float(np.ptp(a[c])))  # fmt: skip
     for c in cols:
         assert np.abs(a[c] - b[c]).max() <= 1e-9 * span[units[c]], c
-    assert np.ptp(a["flap1_angle"]) > 1e-3
+    assert np.ptp(a["flap1_angle"]) > 1e-3 or np.ptp(a["flap1_pto_torque"]) > 1e6
 
 
 @pytest.mark.regression
 @pytest.mark.parametrize(
     "start, message",
     [
-        ({"pto_mode": 1}, "bad input: pto_mode: 1 \\(locked PTO joints\\) is not offered"),
+        ({"pto_mode": 3}, "bad input: pto_mode: must be 0, 1 or 2, got 3"),
         ({"hydrostatics": 1}, "hydrostatics_mesh"),
         ({"hydrostatics": 2}, "bad input: hydrostatics: 0 linear or 1 nonlinear, got 2"),
     ],
 )
 def test_platform_device_fmu_refuses_what_it_cannot_match(fmus, start, message):
-    """Today's locked flaps and its nonlinear hydrostatics (the design's exact statics and
-    Euler-angle rates; the platform's device file names no hull meshes) are refused at
+    """Today's nonlinear hydrostatics (the design's exact statics and Euler-angle rates; the
+    platform's device file names no hull meshes) and a PTO mode of none are refused at
     initialisation, naming the parameter."""
     from fmpy import simulate_fmu
 
