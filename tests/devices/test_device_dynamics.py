@@ -224,3 +224,33 @@ def test_pi_held_flap_in_waves_against_frequency_domain(oswec, period):
     td = steady_amplitude(t, q, period, int(150 / period))[0]
     assert abs(fd) < 0.5 * abs(model.response(2 * np.pi / period)[0] * H / 2)  # it is held
     _check("PI-held pitch", td, fd, [])
+
+
+@pytest.mark.independent
+def test_locked_flap_holds_the_excitation():
+    """OSWEC's flap locked (``locked``: today's held flaps) in regular waves (H 2.5 m, T 8 s,
+    ramp 20 s): it does not move, and the lock's moment is the static moment it holds at rest
+    plus the excitation, -(Q0 + Re(F_q e^{-i w t}) H/2), within 0.5 % of the frequency-domain
+    excitation's amplitude (``DeviceModel.excitation``: the database's, interpolated) and 1 deg
+    in phase (measured 1.00000, 0.000 deg: the lock adds nothing); the radiation memory stays at
+    rest."""
+    model = build_device_model("oswec")
+    period, height = 8.0, 2.5
+    dyn = DeviceDynamics(model, regular_waves(height, period, 0.0, 20.0), 0.1, locked=[0])
+    t, tau = [], []
+    for k in range(600):
+        dyn.step(k * 0.1, 0.1)
+        t.append(dyn.t)
+        tau.append(dyn.lock_reaction()[0])
+    t, tau = np.array(t), np.array(tau)
+    assert np.all(dyn.q == 0.0) and np.all(dyn.u == 0.0)
+    sel = t >= t[-1] - 4 * period - 1e-9
+    w = 2 * np.pi / period
+    q0 = model.static_force[0] if model.static_force is not None else 0.0
+    c = 2 * np.trapezoid((tau[sel] + q0) * np.exp(1j * w * t[sel]), t[sel]) / (4 * period)
+    fd = -model.excitation(w)[0] * height / 2
+    print(f"lock moment {abs(c) / abs(fd):.5f} of the excitation, "
+          f"{np.degrees(np.angle(c / fd)):+.3f} deg")  # fmt: skip
+    assert np.all(dyn.X[dyn.ir] == 0.0)
+    assert abs(abs(c) / abs(fd) - 1) < 0.005
+    assert abs(np.degrees(np.angle(c / fd))) < 1.0
