@@ -461,6 +461,13 @@ def _apply_pto(model: DeviceModel) -> None:
                     "outside an FMU)",
                 )
             w = 2 * np.pi / j.pto.optimal_period
+            lo, hi = float(model.db.omega[0]), float(model.db.omega[-1])
+            if not lo <= w <= hi:  # as today's K_p,opt (pto_tuning.optimal_pto_damping)
+                raise HexsimInputError(
+                    f"joint {j.name}.pto.optimal_period",
+                    f"{j.pto.optimal_period:g} s (omega {w:.3f} rad/s) is outside the "
+                    f"database's {lo:.3f}..{hi:.3f} rad/s",
+                )
             model.B_pto[i, i] = optimal_damping(
                 w,
                 model.M[i, i],
