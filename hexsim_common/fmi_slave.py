@@ -24,9 +24,11 @@ from __future__ import annotations
 import dataclasses
 import math
 import pickle
+import struct
 import traceback
 from array import array
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
+from operator import itemgetter
 from typing import Any, TypeVar
 from xml.etree.ElementTree import Element, SubElement
 
@@ -200,6 +202,35 @@ class HexsimSlave(Fmi2Slave):
         if len(vr) and not (vr == vr[0] + np.arange(len(vr))).all():
             raise ValueError(f"not consecutive value references: {names}")
         return self.real_values[vr[0] : vr[0] + len(vr)] if len(vr) else self.real_values[:0]
+
+    def real_writer(self, names: Sequence[str]) -> Callable[[Sequence[float]], None]:
+        """``write(values)``: sets Real variables ``names`` to ``values`` (in that order) in the
+        store with one ``struct.pack_into`` when their value references are a block (in any
+        order: the values are permuted by one ``itemgetter``), else by numpy indexing; a
+        slave's outputs published without a numpy conversion per step."""
+        vr = self.value_references(names).tolist()
+        self.real_values  # noqa: B018 - locks the store's size: the writer keeps it
+        lo = min(vr, default=0)
+        if sorted(vr) != list(range(lo, lo + len(vr))):
+            rv, idx = self.real_values, np.array(vr, dtype=np.intp)
+
+            def write(values: Sequence[float]) -> None:
+                rv[idx] = values
+
+            return write
+        pack_into, store, offset = struct.Struct(f"{len(vr)}d").pack_into, self._real, 8 * lo
+        if vr == sorted(vr):
+
+            def write(values: Sequence[float]) -> None:
+                pack_into(store, offset, *values)
+
+            return write
+        in_order = itemgetter(*[vr.index(r) for r in range(lo, lo + len(vr))])
+
+        def write(values: Sequence[float]) -> None:
+            pack_into(store, offset, *in_order(values))
+
+        return write
 
     def to_xml(self, model_options: dict[str, str] | None = None) -> Element:
         root = super().to_xml(model_options or {})

@@ -46,7 +46,7 @@ class HexsimHydro(HexsimSlave):
                 raise RuntimeError(f"output group {group!r}: {n} values, "
                                    f"{len(OUTPUT_GROUPS[group])} variables")  # fmt: skip
             published += names(OUTPUT_GROUPS[group])
-        self._out_vr = self.value_references(published)
+        self._write_out = self.real_writer(published)
 
     # -- set-up ---------------------------------------------------------------------------------
     def _database_path(self) -> Path:
@@ -80,7 +80,7 @@ class HexsimHydro(HexsimSlave):
         self._publish()
 
     def _publish(self) -> None:
-        self.real_values[self._out_vr] = self._dyn.output_values()
+        self._write_out(self._dyn.output_values())
 
     def get_state(self):
         return {} if self._dyn is None else self._dyn.get_state()

@@ -190,7 +190,8 @@ def tube_modes(spec, n_modes: int = 3, side_side: bool = False, gravity: float =
 
 def foh_step(omega: float, zeta: float, h: float) -> tuple[float, ...]:
     """Exact step of q'' + 2 zeta w q' + w^2 q = f(t), f linear from f0 to f1 over h:
-    (q1, v1) = (a q0 + b v0 + c f0 + d f1, e q0 + f v0 + g f0 + i f1); the 8 coefficients."""
+    (q1, v1) = (a q0 + b v0 + c f0 + d f1, e q0 + f v0 + g f0 + i f1); the 8 coefficients
+    (Python floats: the step's arithmetic on numpy scalars would be several times slower)."""
     from scipy.linalg import expm
 
     A = np.zeros((4, 4))
@@ -200,7 +201,7 @@ def foh_step(omega: float, zeta: float, h: float) -> tuple[float, ...]:
     E = expm(A * h)
     g0 = E[:2, 2] - E[:2, 3] / h
     g1 = E[:2, 3] / h
-    return (E[0, 0], E[0, 1], g0[0], g1[0], E[1, 0], E[1, 1], g0[1], g1[1])
+    return tuple(float(x) for x in (E[0, 0], E[0, 1], g0[0], g1[0], E[1, 0], E[1, 1], g0[1], g1[1]))
 
 
 class TowerDynamics:
@@ -213,10 +214,17 @@ class TowerDynamics:
         if len(fore_aft.omega) != len(side_side.omega):
             raise HexsimInputError("tower modes", "as many fore-aft as side-side modes")
         self.modes = (fore_aft, side_side)
-        self.zeta = float(damping_ratio)
+        self.zeta = z = float(damping_ratio)
         n = len(fore_aft.omega)
-        self._steps: dict[float, tuple[list, list]] = {}
-        self._shapes: dict[tuple[int, float], list[float]] = {}  # (direction, s) -> phi_k(s)
+        # per direction, one tuple per mode: (L0, H, phi'(L), modal mass, 2 zeta w, w^2)
+        self._modal = tuple(
+            tuple(zip(md.l0, md.h, md.slope_top, md.mass, [2 * z * w for w in md.omega],
+                      [w * w for w in md.omega], strict=True))
+            for md in self.modes
+        )  # fmt: skip
+        self._steps: dict[float, tuple[tuple, tuple]] = {}
+        self._shapes: dict[tuple[int, float], tuple[float, ...]] = {}  # (direction, s) -> phi_k(s)
+        self._levers: dict[tuple[int, float], tuple[float, ...]] = {}  # 1 + z_hub phi_k'(L)
         # per direction (0 fore-aft, 1 side-side): q, q', forcing per unit modal mass
         self.q = [[0.0] * n, [0.0] * n]
         self.v = [[0.0] * n, [0.0] * n]
@@ -230,20 +238,23 @@ class TowerDynamics:
         m_top (in the sense of the slope) at the tower top, a force f_s at s above the base, and
         the rotor's aerodynamic damping c_hub [N s/m] on the elastic velocity of the hub z_hub
         above the top (quasi-steady, from the modal velocities at the last step)."""
-        md = self.modes[d]
         phi = self._shapes.get((d, s))
         if phi is None:
-            phi = self._shapes[d, s] = [md.shape(k, s) for k in range(len(md.omega))]
+            md = self.modes[d]
+            phi = self._shapes[d, s] = tuple(md.shape(k, s) for k in range(len(md.omega)))
         f_top_all = f_top
         if c_hub != 0.0:
-            v = self.v[d]
-            f_top_all -= c_hub * sum(v[k] * (1.0 + z_hub * md.slope_top[k]) for k in range(len(v)))
+            lever = self._levers.get((d, z_hub))
+            if lever is None:
+                lever = self._levers[d, z_hub] = tuple(
+                    1.0 + z_hub * sl for sl in self.modes[d].slope_top
+                )
+            f_top_all -= c_hub * sum([vk * c for vk, c in zip(self.v[d], lever, strict=True)])
             m_top = m_top + z_hub * (f_top_all - f_top)
         return [
-            (-(md.l0[k] * e_b + md.h[k] * e_1) + f_top_all + md.slope_top[k] * m_top
-             + phi[k] * f_s) / md.mass[k]
-            for k in range(len(md.omega))
-        ]  # fmt: skip
+            (-(l0 * e_b + h * e_1) + f_top_all + sl * m_top + p * f_s) / m
+            for (l0, h, sl, m, _, _), p in zip(self._modal[d], phi, strict=True)
+        ]
 
     def advance(self, f_fa: list[float], f_ss: list[float], h: float) -> None:
         """Step from the last forcing to (f_fa, f_ss) over h [s] (forcing linear in between).
@@ -262,26 +273,28 @@ class TowerDynamics:
         steps = self._steps.get(h)
         if steps is None:
             steps = self._steps[h] = tuple(
-                [foh_step(wk, self.zeta, h) for wk in md.omega] for md in self.modes
+                tuple(foh_step(wk, self.zeta, h) for wk in md.omega) for md in self.modes
             )
         for d, f in enumerate((f_fa, f_ss)):
-            q, v, f0 = self.q[d], self.v[d], self.f[d]
-            for k, (a, b, c, e, g, i, j, l_) in enumerate(steps[d]):
-                q[k], v[k] = (a * q[k] + b * v[k] + c * f0[k] + e * f[k],
-                              g * q[k] + i * v[k] + j * f0[k] + l_ * f[k])  # fmt: skip
+            q, v = [], []
+            for (a, b, c, e, g, i, j, l_), qk, vk, f0k, fk in zip(
+                steps[d], self.q[d], self.v[d], self.f[d], f, strict=True
+            ):
+                q.append(a * qk + b * vk + c * f0k + e * fk)
+                v.append(g * qk + i * vk + j * f0k + l_ * fk)
+            self.q[d], self.v[d] = q, v
         self.f = [list(f_fa), list(f_ss)]
 
     def base_moments(self, e_z: float) -> tuple[float, float]:
         """The elastic parts of the tower-base moment (about body y, body x) [N m]: the inertia of
         the modal accelerations and the P-delta of the effective vertical acceleration e_z."""
-        z = self.zeta
         out = []
         for d in (0, 1):
-            md = self.modes[d]
             m = 0.0
-            for k, wk in enumerate(md.omega):
-                acc = self.f[d][k] - 2 * z * wk * self.v[d][k] - wk * wk * self.q[d][k]
-                m += md.h[k] * acc - e_z * md.l0[k] * self.q[d][k]
+            for (l0, h, _, _, c2, w2), fk, vk, qk in zip(
+                self._modal[d], self.f[d], self.v[d], self.q[d], strict=True
+            ):
+                m += h * (fk - c2 * vk - w2 * qk) - e_z * l0 * qk
             out.append(m)
         return out[0], -out[1]
 

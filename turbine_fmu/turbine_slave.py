@@ -40,7 +40,7 @@ class HexsimTurbine(HexsimSlave):
         self.model: Turbine | None = None
         self._in_names = names(INPUTS)
         self._in = self.real_block(self._in_names)  # views of the value store (no copies)
-        self._out_vr = self.value_references(names(LOAD + OUTPUTS))
+        self._write_out = self.real_writer(names(LOAD + OUTPUTS))
         self._values = attrgetter(*(MODEL_ATTRIBUTES[s.name] for s in OUTPUTS))  # by name
 
     # -- set-up ---------------------------------------------------------------------------------
@@ -54,13 +54,14 @@ class HexsimTurbine(HexsimSlave):
     def _publish(self) -> None:
         m = self.model
         sup = m.supervisor
-        self.real_values[self._out_vr] = m.loads + self._values(m)  # two tuples
-        for t, state, reason in sup.events[self._n_events :]:
-            self.log(
-                f"turbine_state {state} ({STATE_NAMES[state]}) at t = {t:.2f} s: {reason}",
-                Fmi2Status.ok if state == PRODUCING else Fmi2Status.warning,
-            )
-        self._n_events = len(sup.events)
+        self._write_out(m.loads + self._values(m))  # two tuples
+        if len(sup.events) != self._n_events:
+            for t, state, reason in sup.events[self._n_events :]:
+                self.log(
+                    f"turbine_state {state} ({STATE_NAMES[state]}) at t = {t:.2f} s: {reason}",
+                    Fmi2Status.ok if state == PRODUCING else Fmi2Status.warning,
+                )
+            self._n_events = len(sup.events)
 
     # -- stepping -------------------------------------------------------------------------------
     def step(self, t: float, dt: float) -> None:
