@@ -71,12 +71,12 @@ class HexsimHydro(HexsimSlave):
 
     # -- stepping -------------------------------------------------------------------------------
     def step(self, t: float, dt: float) -> None:
-        f = self._in
-        if not math.isfinite(np.add.reduce(f)):
-            for name, v in zip(self._inputs, f.tolist(), strict=True):
+        f = self._aero + self._moor
+        if not math.isfinite(np.add.reduce(f)):  # a non-finite input makes the sum non-finite
+            for name, v in zip(self._inputs, self._in.tolist(), strict=True):
                 if not math.isfinite(v):
                     raise HexsimInputError(name, f"must be finite, got {v}")
-        self._dyn.step(t, dt, self._aero + self._moor)
+        self._dyn.step(t, dt, f)
         self._publish()
 
     def _publish(self) -> None:

@@ -197,6 +197,7 @@ class StripDrag:
         self.strips = strips
         self.G = np.ascontiguousarray(jacobian)
         self.GT = np.ascontiguousarray(self.G.T)
+        self._negG = -self.G  # s = -(G u) in one product (negation is exact)
         self.c = strips.coeff.copy()
         self.np2 = 2 * strips.n_pairs
         self.rho, self.ca = float(rho), float(ca)
@@ -220,7 +221,12 @@ class StripDrag:
             math.sin(heading), 0.0], (len(pts), 1)), np.zeros(len(pts)), np.zeros(len(pts)),
             [""] * len(pts), 0,
         )  # fmt: skip
-        self._P = np.ascontiguousarray(wave_velocity_matrix(one, self.omega, amplitude, heading))
+        P = wave_velocity_matrix(one, self.omega, amplitude, heading)
+        # points with the same row (e.g. mirror images across the heading) share one product
+        if self.omega.size:
+            P, same = np.unique(P, axis=0, return_inverse=True)
+            self._at = same.ravel()[self._at]
+        self._P = np.ascontiguousarray(P)
         eb = np.array([math.cos(heading), math.sin(heading)])
         self._dh = self.strips.direction[:, :2] @ eb
         self._dz = self.strips.direction[:, 2].copy()
@@ -233,12 +239,16 @@ class StripDrag:
 
     def relative_velocity(self, t: float, u: Array, phasor: CArray | None = None) -> Array:
         """s (m,): the water's velocity relative to each strip along its direction."""
-        s = -(self.G @ u)
+        s = self._negG @ u
         if self.omega.size:
             z = np.exp(self._miw * t) if phasor is None else phasor
             r = 1.0 if self.ramp is None else self.ramp(t)
-            v = self._P @ z
-            s += r * (self._dh * v.real[self._at] + self._dz * v.imag[self._at])
+            v = (self._P @ z)[self._at]
+            w = self._dh * v.real
+            w += self._dz * v.imag
+            if r != 1.0:
+                w *= r
+            s += w
         return s
 
     def force(self, t: float, u: Array, phasor: CArray | None = None) -> Array:
@@ -248,12 +258,13 @@ class StripDrag:
     def strip_forces(self, t: float, u: Array, phasor: CArray | None = None) -> Array:
         """The force (m,) of each entry along its direction at time t and velocity u."""
         s = self.relative_velocity(t, u, phasor)
-        mag = np.abs(s)
+        f = np.abs(s)
         n2 = self.np2
-        if n2:
-            pair = s[:n2].reshape(-1, 2)
-            mag[:n2] = np.repeat(np.sqrt(pair[:, 0] ** 2 + pair[:, 1] ** 2), 2)
-        f = self.c * mag * s
+        if n2:  # |s_perp| of each pair, on both its rows
+            sq = (s[:n2] * s[:n2]).reshape(-1, 2)
+            f[:n2].reshape(-1, 2)[...] = np.sqrt(sq[:, 0] + sq[:, 1])[:, None]
+        f *= self.c
+        f *= s
         if self._Wa is not None:
             z = np.exp(self._miw * t) if phasor is None else phasor
             r = 1.0 if self.ramp is None else self.ramp(t)

@@ -131,6 +131,7 @@ class FmuInstance:
         self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
         self.instantiated = True
         self.comp = self.fmu.component
+        self.c_comp = ctypes.c_void_p(self.comp)  # for the raw calls (see bind_buffers)
         self.call(t0, "setupExperiment", None, t0, t_stop)
 
     def set_start_values(self, t0: float, values: Mapping[str, Any]) -> None:
@@ -171,17 +172,31 @@ class FmuInstance:
 
         r_in, r_out = list(inputs.get("Real", ())), list(outputs.get("Real", ()))
         self.n_in, self.n_out = len(r_in), len(r_out)
+        self.c_n_in, self.c_n_out = ctypes.c_size_t(self.n_in), ctypes.c_size_t(self.n_out)
         self.in_vr = vrs(r_in)
-        self.in_buf = (c_double * self.n_in)()
-        self.u = np.ctypeslib.as_array(self.in_buf) if self.n_in else np.empty(0)
         self.src = np.asarray(sources.get("Real", ()), dtype=np.intp)
-        self.out_vr = vrs(r_out)
         y = signals["Real"]
+        # inputs whose sources follow one another in y are passed from y itself; else gathered
+        self.gather = bool(self.n_in) and not np.array_equal(
+            self.src, self.src[0] + np.arange(self.n_in)
+        )
+        if self.gather:
+            self.in_buf = (c_double * self.n_in)()
+            self.u = np.ctypeslib.as_array(self.in_buf)
+        else:
+            self.u = np.empty(0)
+            start = y.ctypes.data + 8 * int(self.src[0]) if self.n_in else y.ctypes.data
+            self.in_buf = ctypes.cast(start, ctypes.POINTER(c_double))
+        self.out_vr = vrs(r_out)
         self.out_ptr = ctypes.cast(
             y.ctypes.data + 8 * offsets.get("Real", 0), ctypes.POINTER(c_double)
         )
-        dll = self.fmu.dll
-        self.f_set, self.f_get, self.f_step = dll.fmi2SetReal, dll.fmi2GetReal, dll.fmi2DoStep
+        # fmi2Set/GetReal without fmpy's argtypes (no conversion per argument: the arguments
+        # are ctypes objects already, c_comp and c_n_*); fmi2DoStep with them (Python floats)
+        raw = ctypes.CDLL(self.fmu.dll._name, handle=self.fmu.dll._handle)
+        self.f_set, self.f_get = raw.fmi2SetReal, raw.fmi2GetReal
+        self.f_set.restype = self.f_get.restype = ctypes.c_int
+        self.f_step = self.fmu.dll.fmi2DoStep
         # Integer, Boolean (fmi2Boolean is a C int) and String signals
         self.typed_in, self.typed_out = [], []
         for vtype in SIGNAL_TYPES[1:]:

@@ -156,6 +156,7 @@ class Master:
             "String": [""] * count["String"],
         }
         self._abs = np.zeros(count["Real"])
+        self._limit2 = self.settings.divergence_limit**2  # inf if it overflows: still exact
         self.names = [n for n, (t, _) in self.index.items() if t == "Real"]  # order of y
         for inst in self.instances:
             cons = [c for c in self.system.connections if c.end_element == inst.name]
@@ -219,7 +220,7 @@ class Master:
     # -- the run --------------------------------------------------------------------------------
     def _get(self, inst: FmuInstance, t: float) -> None:
         if inst.n_out:
-            st = inst.f_get(inst.comp, inst.out_vr, inst.n_out, inst.out_ptr)
+            st = inst.f_get(inst.c_comp, inst.out_vr, inst.c_n_out, inst.out_ptr)
             if st > 1:
                 raise inst.error(t, "fmi2GetReal", st)
         if inst.typed_out:
@@ -227,8 +228,9 @@ class Master:
 
     def _set(self, inst: FmuInstance, t: float) -> None:
         if inst.n_in:
-            np.take(self.y, inst.src, out=inst.u)
-            st = inst.f_set(inst.comp, inst.in_vr, inst.n_in, inst.in_buf)
+            if inst.gather:
+                np.take(self.y, inst.src, out=inst.u)
+            st = inst.f_set(inst.c_comp, inst.in_vr, inst.c_n_in, inst.in_buf)
             if st > 1:
                 raise inst.error(t, "fmi2SetReal", st)
         if inst.typed_in:
@@ -282,9 +284,10 @@ class Master:
         self._check_finite(t0)
 
     def _check_finite(self, t: float) -> None:
-        if self.y.size == 0:
+        y = self.y
+        if y.size == 0 or y @ y < self._limit2:  # sum of squares < limit^2: every |y| < limit
             return
-        np.abs(self.y, out=self._abs)
+        np.abs(y, out=self._abs)
         if not self._abs.max() < self.settings.divergence_limit:
             bad = int(np.argmax(~(self._abs < self.settings.divergence_limit)))
             raise DivergenceError(
