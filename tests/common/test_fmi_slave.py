@@ -69,6 +69,22 @@ def test_value_store_views_are_the_attributes():
         s.value_references(["n"])  # an Integer
 
 
+@pytest.mark.regression
+def test_real_writer_sets_the_named_variables_in_any_order():
+    """One struct.pack_into over a block of value references (in order or permuted), numpy
+    indexing for scattered ones: each writes exactly the named variables, as setattr would."""
+    for names, values in ((["a", "b", "c"], [7.0, 8.0, 9.0]), (["c", "a", "b"], [1.0, 2.0, 3]),
+                          (["c", "a"], [-4.0, 5.5])):  # fmt: skip
+        s, ref = _slave(), _slave()
+        s.real_writer(names)(values)
+        for n, v in zip(names, values, strict=True):
+            setattr(ref, n, float(v))
+        assert [(s.a, s.b, s.c, s.k)] == [(ref.a, ref.b, ref.c, ref.k)]
+        assert all(type(getattr(s, n)) is float for n in names)
+    with pytest.raises(KeyError):
+        _slave().real_writer(["a", "n"])  # an Integer
+
+
 def test_runtime_kinds_say_what_may_be_set_when():
     s = _slave()
     store, address, kinds, names = s._fmi_bind(logger=None)
