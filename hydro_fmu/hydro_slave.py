@@ -46,7 +46,7 @@ class HexsimHydro(HexsimSlave):
                 raise RuntimeError(f"output group {group!r}: {n} values, "
                                    f"{len(OUTPUT_GROUPS[group])} variables")  # fmt: skip
             published += names(OUTPUT_GROUPS[group])
-        self._out_vr = self.value_references(published)
+        self._write_out = self.real_writer(published)
 
     # -- set-up ---------------------------------------------------------------------------------
     def _database_path(self) -> Path:
@@ -71,16 +71,16 @@ class HexsimHydro(HexsimSlave):
 
     # -- stepping -------------------------------------------------------------------------------
     def step(self, t: float, dt: float) -> None:
-        f = self._in
-        if not math.isfinite(np.add.reduce(f)):
-            for name, v in zip(self._inputs, f.tolist(), strict=True):
+        f = self._aero + self._moor
+        if not math.isfinite(np.add.reduce(f)):  # a non-finite input makes the sum non-finite
+            for name, v in zip(self._inputs, self._in.tolist(), strict=True):
                 if not math.isfinite(v):
                     raise HexsimInputError(name, f"must be finite, got {v}")
-        self._dyn.step(t, dt, self._aero + self._moor)
+        self._dyn.step(t, dt, f)
         self._publish()
 
     def _publish(self) -> None:
-        self.real_values[self._out_vr] = self._dyn.output_values()
+        self._write_out(self._dyn.output_values())
 
     def get_state(self):
         return {} if self._dyn is None else self._dyn.get_state()
