@@ -22,6 +22,11 @@ contact's time scales (``_contact_substeps``). A joint held by a
 PI (``held_by = "pi"``) keeps its coordinate: -kp (q - x_set) - kd u in K_pto, B_pto and
 -ki e with de/dt = q - x_set an extra state.
 
+``locked`` coordinates (the device FMU's ``pto_mode`` 1, today's held flaps) stay where they
+start, at rest: (M_q + A_inf,q) is inverted over the others only (their rows of the inverse
+zero), the coordinate and its radiation memory kept; ``lock_reaction`` is the generalized force
+the lock exerts, (M_q + A_inf,q) a - (F - C_q q - C_r x_r) on its row.
+
 ``hydrostatics="nonlinear"``: the bodies' buoyancy and weight from their hull meshes at the pose
 (``device.hydrostatics``, exact) replace Q0 - C_q q: Q0 + Q_mesh(q) - Q_mesh(0) (the rest
 balance stays the database's, as in the linear model; a mesh whose volume differs from the
@@ -126,9 +131,13 @@ class DeviceDynamics:
         radiation=None,
         reactions: Sequence[str] = (),
         hydrostatics: str = "linear",
+        locked: Sequence[int] = (),
     ):
         """``reactions``: the joints whose reaction wrenches to compute (``reaction``);
-        ``hydrostatics``: ``"linear"`` (C_q) or ``"nonlinear"`` (the bodies' hull meshes)."""
+        ``hydrostatics``: ``"linear"`` (C_q) or ``"nonlinear"`` (the bodies' hull meshes);
+        ``locked``: coordinates held where they start, at rest (today's locked flaps: no
+        acceleration, (M + A_inf) inverted over the others; the coordinate and its radiation
+        memory kept; ``lock_reaction`` the generalized force that holds them)."""
         self.model = model
         self.h = check_positive("internal_step", internal_step)
         n = self.n = model.n_q
@@ -138,8 +147,13 @@ class DeviceDynamics:
             )
         db, J = model.db, model.J
         self.a_inf = reduce(J, db.added_mass_inf)
-        minf = model.M + self.a_inf
+        minf = self.minf = model.M + self.a_inf
         self.minv = np.linalg.inv(minf)
+        self.locked = np.array(sorted(set(locked)), dtype=np.intp)
+        if self.locked.size:
+            free = np.setdiff1d(np.arange(n), self.locked)
+            self.minv = np.zeros((n, n))
+            self.minv[np.ix_(free, free)] = np.linalg.inv(minf[np.ix_(free, free)])
         if radiation is None:
             radiation = fit_radiation(
                 db.irf_time,
@@ -151,6 +165,7 @@ class DeviceDynamics:
                 np.diag(minf),
             )
         self.rad = radiation
+        self._has_conv = radiation.has_convolution
         self.hydrostatics = None  # MeshHydrostatics when nonlinear
         stiffness = model.C
         if hydrostatics == "nonlinear":
@@ -171,6 +186,7 @@ class DeviceDynamics:
         self.nf = n + npi  # forcing: generalized force, PI set points
         self.iq, self.iu = slice(0, n), slice(n, 2 * n)
         self.ie, self.ir = slice(2 * n, 2 * n + npi), slice(2 * n + npi, self.nx)
+        self.stiffness = stiffness  # the restoring in the exact step (no PTO)
         A = np.zeros((self.nx, self.nx))
         A[self.iq, self.iu] = np.eye(n)
         A[self.iu, self.iq] = -self.minv @ (stiffness + model.K_pto)
@@ -188,8 +204,13 @@ class DeviceDynamics:
             B[2 * n + k, n + k] = -1.0
             f_set[p.index] = p.stiffness * p.set_point
         self.A, self.B = A, B
+        self._a_u = np.ascontiguousarray(A[self.iu])
         self._disc: dict[float, Array] = {}
         self._stops = [p for p in self.ptos if p.stops is not None]
+        self._stop_index = np.array([p.index for p in self._stops], dtype=np.intp)
+        self._stop_lo = [p.stops[0] for p in self._stops]
+        self._stop_hi = [p.stops[1] for p in self._stops]
+        self._v = np.zeros(self.nx + 2 * n)  # [X | f0 | f1] of the exact step
         # RK4 in contact: the linear part's fastest rate (its stability) and 1 / I_eff per DOF
         self._rate_linear = float(np.abs(np.linalg.eigvals(A)).max()) if self._stops else 0.0
         self._inv_inertia = np.diag(self.minv).copy()
@@ -204,6 +225,8 @@ class DeviceDynamics:
         self.q0 = q0 + f_set
         self.X = np.zeros(self.nx)
         self.acc = np.zeros(n)  # generalized acceleration at self.t
+        self.track_acceleration = bool(self.locked.size)  # keep acc current (and reactions)
+        self.force_now = np.zeros(n)  # the generalized force besides the linear terms, with acc
         self.h_used = self.h  # the internal step of the last communication step
         self.reactions: dict[str, JointReaction] = {}
         self._loads: dict | None = None  # the external loads of the last step
@@ -271,7 +294,7 @@ class DeviceDynamics:
 
     def _convolution(self, h: float):
         """The direct convolution of the pairs the fit left to it, at step h (None if none)."""
-        if not self.rad.has_convolution:
+        if not self._has_conv:
             return None
         key = round(h, 12)
         if key not in self._conv:
@@ -293,8 +316,16 @@ class DeviceDynamics:
             )
         return f
 
+    def in_contact(self) -> bool:
+        """Is a PTO past one of its end stops at the current state?"""
+        return self._in_contact(self.X)
+
     def _in_contact(self, X: Array) -> bool:
-        return any(not p.stops[0] <= X[p.index] <= p.stops[1] for p in self._stops)
+        if not self._stops:
+            return False
+        x = X[self._stop_index].tolist()
+        bounds = zip(x, self._stop_lo, self._stop_hi, strict=True)
+        return any(not lo <= v <= hi for v, lo, hi in bounds)
 
     def hydrostatic_residual(self, q: Array | None = None) -> Array:
         """Nonlinear hydrostatics: Q_mesh(q) - Q_mesh(0) + K_mesh q, the part the exact step
@@ -315,12 +346,6 @@ class DeviceDynamics:
         for name, w in (loads or {}).items():
             f += self.load_maps[name].T @ np.asarray(w, dtype=float)
         return f
-
-    def _advance(self, X: Array, h: float, f0: Array, f1: Array) -> Array:
-        """The exact first-order-hold step of length h from X with forcing f0 -> f1."""
-        d, x_const = self._discrete(h)
-        nx, n = self.nx, self.n
-        return d[:, :nx] @ X + d[:, nx : nx + n] @ f0 + d[:, nx + n :] @ f1 + x_const
 
     def _rate(self, X: Array, f: Array) -> Array:
         """dX/dt at state X with the generalized force f (the end stops at X added)."""
@@ -379,21 +404,36 @@ class DeviceDynamics:
         last = self._f_last
         f0 = last[1] if last is not None and last[0] == t else self.exc.at(t)[0]
         eta = 0.0
+        d, x_const = self._discrete(h)
+        v, nx, n = self._v, self.nx, self.n
+        v0, v1 = v[nx : nx + n], v[nx + n :]  # the forcing at the sub-step's ends
+        has_const = bool(self.set_points.size)
+        c0 = self._in_contact(self.X)
         for i in range(k):
-            f1, eta = self.exc.at_next(t + i * h, h)
+            ti = t + i * h
+            ph = self.exc._phasor  # exp(-i w t_i) when the series is at t_i: the drag's too
+            z = ph[1] if ph is not None and ph[0] == ti else None
+            f1, eta = self.exc.at_next(ti, h)
             extra = f_ext
             if self.drag is not None:  # at the step's start, held over it
-                extra = extra + self.drag.force(t + i * h, self.u)
+                extra = extra + self.drag.force(ti, self.u, z)
             if self.hydrostatics is not None:  # likewise
                 extra = extra + self.hydrostatic_residual()
             if conv is not None:
                 extra = extra - conv.force()
             X0 = self.X
-            X1 = self._advance(X0, h, f0 + extra, f1 + extra)
-            if self._stops and (self._in_contact(X0) or self._in_contact(X1)):
+            v[:nx] = X0
+            np.add(f0, extra, out=v0)
+            np.add(f1, extra, out=v1)
+            X1 = d @ v  # the exact first-order-hold step (_advance)
+            if has_const:
+                X1 += x_const
+            c1 = self._in_contact(X1)
+            if c0 or c1:
                 m = self._contact_substeps(h, X0, X1)
                 X1 = self._advance_in_contact(X0, h, f0 + extra, f1 + extra, m)
-            self.X = X1
+                c1 = self._in_contact(X1)
+            self.X, c0 = X1, c1
             if conv is not None:
                 conv.push(self.u)
             for r in self.reactions.values():
@@ -405,9 +445,33 @@ class DeviceDynamics:
         self._f_last = (self.t, f0)
         self.eta = eta
         self._loads = loads
-        if self.reactions:  # the acceleration at t + dt (the last sub-step's forcing)
-            f = f0 + extra + (self.stop_force() if self._stops else 0.0)
-            self.acc = self.A[self.iu] @ self.X + self.minv @ f
+        if self.reactions or self.track_acceleration:  # at t + dt (the last sub-step's forcing)
+            f = self.force_now = f0 + extra + (self.stop_force() if self._stops else 0.0)
+            self.acc = self._a_u @ self.X + self.minv @ f
+
+    def update_acceleration(self, loads: dict[str, Array] | None = None) -> Array:
+        """Set :attr:`acc` to the generalized acceleration at the current time and state with
+        the external ``loads`` (as a step ends: the drag and residual statics at the state)."""
+        f = self.exc.at(self.t)[0] + self.external_force(loads) + self.q0 + self.drag_force()
+        if self.hydrostatics is not None:
+            f = f + self.hydrostatic_residual()
+        if self._stops:
+            f = f + self.stop_force()
+        conv = self._conv.get(round(self.h_used, 12)) if self._conv else None
+        if conv is not None:
+            f = f - conv.force()
+        self.force_now = f
+        self.acc = self._a_u @ self.X + self.minv @ f
+        return self.acc
+
+    def lock_reaction(self) -> Array:
+        """The generalized force holding each ``locked`` coordinate at the current state:
+        (M + A_inf) acc - (F - C q - C_r x_r) on its row, F the force of the step's end (today's
+        held-flap torque)."""
+        L = self.locked
+        memory = self.rad.c[L] @ self.X[self.ir]
+        rest = self.force_now[L] - self.stiffness[L] @ self.q - memory
+        return self.minf[L] @ self.acc - rest
 
     # -- outputs ------------------------------------------------------------------------------
     def body_motion(self) -> Array:
@@ -416,6 +480,10 @@ class DeviceDynamics:
 
     def body_velocity(self) -> Array:
         return (self.body_maps @ self.u).reshape(-1, 6)
+
+    def pto_own_force(self) -> Array:
+        """Force/torque of each PTO on its coordinate, end stops excluded."""
+        return self._pto_linear()
 
     def _pto_linear(self) -> Array:
         """The PTOs' own force/torque on their coordinates (damper + spring, or the PI's

@@ -60,22 +60,28 @@ def test_platform_device_reproduces_todays_baseline_with_drag():
     assert drag_effect > 1e-3 * scale.max()
 
 
-def test_generated_platform_file_is_recognised(tmp_path):
-    """``hexsim device platform`` writes a file that reads back as our platform (so its FMU is
-    today's hydro FMU), with the design's 190 drag members; a changed mass is not."""
+def test_generated_platform_file_declares_todays_fmu(tmp_path):
+    """``hexsim device platform`` writes a file that reads back with the design's 190 drag
+    members, today's damping rule (optimal at the FMU's wave period), end stops and PI gains,
+    and an [fmu] table publishing today's hydro FMU names."""
     from hydro_fmu.device.file import load_device
-    from hydro_fmu.device.platform import is_platform_device
+    from hydro_fmu.device.platform import pi_gains
     from orchestrator.cli import main
 
     out = tmp_path / "platform.toml"
     assert main(["device", "platform", "--out", str(out)]) == 0
-    assert is_platform_device(load_device(out))
-
     dev = load_device(out)
     assert sum(len(b.drag) for b in dev.bodies) == 190
     assert {m.type for m in dev.bodies[0].drag} == {"cylinder", "plane"}
-    dev.bodies[2].mass *= 1.01
-    assert not is_platform_device(dev)
+    pto = dev.joints[1].pto
+    assert (pto.damping, pto.optimal_period) == ("optimal", "wave_period")
+    assert pto.end_stops is not None and pto.held_gains == pi_gains(load_baseline())[0]
+    names = dev.fmu.names
+    assert names["platform_motion_surge"] == "x" and names["hinge2_force"] == "flap2_pto_torque"
+    assert dev.fmu.sources(["reference_point"]) == [
+        ("aero", "reference_point"), ("moor", "reference_point")
+    ]
+    assert dev.fmu.parameters == {"internal_step": 0.02} and dev.fmu.jonswap_band == "peak"
 
 
 def _restricted(rad, n):
@@ -243,3 +249,46 @@ def test_generated_buffer_keys_and_bad_exponent():
         pto["end_stop_exponent"] = bad
         with pytest.raises(HexsimInputErrors, match=f"hinge1.*end_stop_exponent: {why}"):
             device_from_dict(data, BASELINE_FILE.parent, source="test")
+
+
+def _write_stl(path, tris) -> None:
+    rows = ["solid hull"]
+    for t in tris:
+        rows += ["facet normal 0 0 0", "outer loop"]
+        rows += [f"vertex {float(x)!r} {float(y)!r} {float(z)!r}" for x, y, z in t]
+        rows += ["endloop", "endfacet"]
+    path.write_text("\n".join(rows + ["endsolid hull", ""]))
+
+
+@pytest.mark.regression
+def test_mesh_hydrostatics_on_the_prisms_match_todays_statics(tmp_path):
+    """The device's nonlinear hydrostatics (``device.hydrostatics``) with each body's mesh made
+    of today's exact prisms (``design.hydrostatics.HydrostaticModel.tris``) give today's Q(q)
+    (buoyancy + weight, the design's statics) at single-axis poses and a heave + flap and a roll
+    + pitch pose within 2e-5 of the largest entry (measured 8.6e-6: a constant 9 N in heave,
+    0.9 kg of the 8.1e6 kg through the database's mass matrices; the moments within 2 N m).
+    Today's hydrostatics = 1 also integrates the Euler-angle rates by RK4, which the device's
+    time domain does not (its kinematics are linear about rest): the FMU refuses it."""
+    import tomllib
+
+    from hydro_fmu.design.hydrostatics import HydrostaticModel
+    from hydro_fmu.design.platform import design_from_dict
+    from hydro_fmu.device.file import device_from_dict
+    from hydro_fmu.device.hydrostatics import MeshHydrostatics
+    from hydro_fmu.device.platform import platform_device_toml
+
+    db = load_baseline()
+    today = HydrostaticModel(design_from_dict(tomllib.loads(db.design_toml), "database design"))
+    data = tomllib.loads(platform_device_toml(db, BASELINE_FILE.name))
+    for b, body in enumerate(data["bodies"]):
+        _write_stl(tmp_path / f"body{b}.stl", today.tris[b] - np.array(body["cog"]))
+        body["hydrostatics_mesh"] = str(tmp_path / f"body{b}.stl")
+    dev = device_from_dict(data, BASELINE_FILE.parent, source="platform with prism meshes")
+    mesh = MeshHydrostatics(build_device_model(dev, db))
+    poses = [np.zeros(9)] + [np.eye(9)[i] * s for i, s in
+                             ((2, 0.5), (2, -1.0), (3, 0.05), (4, 0.05), (5, 0.1), (6, 0.3),
+                              (7, -0.2), (0, 2.0))]  # fmt: skip
+    poses += [np.r_[0, 0, 0.3, 0, 0, 0, 0.2, 0, 0], np.r_[0, 0, 0, 0.03, 0.04, 0, 0, 0, 0]]
+    for q in poses:
+        ref = today.generalized_force(q)
+        assert np.abs(mesh.generalized_force(q) - ref).max() < 2e-5 * np.abs(ref).max(), q

@@ -1,0 +1,147 @@
+"""Our platform as a general device FMU: ``hexsim device platform`` + ``hexsim device build``
+give the device FMU (``hydro_fmu.device_slave``) with today's hydro FMU's variables (names,
+causality, units, start values), and in the shipped SSP system in place of hydro.fmu it gives
+today's results on baseline-0deg."""
+
+import re
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+
+from orchestrator import api
+from orchestrator import hexplatform as hx
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory):
+    from orchestrator.cli import main
+
+    try:
+        ssp = hx.ensure_built(hx.default_fmus_dir())
+    except Exception as exc:  # noqa: BLE001 - the FMUs are other issues' work in progress
+        pytest.skip(f"the three FMUs cannot be built: {exc}")
+    d = tmp_path_factory.mktemp("platform_device")
+    assert main(["device", "platform", "--out", str(d / "platform.toml")]) == 0
+    assert main(["device", "build", str(d / "platform.toml"), "--out", str(d / "p.fmu")]) == 0
+    return ssp, d / "p.fmu"
+
+
+# today's parameters the device FMU has not (a scenario setting one is refused by the master,
+# naming it): Morison Ca, per-DOF quadratic drag, full convolution, another database
+NOT_IN_DEVICE = {"database_file", "drag_ca", "drag_flap", "drag_rotation", "drag_translation",
+                 "radiation"}  # fmt: skip
+
+
+@pytest.mark.regression
+def test_platform_device_fmu_has_todays_variables(fmus):
+    """Every variable of today's hydro.fmu but NOT_IN_DEVICE is in the device FMU with the same
+    causality, variability, type, unit and start value; the FMU is the device slave's."""
+    ssp, fmu = fmus
+    today = {v.name: v for v in read_model_description(str(ssp.parent / "hydro.fmu"))
+             .modelVariables}  # fmt: skip
+    md = read_model_description(str(fmu))
+    mine = {v.name: v for v in md.modelVariables}
+    assert md.coSimulation.modelIdentifier != "hydro_slave"
+    assert set(today) - set(mine) == NOT_IN_DEVICE
+    for name in set(today) - NOT_IN_DEVICE:
+        a, b = today[name], mine[name]
+        for key in ("causality", "variability", "type", "unit", "start"):
+            assert getattr(a, key) == getattr(b, key), (name, key)
+
+
+@pytest.mark.regression
+def test_platform_device_fmu_in_the_ssp_gives_todays_baseline(fmus, tmp_path):
+    """60 s of baseline-0deg (JONSWAP, turbulent wind, mooring; step 0.02 s) through the SSP
+    system with today's hydro.fmu and with the device FMU swapped in: every recorded variable of
+    the three FMUs within 1e-9 of its range (the hydro outputs, the turbine and mooring fed by
+    them)."""
+    ssp, fmu = fmus
+    runs = {}
+    for name, hydro in (("today", None), ("device", fmu)):
+        system = api.load_system(ssp)
+        if hydro is not None:
+            system.swap("hydro", hydro)
+        scen = api.load_scenario("baseline-0deg", duration=60.0)
+        res = api.run(system, scen, out=tmp_path / f"{name}.h5")
+        assert res.outcome.error is None and res.complete
+        runs[name] = res.df
+    a, b = runs["today"], runs["device"]
+    common = [c for c in a.columns if c in b.columns and a[c].dtype.kind == "f"]
+    assert len(common) > 50 and {"hydro.flap1_angle", "hydro.ax", "turbine.power_elec"} <= set(
+        common
+    )
+    worst = {}
+    for c in common:
+        x, y = a[c].to_numpy(), b[c].to_numpy()
+        span = float(np.ptp(x)) or max(float(np.abs(x).max()), 1e-300)
+        worst[c] = float(np.abs(x - y).max()) / span
+    bad = {c: w for c, w in worst.items() if not w <= 1e-9}
+    print(f"{len(common)} columns, worst {max(worst.values()):.2e} of the range "
+          f"({max(worst, key=worst.get)})")  # fmt: skip
+    assert not bad, bad
+    assert np.ptp(a["hydro.flap1_angle"].to_numpy()) > 0.05
+
+
+def _simulate(fmu, **start):
+    from fmpy import simulate_fmu
+
+    sv = {"wave_kind": 2, "wave_height": 2.85, "wave_period": 10.04, "ramp_time": 10.0, **start}
+    return simulate_fmu(str(fmu), stop_time=20.0, output_interval=0.02, start_values=sv)
+
+
+@pytest.mark.regression
+@pytest.mark.parametrize(
+    "start",
+    [
+        {"pto_mode": 2, "pto_angle_1": 0.1, "pto_angle_2": -0.05, "pto_angle_3": 0.2},
+        {"pto_mode": 1, "pto_angle_1": 0.3, "pto_angle_3": -0.1},
+        pytest.param({"wave_kind": 1, "wave_period": 9.0, "wave_height": 2.0,
+                      "pto_damping_1": 1e8, "pto_stiffness_2": 1e7, "pto_damping_2": 3e8,
+                      "end_stops": False}, marks=pytest.mark.slow),
+        pytest.param({"wave_gamma": 1.0, "wave_period_is_te": True, "viscous_drag": False},
+                     marks=pytest.mark.slow),
+    ],
+    ids=["pi-held", "locked", "regular-damping-no-stops", "pm-te-no-drag"],
+)  # fmt: skip
+def test_platform_device_fmu_options_as_todays(fmus, start):
+    """Today's options through FMPy, no inputs, 20 s: today's PI-held flaps (pto_mode 2), its
+    locked flaps (pto_mode 1, at 0.3, 0, -0.1 rad: the lock's torque too), regular waves with
+    given damping and stiffness and no end stops, Pierson-Moskowitz from Te without Morison
+    drag: every output within 1e-9 of the range of the outputs of its unit, at least 1 kW for the
+    powers (the sway, roll, yaw of these head seas are round-off, ~1e-14, of either model;
+    today's locked flaps drift by 1e-15 rad, their power by 6e-9 W)."""
+    ssp, fmu = fmus
+    a, b = _simulate(ssp.parent / "hydro.fmu", **start), _simulate(fmu, **start)
+    units = {v.name: v.unit for v in read_model_description(str(fmu)).modelVariables}
+    cols = a.dtype.names[1:]
+    span = {}
+    for c in cols:
+        span[units[c]] = max(span.get(units[c], 1e3 if units[c] == "W" else 0.0),
+                             float(np.ptp(a[c])))  # fmt: skip
+    for c in cols:
+        assert np.abs(a[c] - b[c]).max() <= 1e-9 * span[units[c]], c
+    assert np.ptp(a["flap1_angle"]) > 1e-3 or np.ptp(a["flap1_pto_torque"]) > 1e6
+
+
+@pytest.mark.regression
+@pytest.mark.parametrize(
+    "start, message",
+    [
+        ({"pto_mode": 3}, "bad input: pto_mode: must be 0, 1 or 2, got 3"),
+        ({"hydrostatics": 1}, "hydrostatics_mesh"),
+        ({"hydrostatics": 2}, "bad input: hydrostatics: 0 linear or 1 nonlinear, got 2"),
+    ],
+)
+def test_platform_device_fmu_refuses_what_it_cannot_match(fmus, start, message):
+    """Today's nonlinear hydrostatics (the design's exact statics and Euler-angle rates; the
+    platform's device file names no hull meshes) and a PTO mode of none are refused at
+    initialisation, naming the parameter."""
+    from fmpy import simulate_fmu
+
+    logs = []
+    with pytest.raises(Exception, match="fmi2ExitInitializationMode"):
+        simulate_fmu(str(fmus[1]), stop_time=0.1, start_values=start,
+                     logger=lambda *a: logs.append(a[-1].decode() if isinstance(a[-1], bytes)
+                                                   else str(a[-1])))  # fmt: skip
+    assert any(re.search(message, m) for m in logs), logs
