@@ -160,7 +160,7 @@ def _pto(inp: FDInputs, db: HydroDatabase) -> Array:
     d = np.asarray(inp.pto_damping, dtype=float).copy()
     if np.any(d < 0):
         if inp.wave_period > 0 and inp.wave_kind != 0:
-            auto = optimal_pto_damping(db, inp.wave_period)
+            auto = optimal_pto_damping(db, inp.wave_period, pto_stiffness=inp.pto_stiffness)
             d[d < 0] = auto[d < 0]
         else:
             d[d < 0] = 0.0

@@ -122,7 +122,7 @@ def build_dynamics(
         [check_finite(f"pto_damping_{i + 1}", v) for i, v in enumerate(p.pto_damping)]
     )
     if np.any(damping < 0):
-        damping = _auto_damping(db, model, damping, p.wave_period, p.wave_kind)
+        damping = _auto_damping(db, damping, p.pto_stiffness, p.wave_period, p.wave_kind)
     k_hinge = np.maximum(np.diag(model.stiffness)[6:9], 1.0)
     inert = np.diag(model.mass + model.added_mass_inf)[6:9]
     pto = design_pto(
@@ -173,8 +173,9 @@ def morison_drag(db: HydroDatabase, ca: float = 0.0):
     return MorisonDrag(strips, db.reference_points[1:4], db.hinge_axes, db.rho, ca)
 
 
-def _auto_damping(db, model, damping, period, kind):
-    """K_p,opt of every flap whose damping is < 0, for ``period`` (0 without a period)."""
+def _auto_damping(db, damping, stiffness, period, kind):
+    """K_p,opt of every flap whose damping is < 0, for ``period`` with the PTO ``stiffness``
+    (0 without a period)."""
     from hydro_fmu.timedomain.pto_tuning import optimal_pto_damping
 
     out = damping.copy()
@@ -184,6 +185,6 @@ def _auto_damping(db, model, damping, period, kind):
         out[out < 0] = 0.0
         log.info("no wave period: automatic PTO damping set to 0")
         return out
-    auto = optimal_pto_damping(db, float(period))
+    auto = optimal_pto_damping(db, float(period), pto_stiffness=stiffness)
     out[out < 0] = auto[out < 0]
     return out

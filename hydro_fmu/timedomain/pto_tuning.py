@@ -1,6 +1,7 @@
 """The paper's passive PTO damping of each flap, tuned to a wave period (its eq. for K_p,opt).
 
-    K_p,opt(omega) = sqrt(B(omega)^2 + (K_hs / omega - omega (I + A(omega)))^2),  omega = 2 pi / T
+    K_p,opt(omega) = sqrt(B(omega)^2 + ((K_hs + K_pto) / omega - omega (I + A(omega)))^2),
+    omega = 2 pi / T
 
 for each flap about its own hinge: B and A are the database's 24x24 coefficients projected on the
 flap's hinge rotation (the theta_i column of the virtual-work Jacobian at q = 0,
@@ -8,7 +9,8 @@ kinematics.body_jacobian, i.e. rotation of flap i about its hinge axis with the 
 linearly interpolated in omega; I the flap's moment of inertia about its hinge axis (its mass
 matrix); K_hs its hinge restoring stiffness: C[theta_i, theta_i] of the exact hydrostatics
 (database ``generalized_stiffness``; buoyancy minus weight moment derivative), or, when that is
-absent, the hinge-axis projection of capytaine's per-body hydrostatic stiffness. As the paper
+absent, the hinge-axis projection of capytaine's per-body hydrostatic stiffness; K_pto the PTO's
+own stiffness (0 by default, the paper's passive damper). As the paper
 says, this is the single-DOF optimum, only approximate for the coupled floating system.
 """
 
@@ -49,10 +51,15 @@ def flap_hinge_properties(db: HydroDatabase, flap: int) -> dict[str, float | Arr
 
 
 def optimal_pto_damping(
-    db: HydroDatabase, period: float, flaps: Sequence[int] = (1, 2, 3)
+    db: HydroDatabase,
+    period: float,
+    flaps: Sequence[int] = (1, 2, 3),
+    pto_stiffness: Sequence[float] | None = None,
 ) -> Array:
-    """K_p,opt [N m s/rad] of each flap in ``flaps`` for regular waves of ``period`` [s]."""
+    """K_p,opt [N m s/rad] of each flap in ``flaps`` for regular waves of ``period`` [s], with
+    the PTO stiffness [N m/rad] of flaps 1..3 (``pto_stiffness``, default 0) in the reactance."""
     check_positive("period", period)
+    k_pto = np.zeros(3) if pto_stiffness is None else np.asarray(pto_stiffness, dtype=float)
     omega = 2.0 * np.pi / period
     if not (db.omega[0] <= omega <= db.omega[-1]):
         raise HexsimInputError(
@@ -65,7 +72,7 @@ def optimal_pto_damping(
         p = flap_hinge_properties(db, f)
         a = float(np.interp(omega, db.omega, p["added_mass"]))
         b = float(np.interp(omega, db.omega, p["damping"]))
-        reactance = p["stiffness"] / omega - omega * (p["inertia"] + a)
+        reactance = (p["stiffness"] + k_pto[f - 1]) / omega - omega * (p["inertia"] + a)
         out.append(np.hypot(b, reactance))
     return np.asarray(out)
 

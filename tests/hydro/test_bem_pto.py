@@ -66,6 +66,22 @@ def test_kp_opt_formula():
     )
 
 
+def test_kp_opt_with_pto_stiffness_maximises_single_dof_power():
+    """With a PTO spring K_pto the optimum is the damping that maximises the single-DOF power
+    1/2 B_p w^2 |F / Z(B_p)|^2, Z = K_hs + K_pto - w^2 (I + A) + i w (B + B_p): found by a scan."""
+    a_rot, b_rot, inertia, k_hs = 6e8, 2e8, 5e7, 1.6e8
+    db = _db(a_rot, b_rot, inertia, k_hs)
+    period, k_pto = 9.0, np.array([0.0, 2e8, -5e7])
+    w = 2 * np.pi / period
+    a = np.interp(w, db.omega, a_rot * (1 + 0.1 * db.omega))
+    b = np.interp(w, db.omega, b_rot * db.omega)
+    bp = np.linspace(1e6, 2e9, 400_001)
+    got = pto_tuning.optimal_pto_damping(db, period, pto_stiffness=k_pto)
+    for i, k in enumerate(k_pto):
+        power = bp * w**2 / np.abs(k_hs + k - w**2 * (inertia + a) + 1j * w * (b + bp)) ** 2
+        assert abs(got[i] - bp[np.argmax(power)]) <= 2 * (bp[1] - bp[0])
+
+
 def test_kp_opt_equals_damping_at_the_natural_period():
     db = _db(6e8, 2e8, 5e7, 1.6e8)
     t_n = pto_tuning.natural_period(db, 1)
