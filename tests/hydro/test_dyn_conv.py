@@ -176,3 +176,29 @@ def test_baseline_diagnostic_tabulated_kernel_vs_matched():
     h = discrete_transfer(g[:, f : f + 1, f : f + 1], 0.02, w, taps)[:, 0, 0]
     np.testing.assert_allclose(h.real, b_ref, rtol=1e-6, atol=1e-9 * np.abs(b_ref).max())
     np.testing.assert_allclose(-h.imag / w, a_ref, rtol=1e-6)
+
+
+@pytest.mark.independent
+@pytest.mark.xfail(
+    strict=True,
+    reason="matched kernel non-passive between database frequencies: collective-flap damping "
+    "-28 MN m s at 0.395 rad/s (BEM 0.13 / 1.2 at 0.353 / 0.428); it destabilises the 3 cm "
+    "walls' collective flap mode (15.3 s, zeta 1.0 %), issue 14 item 7",
+)
+def test_matched_kernel_damping_passive_between_database_frequencies():
+    """A radiation damping matrix is positive semi-definite at every frequency (the body cannot
+    draw energy from still water). The stepped convolution's Re K^(w) (zero-order hold
+    included: the force that acts) on a 0.0025 rad/s grid between the database frequencies,
+    against the symmetric collective flap motion (the three flaps in phase) in 0.3-0.6 rad/s,
+    where the flaps' hinge modes lie: its damping must not fall below -1 % of the BEM's at the
+    grid's bracketing frequencies (linear interpolation, the only reference between them)."""
+    model = _baseline()[0]
+    dt = 0.02
+    taps, g = matched_kernel(model.omega, model.damping, model.added_mass, model.added_mass_inf, dt)
+    w = np.arange(0.3, 0.6, 0.0025)
+    h = discrete_transfer(g, dt, w, taps)
+    v = np.r_[np.zeros(6), np.ones(3) / np.sqrt(3)]
+    coll = np.einsum("i,wij,j->w", v, h.real, v)
+    bem = np.interp(w, model.omega, np.einsum("i,wij,j->w", v, model.damping, v))
+    print("collective flap damping min [MN m s]", coll.min() / 1e6, "at", w[np.argmin(coll)])
+    assert np.all(coll >= -0.01 * bem), (coll.min(), w[np.argmin(coll)])
