@@ -156,7 +156,7 @@ class HydroDynamics:
         if self.rad.n_states and not self._stable():
             # the fit is not passive enough to keep the coupled system stable: convolve instead
             log.warning("state-space radiation destabilises the model: using convolution")
-            self.rad = fit(force_convolution=True)
+            self.rad = fit(force_convolution=True, ss_prior=False)
             self._assemble()
         self._convs: dict[float, object] = {}  # sub-step -> its Convolution (kernel at that step)
         self.conv = self._convolution_at(self.opt.dt)

@@ -15,7 +15,9 @@ Passivity (Re K^(w) positive semi-definite) is then enforced by a least-change p
 the residues, and the dynamics checks that the coupled system is stable. The fit is reported as
 R^2 of K(t) and of B(w) and A(w) - A_inf rebuilt from it against the BEM values; if a pair stays
 poor, the memory is convolved directly instead, with a kernel matched to B(w) and A(w) - A_inf
-at the database frequencies at the time step used (``matched_kernel``). (``era_fit``, Kung's
+at the database frequencies at the time step used (``matched_kernel``); its prior is the passive
+state-space fit's K(t) when that fit is good (between the database frequencies the match is then
+as passive as the fit), else K(t) of B(w). (``era_fit``, Kung's
 Hankel-SVD realisation of a sampled K(t), is kept as a time-domain alternative.) All systems are
 stacked into one block-diagonal
 (A_r, B_r, C_r): x_r' = A_r x_r + B_r u, F_r,mem = C_r x_r.
@@ -23,6 +25,7 @@ stacked into one block-diagonal
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -87,6 +90,14 @@ def ss_irf(a: Array, b: Array, c: Array, t: Array) -> Array:
     cv = c @ vec
     vb = np.linalg.solve(vec, b)
     return (np.exp(np.outer(t, lam)) @ (cv * vb)).real
+
+
+def ss_irf_mimo(a: Array, b: Array, c: Array, t: Array) -> Array:
+    """K(t) = C e^{A t} B on a time grid, (nt, n_out, n_in)."""
+    lam, vec = np.linalg.eig(a)
+    cv = c @ vec
+    vb = np.linalg.solve(vec, b)
+    return np.einsum("ik,tk,kj->tij", cv, np.exp(np.outer(t, lam)), vb).real
 
 
 def ss_transfer(a: Array, b: Array, c: Array, omega: Array) -> Array:
@@ -189,6 +200,8 @@ class RadiationModel:
     passive: bool = True  # Re H(i w) positive semi-definite on the check grid
     # BEM data the convolution kernel is matched to (see matched_kernel); None: K(t) as given
     conv_data: tuple[Array, Array, Array, Array] | None = None  # (omega, B, A, A_inf)
+    # (A, B, C) of the passive state-space fit: the convolution kernel's prior (None: K(t) of B)
+    prior: tuple[Array, Array, Array] | None = None
 
     @classmethod
     def convolution_only(
@@ -198,9 +211,11 @@ class RadiationModel:
         fits: list[PairFit],
         conv_data: tuple[Array, Array, Array, Array] | None = None,
         passive: bool = True,
+        prior: tuple[Array, Array, Array] | None = None,
     ) -> RadiationModel:
         """The whole memory convolved (no states): K(t) (nt, n, n) on ``t`` as tabulated, or
-        the kernel matched to ``conv_data`` (omega, B, A, A_inf) at the step used."""
+        the kernel matched to ``conv_data`` (omega, B, A, A_inf) at the step used, from the
+        state-space ``prior`` (A, B, C) if given."""
         n = irf.shape[1]
         return cls(
             np.zeros((0, 0)),
@@ -211,6 +226,7 @@ class RadiationModel:
             fits,
             passive,
             conv_data=conv_data,
+            prior=prior,
         )
 
     @property
@@ -228,7 +244,14 @@ class RadiationModel:
             return None
         if self.conv_data is None:
             return Convolution(self.conv_time, self.conv_kernel, dt)
-        taps, g = matched_kernel(*self.conv_data, dt)
+        prior = None
+        if self.prior is not None:
+            a, b, c = self.prior
+
+            def prior(t: Array) -> Array:
+                return ss_irf_mimo(a, b, c, t)
+
+        taps, g = matched_kernel(*self.conv_data, dt, prior=prior)
         return Convolution(None, g, dt, taps=taps)
 
     def save(self, path, key: str = "") -> None:
@@ -454,6 +477,7 @@ def fit_radiation(
     low_weight: float = 0.0,
     residue_bands: tuple[tuple[float, float], ...] = RESIDUE_BANDS,
     r2_weighted: float = 0.99,
+    ss_prior: bool = True,
 ) -> RadiationModel:
     """State-space radiation memory: per velocity u_j, one common-pole fit of column j of K.
 
@@ -477,6 +501,12 @@ def fit_radiation(
     refitted with these weights at the frequencies below each w_max (first match; 1 elsewhere),
     so that the fit is near-exact where the waves are (see RESIDUE_BANDS); kept if every pair of
     the column still has R^2 >= ``r2_weighted`` on B and A - A_inf.
+
+    ``force_convolution``: the whole memory convolved; with ``ss_prior`` the state-space fit is
+    still made and, if it reaches ``r2_min`` and passivity, is the convolution kernel's prior
+    (``matched_kernel``): the kernel matched from K(t) of B alone swings between the database
+    frequencies where B spans decades (baseline collective flap motion: -28 MN m s at 0.395
+    rad/s between the BEM's 0.13 and 1.2, which destabilises a lightly damped flap mode there).
     """
     t = np.asarray(t, dtype=float)
     omega = np.asarray(omega, dtype=float)
@@ -485,7 +515,7 @@ def fit_radiation(
     pairs = significant_pairs(damping, inertia_diag, rel_tol, omega, added_mass, added_mass_inf)
     conv = np.zeros_like(irf)
     conv_data = (omega, damping, added_mass, added_mass_inf)
-    if force_convolution:
+    if force_convolution and not ss_prior:
         fits = [PairFit(i, j, "conv", 0, nan, nan, nan) for i, j in pairs]
         return RadiationModel.convolution_only(t, irf, fits, conv_data)
     dh = np.sqrt(np.maximum(inertia_diag, 1e-30))
@@ -558,6 +588,17 @@ def fit_radiation(
     if min(min(f.r2_b, f.r2_a) for f in fits) < r2_min:
         fits = [PairFit(f.i, f.j, "conv", f.order, f.r2_k, f.r2_b, f.r2_a) for f in fits]
         return RadiationModel.convolution_only(t, irf, fits, conv_data, passive)
+    if force_convolution:  # convolved, from the fit if it is good (else K(t) of B)
+        good = passive and min(min(f.r2_b, f.r2_a) for f in fits) >= r2_min
+        fits = [PairFit(f.i, f.j, "conv", f.order, f.r2_k, f.r2_b, f.r2_a) for f in fits]
+        prior = _stack(blocks, n) if good else None
+        return RadiationModel.convolution_only(t, irf, fits, conv_data, passive, prior)
+    A, B, C = _stack(blocks, n)
+    return RadiationModel(A, B, C, conv, t, fits, passive)
+
+
+def _stack(blocks: list, n: int) -> tuple[Array, Array, Array]:
+    """The column systems (j, a, b, c) stacked block-diagonally into one (A, B, C)."""
     nr = sum(blk[1].shape[0] for blk in blocks)
     A = np.zeros((nr, nr))
     B = np.zeros((nr, n))
@@ -569,7 +610,7 @@ def fit_radiation(
         B[k0 : k0 + m, j] = b
         C[:, k0 : k0 + m] = cc
         k0 += m
-    return RadiationModel(A, B, C, conv, t, fits, passive)
+    return A, B, C
 
 
 def balanced_truncation(a: Array, b: Array, c: Array, tol: float) -> tuple[Array, Array, Array]:
@@ -659,12 +700,14 @@ def matched_kernel(
     stride: int = CONV_STRIDE,
     rel_reg: float = 1e-12,
     memory: float = CONV_MEMORY,
+    prior: Callable[[Array], Array] | None = None,
 ) -> tuple[NDArray[np.int64], Array]:
     """Discrete convolution weights g_m (m dt, m = 0..span/dt; trapezoid weights included) whose
     stepped convolution reproduces the BEM transfer function at every database frequency.
 
-    Prior: K0(t) = (2/pi) int B cos(w t) dw of B linearly interpolated on a fine grid (0.005
-    rad/s, so K0 does not repeat within the span), cosine-tapered to 0 at ``span``. The tabulated
+    Prior: ``prior(t)`` (K(t), (nt, n, n)) if given, else K0(t) = (2/pi) int B cos(w t) dw of B
+    linearly interpolated on a fine grid (0.005 rad/s, so K0 does not repeat within the span);
+    either cosine-tapered to 0 at ``span``. The tabulated
     K(t) alone is not enough: cut at 60 s its ringing (sharp flap resonances) is lost, and B
     truncated at the database's last frequency is not Kramers-Kronig consistent with the BEM
     A(w) (flap A(w) - A_inf rebuilt from B alone is 1-10 % off). So the least change of g
@@ -693,7 +736,10 @@ def matched_kernel(
     shp = damping.shape[1:]
     b2 = damping.reshape(len(omega), -1)
     bf = np.stack([np.interp(wf, omega, b2[:, k]) for k in range(b2.shape[1])], axis=1)
-    k0 = irf_from_damping(wf, bf, tm) * s[:, None]  # (nt, n*n)
+    if prior is None:
+        k0 = irf_from_damping(wf, bf, tm) * s[:, None]  # (nt, n*n)
+    else:  # e.g. a passive state-space fit's K(t): small corrections, passive between points
+        k0 = np.asarray(prior(tm)).reshape(nt, -1) * s[:, None]
     wtr = np.zeros(nt)  # trapezoid weights of the (non-uniform) taps
     wtr[1:] += 0.5 * np.diff(tm)
     wtr[:-1] += 0.5 * np.diff(tm)
