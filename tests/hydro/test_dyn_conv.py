@@ -124,8 +124,7 @@ def test_regular_waves_convolution_small_system():
 def test_regular_waves_convolution_baseline_longest_period():
     """The hardest of the baseline's cases (flaps near their hinge resonance) in the default
     suite; all five periods and both headings in the slow test below."""
-    model = _baseline()[0]
-    rad = HydroDynamics(model, options=Options(radiation="conv")).rad
+    model, rad = _baseline_conv()
     period = periods(model)[-1]
     e, ep = _regular_wave_errors(model, period, 60.0, rad, float(model.static_force[2]))
     print(f"baseline T={period:.1f}s 60 deg: DOF {e:.4f} power {ep:.4f}")
@@ -135,8 +134,7 @@ def test_regular_waves_convolution_baseline_longest_period():
 @pytest.mark.slow
 @pytest.mark.parametrize("heading_deg", [0.0, 60.0])
 def test_regular_waves_convolution_baseline(heading_deg):
-    model = _baseline()[0]
-    rad = HydroDynamics(model, options=Options(radiation="conv")).rad
+    model, rad = _baseline_conv()
     f_moor = float(model.static_force[2])
     out = []
     for period in periods(model):
@@ -178,27 +176,33 @@ def test_baseline_diagnostic_tabulated_kernel_vs_matched():
     np.testing.assert_allclose(-h.imag / w, a_ref, rtol=1e-6)
 
 
+_BASELINE_CONV: dict = {}
+
+
+def _baseline_conv():
+    """The baseline model and its convolution radiation as the dynamics makes it (cached)."""
+    if not _BASELINE_CONV:
+        model = _baseline()[0]
+        rad = HydroDynamics(model, options=Options(radiation="conv")).rad
+        _BASELINE_CONV.update(model=model, rad=rad)
+    return _BASELINE_CONV["model"], _BASELINE_CONV["rad"]
+
+
 @pytest.mark.independent
-@pytest.mark.xfail(
-    strict=True,
-    reason="matched kernel non-passive between database frequencies: collective-flap damping "
-    "-28 MN m s at 0.395 rad/s (BEM 0.13 / 1.2 at 0.353 / 0.428); it destabilises the 3 cm "
-    "walls' collective flap mode (15.3 s, zeta 1.0 %), issue 14 item 7",
-)
-def test_matched_kernel_damping_passive_between_database_frequencies():
+@pytest.mark.parametrize("dt", [0.02, 0.1])
+def test_convolution_damping_passive_between_database_frequencies(dt):
     """A radiation damping matrix is positive semi-definite at every frequency (the body cannot
-    draw energy from still water). The stepped convolution's Re K^(w) (zero-order hold
-    included: the force that acts) on a 0.0025 rad/s grid between the database frequencies,
-    against the symmetric collective flap motion (the three flaps in phase) in 0.3-0.6 rad/s,
-    where the flaps' hinge modes lie: its damping must not fall below -1 % of the BEM's at the
-    grid's bracketing frequencies (linear interpolation, the only reference between them)."""
-    model = _baseline()[0]
-    dt = 0.02
-    taps, g = matched_kernel(model.omega, model.damping, model.added_mass, model.added_mass_inf, dt)
+    draw energy from still water). The convolution's stepped Re K^(w) (zero-order hold included:
+    the force that acts) on a 0.0025 rad/s grid, against the collective flap motion (the three
+    flaps in phase) in 0.3-0.6 rad/s, where the flaps' hinge modes lie and the BEM damping rises
+    from 0.13 to 7.7 MN m s: it must not fall below -0.2 MN m s (5 % of the PTO damping there,
+    ~4 MN m s). From K(t) of B alone the matched kernel gave -28 MN m s at 0.395 rad/s, which
+    made the 3 cm walls' collective flap mode (15.3 s, 1 % damped) grow."""
+    model, rad = _baseline_conv()
+    conv = rad.convolution(dt)
     w = np.arange(0.3, 0.6, 0.0025)
-    h = discrete_transfer(g, dt, w, taps)
+    h = discrete_transfer(conv.kernel, dt, w, conv.taps)
     v = np.r_[np.zeros(6), np.ones(3) / np.sqrt(3)]
     coll = np.einsum("i,wij,j->w", v, h.real, v)
-    bem = np.interp(w, model.omega, np.einsum("i,wij,j->w", v, model.damping, v))
-    print("collective flap damping min [MN m s]", coll.min() / 1e6, "at", w[np.argmin(coll)])
-    assert np.all(coll >= -0.01 * bem), (coll.min(), w[np.argmin(coll)])
+    print(f"dt={dt}: collective flap damping min {coll.min() / 1e6:.3f} MN m s", w[coll.argmin()])
+    assert coll.min() > -0.2e6, (coll.min(), w[np.argmin(coll)])
