@@ -12,8 +12,8 @@ keel's z coordinate (negative), ``z_fr`` the column top's (positive).
 
 Choices not given by the paper (documented here, all parameters):
 
-- steel wall thickness of platform and flaps ``walls.platform`` = ``walls.flap`` = 0.02 m
-  (``DEFAULT_WALL``; see "Shell wall thickness" below);
+- steel wall thickness of platform and flaps ``walls.platform`` = ``walls.flap`` = 0.03 m
+  (``DEFAULT_WALL``, chosen by the paper's "CG above CB"; see "Shell wall thickness" below);
 - the tower is the OC4 floating tower of ``hexsim_common.tower`` (6.5 -> 3.87 m, walls 0.027
   -> 0.019 m, effective steel density 8,500 kg/m^3); its mass and centre of gravity come from
   the tapered-tube geometry (249.6 t at 43.35 m; the paper's 249 t at 43.34 m is kept as
@@ -34,22 +34,17 @@ raises the centre of gravity; the outer geometry, hence the centre of buoyancy a
 does not change, and every upright GM falls by exactly the rise of z_G. The paper states that the
 assembled system's CG lies above its CB ("the COG of the assembled system lies above the COB"). On
 the baseline (both walls equal, slurry): z_G - z_B = -0.40 m at 2 cm, 0 at 2.77 cm, +0.12 m at 3
-cm, +0.64 m at 4 cm, +1.70 m at 6 cm. The paper's statement chooses 0.03 m, the smallest
-whole-centimetre plate with the CG above the CB; the default stays 0.02 m (CG 0.40 m below the CB)
-until the convolution radiation (``radiation = 1``) is stable at 3 cm. At 3 cm the collective flap
-mode (the three flaps in phase) moves to 15.3 s with 1.0 % damping (roots of the BEM
-frequency-domain system with the PTO at K_p,opt of 14.7 s); between the database frequencies 0.353
-and 0.428 rad/s the matched convolution kernel's collective-flap damping dips to -28 MN m s (BEM
-0.13-1.2), so that mode grows (x6 per 300 s, 15.4 s) and the convolution path is unbounded
-(test_dyn_conv's strict xfail). The state-space path holds at 3 cm: 1.3 % (14.8 s) and 0.6 % (14.7
-s) from the frequency domain once the lightly damped 16.3 s (0.3 %) and 15.3 s modes have settled
-(6000-s runs; a 740-s run still shows 6-23 %, which is transient, not fit error). Study (a)'s
-slurry stable range (2.5 deg grid) is +-47.5 deg at 1-2 cm, 45 at 3, 42.5 at 4-5, 40 at 6 (the
-paper's +-40), 37.5 at 7, 35 at 8 cm. But 6 cm (the OC4 semi's offset-column wall in NREL's RAFT
-model) nearly triples each flap's inertia about its hinge and cuts its hinge stiffness by 30 %: the
-paper preset's flap-pitch at theta1 = -/+55 deg becomes +4.90 / -4.23 deg (paper +5.54 / -5.24; 3
-cm: +5.84 / -5.23, 2 cm: +6.00 / -5.58) and its WEC power at 0 deg 0.37 MW (paper 0.51; 3 cm: 0.44,
-2 cm: 0.47).
+cm, +0.64 m at 4 cm, +1.70 m at 6 cm. The paper's statement chooses the default, 0.03 m
+(``DEFAULT_WALL``): the smallest whole-centimetre plate with the CG above the CB. At 3 cm the
+flaps' hinge resonance moves from 14.1 to 14.8 s and the collective flap mode (the three flaps in
+phase) to 15.3 s with 1.0 % damping (roots of the BEM frequency-domain system, PTO at K_p,opt of
+14.7 s); both radiation paths hold there (hydro_fmu.timedomain.radiation: the convolution kernel's
+prior is the passive state-space fit). Study (a)'s slurry stable range (2.5 deg grid) is +-47.5 deg
+at 1-2 cm, 45 at 3, 42.5 at 4-5, 40 at 6 (the paper's +-40), 37.5 at 7, 35 at 8 cm. But 6 cm (the
+OC4 semi's offset-column wall in NREL's RAFT model) nearly triples each flap's inertia about its
+hinge and cuts its hinge stiffness by 30 %: the paper preset's flap-pitch at theta1 = -/+55 deg
+becomes +4.90 / -4.23 deg (paper +5.54 / -5.24; 3 cm: +5.84 / -5.23, 2 cm: +6.00 / -5.58) and its
+WEC power at 0 deg 0.37 MW (paper 0.51; 3 cm: 0.44, 2 cm: 0.47).
 The sweep: ``hydro_fmu.design.stability.wall_thickness_sensitivity``,
 ``hexsim stability walls``.
 """
@@ -68,7 +63,7 @@ from hexsim_common.constants import RHO_SLURRY, RHO_STEEL, RHO_WATER, G
 from hexsim_common.errors import HexsimInputError, check_finite
 
 BALLAST_KINDS = ("slurry", "water", "mix")
-DEFAULT_WALL = 0.02  # steel shell wall of platform and flaps [m] (see the module docstring)
+DEFAULT_WALL = 0.03  # steel shell wall of platform and flaps [m] (see the module docstring)
 
 # field name -> (TOML section, key in the section)
 _LAYOUT: dict[str, tuple[str, str]] = {

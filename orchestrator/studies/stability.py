@@ -5,9 +5,8 @@
 (c) 61 pitch angles × 5³ flap orientations (mean ± std of GM and waterplane area);
 (d) the design's minimum GM over N random flap orientations within ±45°;
 (walls) the shell wall thickness 1-8 cm against z_G - z_B, GM and the stable range of (a) (the
-paper gives no thickness, only that the CG lies above the CB, which 3 cm walls give; the default
-stays 2 cm until the radiation fit holds at the 3 cm flaps' resonance: see
-``hydro_fmu.design.platform``).
+paper gives no thickness, only that the CG lies above the CB, which the default 3 cm walls give:
+see ``hydro_fmu.design.platform``).
 Each is one case running ``hydro_fmu.design.stability.study_<x>`` (its CSV, PNG and summary go to
 ``<out>/files/``), so the four run in parallel and a rerun skips the finished ones.
 
@@ -119,10 +118,9 @@ def walls_table(csv: Path, walls: dict[str, Any]) -> dict[str, Any]:
     title = (
         f"Shell wall thickness (the paper gives none): this design's {100 * wall:g} cm puts the "
         f"system CG {walls.get('cg_above_cb_at_design_m', float('nan')):+.2f} m above the CB "
-        f"(the paper states it lies above: CG = CB at {100 * cross:.2f} cm, 3 cm is the smallest "
-        "whole-centimetre plate with the CG above; the default stays 2 cm until the hydro FMU's "
-        "radiation fit holds at the 3 cm flaps' 14.8-s pitch resonance, today 9–16 % off the "
-        "frequency domain there). 6 cm would give the paper's ±40° slurry "
+        f"(the paper states it lies above: CG = CB at {100 * cross:.2f} cm; 3 cm, the smallest "
+        "whole-centimetre plate with the CG above, is the default by that statement). 6 cm "
+        "would give the paper's ±40° slurry "
         "range of study (a) but nearly triples the flaps' inertia about their hinges: the paper "
         "preset's flap-pitch at θ1 = +55° (−4.2°) leaves the paper's −5.24° by 1°, its WEC "
         "power falls to 0.37 MW (3 cm: 0.44, paper 0.51). Stable range, z_G − z_B and GM "

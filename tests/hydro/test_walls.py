@@ -89,10 +89,10 @@ def _cg_above_cb_by_hand(d, mp) -> float:
 @pytest.mark.independent
 def test_cg_above_cb_from_3_cm_walls_as_the_paper_states():
     """The paper: "the COG of the assembled system lies above the COB". Ours: -0.397 m at the
-    default 2 cm walls (the issue's 0.48 m below was before the OC4 tower), +0.119 m at 3 cm,
-    +1.705 m at 6 cm, by hand and by the mass model; the crossing at 2.77 cm."""
+    former 2 cm walls (the issue's 0.48 m below was before the OC4 tower), +0.119 m at the
+    default 3 cm, +1.705 m at 6 cm, by hand and by the mass model; the crossing at 2.77 cm."""
     d = baseline()
-    assert (d.wall_platform, d.wall_flap) == (DEFAULT_WALL, DEFAULT_WALL) == (0.02, 0.02)
+    assert (d.wall_platform, d.wall_flap) == (DEFAULT_WALL, DEFAULT_WALL) == (0.03, 0.03)
     for wall, expected in ((0.02, -0.397), (0.03, 0.119), (0.06, 1.705)):
         dw = baseline().with_walls(wall)
         mp = allocate(dw)
