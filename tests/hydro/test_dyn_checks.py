@@ -98,7 +98,9 @@ def _fd_roots(model, dof):
     det(-w^2 (M + A(Re w)) - i w B(Re w) + C) = 0, whose mode moves ``dof`` noticeably.
 
     For A, B frozen at w_g the roots are the eigenvalues of a linear pencil; a root whose real
-    part falls within the bin around w_g is then refined by fixed-point iteration.
+    part falls within the bin around w_g is then refined by a damped fixed-point iteration
+    (w <- w + 0.25 (root at Re w - w); undamped it cycles where A(w) changes fast, as the 3 cm
+    flaps' 10.5 s root does) and kept if it converged.
     """
     m, c = model.mass, model.stiffness
     n = len(m)
@@ -120,10 +122,15 @@ def _fd_roots(model, dof):
         w, vec = eig(wg)
         for k in np.nonzero(np.abs(w.real - wg) <= 0.01)[0]:
             r = w[k]
-            for _ in range(20):
+            for _ in range(100):
                 ww, vv = eig(r.real)
                 j = np.argmin(np.abs(ww - r))
-                r, v = ww[j], vv[:, j]
+                r = r + 0.25 * (ww[j] - r)
+            ww, vv = eig(r.real)
+            j = np.argmin(np.abs(ww - r))
+            if abs(ww[j] - r) > 1e-6 * abs(r):
+                continue  # not converged
+            r, v = ww[j], vv[:, j]
             v = v / np.r_[20.0, 20.0, 20.0, np.ones(n - 3)]  # translations per 20 m lever
             if abs(v[dof]) > 0.2 * np.abs(v).max():
                 roots.append(r)

@@ -19,13 +19,14 @@ def test_walls_part_reaches_the_report(tmp_path):
     flat = study.stability_case(
         {"part": "walls", "design": None, "thicknesses_m": [0.02, 0.06]}, files=str(files)
     )
-    assert flat["cg_above_cb_at_design_m"] == pytest.approx(-0.397, abs=0.005)
+    assert flat["cg_above_cb_at_design_m"] == pytest.approx(0.119, abs=0.005)  # 3 cm default
     derived = study.post(None, out)
-    assert derived["cg_above_cb_m"] == pytest.approx(-0.397, abs=0.005)
+    assert derived["cg_above_cb_m"] == pytest.approx(0.119, abs=0.005)
     assert derived["cg_equals_cb_wall_m"] == pytest.approx(0.0277, abs=1e-4)
     assert "files/study_walls.png" in derived["figures"]
     (table,) = derived["inline_tables"]
-    assert "CG -0.40 m above the CB" in table["title"] and "2.77 cm" in table["title"]
+    assert "3 cm puts the system CG +0.12 m above the CB" in table["title"]
+    assert "2.77 cm" in table["title"] and "is the default by that statement" in table["title"]
     assert table["rows"] == [["2", "-0.40", "17.83", "47.5", "2.61"],
                              ["6", "+1.71", "15.73", "40", "1.00"]]  # fmt: skip
     rec = {"study": "stability", "settings": {}, "n_cases": 1, "n_ok": 1, **derived}
