@@ -189,6 +189,24 @@ def _steady(t, y, w):
     return c[0] + 1j * c[1]  # Re((c0 + i c1) e^{-iwt}) = c0 cos + c1 sin
 
 
+def _steady_with_modes(t, y, w, lam):
+    """Complex amplitude Y with y ~ Re(Y exp(-i w t)) + a + b t + the free modes exp(lam t)
+    (least squares): the steady state of a linear system whose slow transients have not died
+    out, given its eigenvalues ``lam`` (one per conjugate pair)."""
+    cols = [np.cos(w * t), np.sin(w * t), np.ones_like(t), t]
+    for lm in lam:
+        e = np.exp(lm * (t - t[0]))
+        cols += [e.real] if abs(lm.imag) < 1e-9 else [e.real, e.imag]
+    c = np.linalg.lstsq(np.array(cols).T, y, rcond=None)[0]
+    return c[0] + 1j * c[1]
+
+
+def slow_modes(dyn, decay: float = 50.0):
+    """Eigenvalues of the linear model (one per pair) decaying slower than ``decay`` seconds."""
+    lam = np.linalg.eigvals(dyn.A)
+    return lam[(lam.real > -1.0 / decay) & (lam.imag >= 0)]
+
+
 def mooring_stiffness(model, period=60.0):
     """A linearised mooring: surge, sway and yaw springs giving ~60 s periods (the hydro model
     alone has no horizontal restoring; free drift makes the comparison ill-conditioned)."""
@@ -221,16 +239,25 @@ def test_regular_waves_match_frequency_domain(system, heading_deg):
             Options(external_stiffness=kext),
             radiation_model=rad,
         )
-        t_end = 3 * period + max(300.0, 50 * period)  # lightly damped modes near 15 s
+        t_end = 3 * period + max(300.0, 50 * period)
         rec = dyn.run(t_end, 0.02, f_ext=[0, 0, -system.f_moor, 0, 0, 0])
-        sel = rec["t"] > t_end - 6 * period
-        t = rec["t"][sel]
         x_fd = 0.5 * frequency_response(model, w, beta, pto, kext)  # amplitude H/2 = 0.5 m
-        x_td = np.array([_steady(t, rec["q"][sel, k], w) for k in range(9)])
+        # the steady amplitude from the whole record after the ramp, the slow free modes
+        # fitted alongside: at the 3 cm walls the modes at 16.3 s (0.3 % damped, flaps with
+        # pitch) and 15.3 s (collective flaps) still ring at the end of the run near 15 s
+        after = rec["t"] > 3 * period + 50.0
+        t, lam = rec["t"][after], slow_modes(dyn)
+        x_td = np.array([_steady_with_modes(t, rec["q"][after, k], w, lam) for k in range(9)])
         trans = np.abs(x_fd[:3]).max()
         rot = np.abs(x_fd[3:]).max()
         p_fd = 0.5 * bp * w**2 * np.abs(x_fd[6:9]) ** 2
-        p_td = rec["pto_power"][sel].mean(axis=0)
+        # the PTO's power output is damping x rate^2 at every sample; its steady mean from the
+        # steady flap rate (the slow modes' beating does not average out over 6 periods)
+        np.testing.assert_allclose(
+            rec["pto_power"], bp * rec["u"][:, 6:9] ** 2, rtol=1e-9, atol=1e-9 * p_fd.max()
+        )
+        u_td = np.array([_steady_with_modes(t, rec["u"][after, k], w, lam) for k in (6, 7, 8)])
+        p_td = 0.5 * bp * np.abs(u_td) ** 2
         for k in range(9):
             scale = trans if k < 3 else rot
             err = abs(x_td[k] - x_fd[k]) / (abs(x_fd[k]) + (2e-3 / 0.03) * scale)
