@@ -416,4 +416,7 @@ def test_modal_step_matches_dense_step(system):
     for key in ("q", "u", "acc", "pto_torque", "pto_power"):
         x, y = runs[0][key], runs[1][key]
         scale = np.abs(y).max(axis=0)
-        np.testing.assert_array_less(np.abs(x - y).max(axis=0), 1e-9 * scale + 1e-300)
+        # a DOF that does not move (baseline yaw at 30 deg: 4e-12 rad) is held to round-off of
+        # the largest one (1e-12 of it)
+        floor = 1e-12 * scale.max() + 1e-300
+        np.testing.assert_array_less(np.abs(x - y).max(axis=0), 1e-9 * scale + floor)

@@ -16,6 +16,7 @@ from hydro_fmu.timedomain.dynamics import HydroDynamics, Options
 from hydro_fmu.timedomain.pto import PTOSettings, optimal_damping
 from hydro_fmu.timedomain.radiation import (
     Convolution,
+    RadiationModel,
     discrete_transfer,
     matched_kernel,
     rebuild_coefficients,
@@ -23,7 +24,15 @@ from hydro_fmu.timedomain.radiation import (
 )
 from hydro_fmu.timedomain.reduction import frequency_response
 from hydro_fmu.timedomain.waves import regular_waves
-from tests.hydro.test_dyn_checks import _baseline, _small, _steady, mooring_stiffness, periods
+from tests.hydro.test_dyn_checks import (
+    _baseline,
+    _small,
+    _steady,
+    _steady_with_modes,
+    mooring_stiffness,
+    periods,
+    slow_modes,
+)
 
 A_K, B_K = 0.3, 1.1  # 1/s, rad/s
 
@@ -93,19 +102,32 @@ def _regular_wave_errors(model, period, heading_deg, rad, f_moor):
         Options(external_stiffness=kext, radiation="conv"),
         radiation_model=rad,
     )
-    t_end = 3 * period + max(300.0, 50 * period)
+    t_end = 3 * period + max(300.0, 100 * period)
     rec = dyn.run(t_end, 0.02, f_ext=[0, 0, -f_moor, 0, 0, 0])
-    sel = rec["t"] > t_end - 6 * period
-    t = rec["t"][sel]
     x_fd = 0.5 * frequency_response(model, w, beta, pto, kext)
-    x_td = np.array([_steady(t, rec["q"][sel, k], w) for k in range(9)])
+    # steady amplitudes from the record after the ramp with the slow free modes fitted alongside
+    # (as test_dyn_checks); their eigenvalues those of the same model with the state-space
+    # memory the kernel was matched from (close to the convolution's: 15.3 s decays in 290 s
+    # with it, 240 s in the frequency domain)
+    lam = np.zeros(0, dtype=complex)
+    if rad.prior is not None:
+        ss = RadiationModel(*rad.prior, np.zeros((0, 9, 9)), np.zeros(0))
+        opt = Options(external_stiffness=kext)
+        lam = slow_modes(HydroDynamics(model, pto=pto, options=opt, radiation_model=ss))
+    after = rec["t"] > 3 * period + 50.0
+    t = rec["t"][after]
+    x_td = np.array([_steady_with_modes(t, rec["q"][after, k], w, lam) for k in range(9)])
     trans, rot = np.abs(x_fd[:3]).max(), np.abs(x_fd[3:]).max()
     err = [
         abs(x_td[k] - x_fd[k]) / (abs(x_fd[k]) + (2e-3 / 0.03) * (trans if k < 3 else rot))
         for k in range(9)
     ]
     p_fd = 0.5 * bp * w**2 * np.abs(x_fd[6:9]) ** 2
-    p_td = rec["pto_power"][sel].mean(axis=0)
+    np.testing.assert_allclose(
+        rec["pto_power"], bp * rec["u"][:, 6:9] ** 2, rtol=1e-9, atol=1e-9 * p_fd.max()
+    )
+    u_td = np.array([_steady_with_modes(t, rec["u"][after, k], w, lam) for k in (6, 7, 8)])
+    p_td = 0.5 * bp * np.abs(u_td) ** 2  # the mean of damping x rate^2 in the steady state
     perr = [abs(p_td[i] - p_fd[i]) / (p_fd[i] + 1e-3 * p_fd.max()) for i in range(3)]
     return max(err), max(perr)
 

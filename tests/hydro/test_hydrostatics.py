@@ -5,6 +5,7 @@ import pytest
 
 from hydro_fmu.design.geometry import box_prism, build_geometry, cylinder_prism
 from hydro_fmu.design.hydrostatics import HydrostaticModel, RigidBody
+from hydro_fmu.design.mass import allocate
 from hydro_fmu.design.platform import baseline
 
 RHO, G = 1025.0, 9.81
@@ -172,7 +173,10 @@ def test_flap_hinge_stiffness_analytic(model):
     k = model.rho_g * (I_f + V_f * (zh / 2 - zh)) - mp.mass[1] * d.g * (mp.cog[1, 2] - zh)
     for i in range(3):
         assert C[6 + i, 6 + i] == pytest.approx(k, rel=1e-6)
-    assert k == pytest.approx(1.6e8, rel=0.05)  # baseline.md
+    # baseline.md's hand estimate is for 2 cm walls (3 cm: 1.44e8, the flap's cog higher)
+    mp2 = allocate(d.with_walls(0.02))
+    k2 = model.rho_g * (I_f + V_f * (zh / 2 - zh)) - mp2.mass[1] * d.g * (mp2.cog[1, 2] - zh)
+    assert k2 == pytest.approx(1.6e8, rel=0.05)
 
 
 def test_generalized_force_is_minus_gradient_of_potential(model):

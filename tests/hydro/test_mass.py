@@ -36,9 +36,11 @@ def test_flowchart_figures(mp):
     # shell + ballast = allotted mass, ballast fits and fills from the bottom
     assert np.all(mp.ballast_volume < mp.inside_volume)
     assert mp.fill_level[0] < d.z_dr + d.w_z  # slurry stays in the pontoon layer
-    # orders of magnitude of baseline.md: system cog about -9.7 m, flaps about -14 m
-    assert mp.system_cog[2] == pytest.approx(-9.7, abs=0.3)
-    assert mp.cog[1, 2] == pytest.approx(-14.0, abs=0.3)
+    # orders of magnitude of baseline.md (its hand estimate is for 2 cm walls): system cog
+    # about -9.7 m, flaps about -14 m
+    mp2 = allocate(d.with_walls(0.02))
+    assert mp2.system_cog[2] == pytest.approx(-9.7, abs=0.3)
+    assert mp2.cog[1, 2] == pytest.approx(-14.0, abs=0.3)
 
 
 def test_tower_from_geometry_vs_paper():
@@ -96,7 +98,9 @@ def test_flap_inertia_about_hinge_analytic(mp):
     hb = mp.fill_level[1] - (d.z_hinge + t)
     _, I_b = box_about_hinge(mp.ballast_density[1], d.w_f - 2 * t, hb, t)
     assert mp.flap_inertia_about_hinge(1) == pytest.approx(I_out - I_in + I_b, rel=1e-9)
-    assert mp.flap_inertia_about_hinge(1) == pytest.approx(5.0e7, rel=0.1)  # baseline.md
+    # baseline.md's hand estimate, for 2 cm walls (3 cm: 7.2e7)
+    mp2 = allocate(d.with_walls(0.02))
+    assert mp2.flap_inertia_about_hinge(1) == pytest.approx(5.0e7, rel=0.1)
 
 
 @pytest.mark.independent

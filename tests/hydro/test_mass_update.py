@@ -29,13 +29,13 @@ def thin(db):
 
 @pytest.mark.regression
 def test_shipped_database_has_the_baseline_masses(db):
-    """The shipped database's design is the packaged baseline (2 cm walls) and its mass matrices
+    """The shipped database's design is the packaged baseline (3 cm walls) and its mass matrices
     are the allocation's: ``hexsim hydro-db --update-masses`` on it changes no mass or stiffness,
     and a second update no cache key (the shipped file, solved before the tool, keeps its own:
     rewriting it would move its BEM coefficients by 1e-15 relative and the baseline run by up
     to 2e-4 of a range, through the controller's switching)."""
     d = database_design(db)
-    assert d == baseline() and (d.wall_platform, d.wall_flap) == (0.02, 0.02)
+    assert d == baseline() and (d.wall_platform, d.wall_flap) == (0.03, 0.03)
     np.testing.assert_allclose(db.mass_matrices, allocate(d).mass_matrices(), rtol=1e-12)
     again = update_masses(db, d)
     for k in ("mass_matrices", "hydrostatic_stiffness", "generalized_stiffness"):

@@ -8,6 +8,7 @@ import pytest
 from hexsim_common.errors import HexsimInputError
 from hydro_fmu.design import stability as st
 from hydro_fmu.design.hydrostatics import HydrostaticModel
+from hydro_fmu.design.mass import allocate
 from hydro_fmu.design.platform import baseline
 
 # shared/reference/published-figures.toml [paper.stability]
@@ -17,7 +18,9 @@ PAPER_PARAMETRIC = 37.0
 
 def test_study_b_pitch_limits_within_5_deg_of_the_paper(tmp_path):
     s = st.study_b(baseline(), tmp_path)
-    assert s["gm_upright_m"] == pytest.approx(17.9, abs=0.5)
+    # baseline.md's GM ~ 18 m is for 2 cm walls; a wall moves GM by exactly -delta z_G
+    rise = allocate(baseline()).cg_above_cb - allocate(baseline().with_walls(0.02)).cg_above_cb
+    assert s["gm_upright_m"] == pytest.approx(17.9 - rise, abs=0.5)
     assert abs(s["unstable_below_deg"] - PAPER_PITCH_BELOW) <= 5.0
     assert abs(s["unstable_above_deg"] - PAPER_PITCH_ABOVE) <= 5.0
     assert (tmp_path / "study_b.csv").stat().st_size > 0
