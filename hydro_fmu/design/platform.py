@@ -38,13 +38,16 @@ cm, +0.64 m at 4 cm, +1.70 m at 6 cm. The paper's statement chooses the default,
 (``DEFAULT_WALL``): the smallest whole-centimetre plate with the CG above the CB. At 3 cm the
 flaps' hinge resonance moves from 14.1 to 14.8 s and the collective flap mode (the three flaps in
 phase) to 15.3 s with 1.0 % damping (roots of the BEM frequency-domain system, PTO at K_p,opt of
-14.7 s); both radiation paths hold there (hydro_fmu.timedomain.radiation: the convolution kernel's
-prior is the passive state-space fit). Study (a)'s slurry stable range (2.5 deg grid) is +-47.5 deg
-at 1-2 cm, 45 at 3, 42.5 at 4-5, 40 at 6 (the paper's +-40), 37.5 at 7, 35 at 8 cm. But 6 cm (the
-OC4 semi's offset-column wall in NREL's RAFT model) nearly triples each flap's inertia about its
-hinge and cuts its hinge stiffness by 30 %: the paper preset's flap-pitch at theta1 = -/+55 deg
-becomes +4.90 / -4.23 deg (paper +5.54 / -5.24; 3 cm: +5.84 / -5.23, 2 cm: +6.00 / -5.58) and its
-WEC power at 0 deg 0.37 MW (paper 0.51; 3 cm: 0.44, 2 cm: 0.47).
+14.7 s); both radiation paths are stable there and within 1 % of the frequency domain at the
+database periods 6.1-14.7 s for steps 0.01-0.1 s (the convolution kernel's prior is the passive
+state-space fit, hydro_fmu.timedomain.radiation); between database frequencies near the 15.3 s mode
+the frequency domain's linearly interpolated A, B are no reference (14.8 s: state space 1.3 %,
+convolution 6 % from it). Study (a)'s slurry stable range (2.5 deg grid) is +-47.5 deg at 1-2 cm,
+45 at 3, 42.5 at 4-5, 40 at 6 (the paper's +-40), 37.5 at 7, 35 at 8 cm. But 6 cm (the OC4 semi's
+offset-column wall in NREL's RAFT model) nearly triples each flap's inertia about its hinge and
+cuts its hinge stiffness by 30 %: the paper preset's flap-pitch at theta1 = -/+55 deg becomes +4.90
+/ -4.23 deg (paper +5.54 / -5.24; 3 cm: +5.84 / -5.23, 2 cm: +6.00 / -5.58) and its WEC power at 0
+deg 0.37 MW (paper 0.51; 3 cm: 0.44, 2 cm: 0.47).
 The sweep: ``hydro_fmu.design.stability.wall_thickness_sensitivity``,
 ``hexsim stability walls``.
 """
