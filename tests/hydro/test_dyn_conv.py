@@ -16,6 +16,7 @@ from hydro_fmu.timedomain.dynamics import HydroDynamics, Options
 from hydro_fmu.timedomain.pto import PTOSettings, optimal_damping
 from hydro_fmu.timedomain.radiation import (
     Convolution,
+    RadiationModel,
     discrete_transfer,
     matched_kernel,
     rebuild_coefficients,
@@ -23,7 +24,15 @@ from hydro_fmu.timedomain.radiation import (
 )
 from hydro_fmu.timedomain.reduction import frequency_response
 from hydro_fmu.timedomain.waves import regular_waves
-from tests.hydro.test_dyn_checks import _baseline, _small, _steady, mooring_stiffness, periods
+from tests.hydro.test_dyn_checks import (
+    _baseline,
+    _small,
+    _steady,
+    _steady_with_modes,
+    mooring_stiffness,
+    periods,
+    slow_modes,
+)
 
 A_K, B_K = 0.3, 1.1  # 1/s, rad/s
 
@@ -93,19 +102,32 @@ def _regular_wave_errors(model, period, heading_deg, rad, f_moor):
         Options(external_stiffness=kext, radiation="conv"),
         radiation_model=rad,
     )
-    t_end = 3 * period + max(300.0, 50 * period)
+    t_end = 3 * period + max(300.0, 100 * period)
     rec = dyn.run(t_end, 0.02, f_ext=[0, 0, -f_moor, 0, 0, 0])
-    sel = rec["t"] > t_end - 6 * period
-    t = rec["t"][sel]
     x_fd = 0.5 * frequency_response(model, w, beta, pto, kext)
-    x_td = np.array([_steady(t, rec["q"][sel, k], w) for k in range(9)])
+    # steady amplitudes from the record after the ramp with the slow free modes fitted alongside
+    # (as test_dyn_checks); their eigenvalues those of the same model with the state-space
+    # memory the kernel was matched from (close to the convolution's: 15.3 s decays in 290 s
+    # with it, 240 s in the frequency domain)
+    lam = np.zeros(0, dtype=complex)
+    if rad.prior is not None:
+        ss = RadiationModel(*rad.prior, np.zeros((0, 9, 9)), np.zeros(0))
+        opt = Options(external_stiffness=kext)
+        lam = slow_modes(HydroDynamics(model, pto=pto, options=opt, radiation_model=ss))
+    after = rec["t"] > 3 * period + 50.0
+    t = rec["t"][after]
+    x_td = np.array([_steady_with_modes(t, rec["q"][after, k], w, lam) for k in range(9)])
     trans, rot = np.abs(x_fd[:3]).max(), np.abs(x_fd[3:]).max()
     err = [
         abs(x_td[k] - x_fd[k]) / (abs(x_fd[k]) + (2e-3 / 0.03) * (trans if k < 3 else rot))
         for k in range(9)
     ]
     p_fd = 0.5 * bp * w**2 * np.abs(x_fd[6:9]) ** 2
-    p_td = rec["pto_power"][sel].mean(axis=0)
+    np.testing.assert_allclose(
+        rec["pto_power"], bp * rec["u"][:, 6:9] ** 2, rtol=1e-9, atol=1e-9 * p_fd.max()
+    )
+    u_td = np.array([_steady_with_modes(t, rec["u"][after, k], w, lam) for k in (6, 7, 8)])
+    p_td = 0.5 * bp * np.abs(u_td) ** 2  # the mean of damping x rate^2 in the steady state
     perr = [abs(p_td[i] - p_fd[i]) / (p_fd[i] + 1e-3 * p_fd.max()) for i in range(3)]
     return max(err), max(perr)
 
@@ -124,8 +146,7 @@ def test_regular_waves_convolution_small_system():
 def test_regular_waves_convolution_baseline_longest_period():
     """The hardest of the baseline's cases (flaps near their hinge resonance) in the default
     suite; all five periods and both headings in the slow test below."""
-    model = _baseline()[0]
-    rad = HydroDynamics(model, options=Options(radiation="conv")).rad
+    model, rad = _baseline_conv()
     period = periods(model)[-1]
     e, ep = _regular_wave_errors(model, period, 60.0, rad, float(model.static_force[2]))
     print(f"baseline T={period:.1f}s 60 deg: DOF {e:.4f} power {ep:.4f}")
@@ -135,8 +156,7 @@ def test_regular_waves_convolution_baseline_longest_period():
 @pytest.mark.slow
 @pytest.mark.parametrize("heading_deg", [0.0, 60.0])
 def test_regular_waves_convolution_baseline(heading_deg):
-    model = _baseline()[0]
-    rad = HydroDynamics(model, options=Options(radiation="conv")).rad
+    model, rad = _baseline_conv()
     f_moor = float(model.static_force[2])
     out = []
     for period in periods(model):
@@ -176,3 +196,35 @@ def test_baseline_diagnostic_tabulated_kernel_vs_matched():
     h = discrete_transfer(g[:, f : f + 1, f : f + 1], 0.02, w, taps)[:, 0, 0]
     np.testing.assert_allclose(h.real, b_ref, rtol=1e-6, atol=1e-9 * np.abs(b_ref).max())
     np.testing.assert_allclose(-h.imag / w, a_ref, rtol=1e-6)
+
+
+_BASELINE_CONV: dict = {}
+
+
+def _baseline_conv():
+    """The baseline model and its convolution radiation as the dynamics makes it (cached)."""
+    if not _BASELINE_CONV:
+        model = _baseline()[0]
+        rad = HydroDynamics(model, options=Options(radiation="conv")).rad
+        _BASELINE_CONV.update(model=model, rad=rad)
+    return _BASELINE_CONV["model"], _BASELINE_CONV["rad"]
+
+
+@pytest.mark.independent
+@pytest.mark.parametrize("dt", [0.02, 0.1])
+def test_convolution_damping_passive_between_database_frequencies(dt):
+    """A radiation damping matrix is positive semi-definite at every frequency (the body cannot
+    draw energy from still water). The convolution's stepped Re K^(w) (zero-order hold included:
+    the force that acts) on a 0.0025 rad/s grid, against the collective flap motion (the three
+    flaps in phase) in 0.3-0.6 rad/s, where the flaps' hinge modes lie and the BEM damping rises
+    from 0.13 to 7.7 MN m s: it must not fall below -0.2 MN m s (5 % of the PTO damping there,
+    ~4 MN m s). From K(t) of B alone the matched kernel gave -28 MN m s at 0.395 rad/s, which
+    made the 3 cm walls' collective flap mode (15.3 s, 1 % damped) grow."""
+    model, rad = _baseline_conv()
+    conv = rad.convolution(dt)
+    w = np.arange(0.3, 0.6, 0.0025)
+    h = discrete_transfer(conv.kernel, dt, w, conv.taps)
+    v = np.r_[np.zeros(6), np.ones(3) / np.sqrt(3)]
+    coll = np.einsum("i,wij,j->w", v, h.real, v)
+    print(f"dt={dt}: collective flap damping min {coll.min() / 1e6:.3f} MN m s", w[coll.argmin()])
+    assert coll.min() > -0.2e6, (coll.min(), w[np.argmin(coll)])
