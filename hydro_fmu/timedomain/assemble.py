@@ -96,12 +96,14 @@ def build_dynamics(
         radiation_cache is not None
         and not isinstance(database, HydroDatabase)
         and Path(radiation_cache).is_file()
-        and p.radiation == 0
     ):
         from hydro_fmu.timedomain.radiation import RadiationModel
 
         rad = RadiationModel.load(radiation_cache, file_key(database))
     model = ReducedModel.from_database(db)
+    if rad is not None and p.radiation == 1:  # the cached fit is the convolution's prior
+        conv_data = (model.omega, model.damping, model.added_mass, model.added_mass_inf)
+        rad = rad.convolved(model.irf_time, model.irf, conv_data)
     if np.allclose(model.static_force, 0) and np.allclose(model.stiffness[6:, 6:], 0):
         raise HexsimInputError("database_file", "no hydrostatics (volumes / stiffness) in it")
     w_range = (float(db.omega[0]), float(db.omega[-1]))

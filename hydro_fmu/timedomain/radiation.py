@@ -233,6 +233,18 @@ class RadiationModel:
     def n_states(self) -> int:
         return self.a.shape[0]
 
+    def convolved(
+        self, t: Array, irf: Array, conv_data: tuple[Array, Array, Array, Array]
+    ) -> RadiationModel | None:
+        """This state-space fit as the prior of the whole memory convolved (what
+        ``fit_radiation(force_convolution=True)`` makes from the same fit), or None if it is not
+        a passive fit of every pair (then the convolution must be fitted afresh)."""
+        if not (self.passive and self.n_states and all(f.method == "ss" for f in self.fits)):
+            return None
+        fits = [PairFit(f.i, f.j, "conv", f.order, f.r2_k, f.r2_b, f.r2_a) for f in self.fits]
+        prior = (self.a, self.b, self.c)
+        return RadiationModel.convolution_only(t, irf, fits, conv_data, self.passive, prior)
+
     @property
     def has_convolution(self) -> bool:
         return any(f.method == "conv" for f in self.fits)

@@ -228,3 +228,22 @@ def test_convolution_damping_passive_between_database_frequencies(dt):
     coll = np.einsum("i,wij,j->w", v, h.real, v)
     print(f"dt={dt}: collective flap damping min {coll.min() / 1e6:.3f} MN m s", w[coll.argmin()])
     assert coll.min() > -0.2e6, (coll.min(), w[np.argmin(coll)])
+
+
+@pytest.mark.regression
+def test_cached_state_space_fit_gives_the_fitted_convolution():
+    """radiation = 1 in the FMU takes the shipped state-space fit as the convolution's prior
+    (no refit at start-up): the same kernel as fitting the convolution afresh."""
+    from hydro_fmu.io.bemio import BASELINE_FILE
+    from hydro_fmu.timedomain.assemble import file_key
+    from hydro_fmu.timedomain.radiation import RadiationModel
+    from tests.hydro.baseline_fit import baseline_radiation_cache
+
+    model, fitted = _baseline_conv()
+    ss = RadiationModel.load(baseline_radiation_cache(), file_key(BASELINE_FILE))
+    data = (model.omega, model.damping, model.added_mass, model.added_mass_inf)
+    cached = ss.convolved(model.irf_time, model.irf, data)
+    assert cached is not None and cached.n_states == 0
+    for dt in (0.02, 0.05):
+        a, b = cached.convolution(dt), fitted.convolution(dt)
+        np.testing.assert_allclose(a.kernel, b.kernel, rtol=0, atol=1e-12 * np.abs(b.kernel).max())
