@@ -7,6 +7,11 @@ the capytaine version and the database format version. Folder: ``$HEXSIM_CACHE_D
 to a temporary name and renamed, so a crash never leaves a half-written entry; each is sealed
 with its content hash (``<file>.sha256``) and an entry that does not match it is recomputed.
 No pickle.
+
+The BEM solve itself (capytaine's dataset) is also kept per hull (:func:`hull_key`: the
+multibody's wetted and lid panels, its DOFs' rotation centres, the solver settings): designs
+that change only what the solve does not see (mass fractions, tower, a flap's dry height) share
+it, and their databases are made from it without a solve (``hull-<key>.nc``).
 """
 
 from __future__ import annotations
@@ -41,6 +46,56 @@ def cache_key(design_toml: str, resolution: str, settings: dict) -> str:
     }
     text = json.dumps(payload, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def hull_key(multibody, reference_points, settings: dict) -> str:
+    """Hex digest of what a BEM solve depends on: every panel (hull and lid) of ``multibody``,
+    the bodies' reference points, the settings, the capytaine and format versions."""
+    import capytaine
+    import numpy as np
+
+    h = hashlib.sha256()
+    text = json.dumps({"format": FORMAT_VERSION, "capytaine": capytaine.__version__,
+                       "settings": settings}, sort_keys=True, default=str)  # fmt: skip
+    h.update(text.encode())
+    meshes = [multibody.mesh] + ([multibody.lid_mesh] if multibody.lid_mesh is not None else [])
+    for m in meshes:
+        h.update(np.ascontiguousarray(m.vertices, dtype=float).tobytes())
+        h.update(np.ascontiguousarray(m.faces, dtype=np.int64).tobytes())
+    h.update(np.ascontiguousarray(reference_points, dtype=float).tobytes())
+    h.update(" ".join(multibody.dofs).encode())
+    return h.hexdigest()[:32]
+
+
+def hull_path(key: str) -> Path:
+    """The capytaine netCDF of the solve of hull ``key``."""
+    return cache_dir() / f"hull-{key}.nc"
+
+
+def load_hull(key: str):
+    """capytaine's dataset of hull ``key`` (complex values merged), or None when absent or not
+    matching its content hash."""
+    from hydro_fmu.io.bemio import read_capytaine_netcdf
+
+    path = hull_path(key)
+    if not path.exists() or not verify(path):
+        return None
+    try:
+        return read_capytaine_netcdf(path)
+    except (OSError, KeyError, ValueError):
+        return None
+
+
+def store_hull(key: str, dataset) -> Path:
+    """Write capytaine's ``dataset`` of one solve as the entry of hull ``key``."""
+    from hydro_fmu.io.bemio import write_capytaine_netcdf
+
+    path = hull_path(key)
+    tmp = path.with_suffix(f".tmp{os.getpid()}.nc")
+    write_capytaine_netcdf(dataset, tmp)
+    seal(tmp, path)
+    os.replace(tmp, path)
+    return path
 
 
 def entry_paths(key: str) -> tuple[Path, Path]:

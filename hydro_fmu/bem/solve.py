@@ -251,6 +251,32 @@ def _added_mass_inf_from_results(results, dofs: list[str]) -> Array:
 REGENERATE = "hexsim hydro-db --resolution {resolution} --out {out}"
 
 
+def _hull_solve(multibody, refs: Array, settings: BemSettings, *, use_cache: bool,
+                progress: bool) -> BemResult:  # fmt: skip
+    """``solve_bem`` of ``multibody``, or its result from the per-hull cache (designs that differ
+    only in what the solve does not see share one solve: ``hydro_cache.hull_key``)."""
+    from hydro_fmu.bem import cache as hydro_cache
+
+    key = hydro_cache.hull_key(multibody, refs, settings.as_dict()) if use_cache else ""
+    ds = hydro_cache.load_hull(key) if use_cache else None
+    if ds is not None:
+        dofs = dof_names()
+        a_inf = ds["added_mass_inf"].sel(influenced_dof=dofs, radiating_dof=dofs).values
+        lid_mesh = multibody.lid_mesh
+        return BemResult(
+            dataset=ds,
+            added_mass_inf=np.asarray(a_inf, dtype=float),
+            n_panels=int(multibody.mesh.nb_faces),
+            n_lid_panels=int(lid_mesh.nb_faces) if lid_mesh is not None else 0,
+            solve_time_s=float(ds.attrs.get("solve_time_s", "nan")),
+        )
+    result = solve_bem(multibody, settings, progress=progress)
+    result.dataset.attrs["solve_time_s"] = f"{result.solve_time_s:.1f}"
+    if use_cache:
+        hydro_cache.store_hull(key, result.dataset)
+    return result
+
+
 def build_hydro_database(
     design=None,
     resolution: str = "default",
@@ -298,7 +324,7 @@ def build_hydro_database(
     refs = np.asarray(meshes.reference_points(d), dtype=float)
     hull_meshes = meshes.submerged_meshes(d, resolution=resolution)
     mb = make_multibody(hull_meshes, refs, lid=settings.lid, lid_depth=settings.lid_depth)
-    result = solve_bem(mb, settings, progress=progress)
+    result = _hull_solve(mb, refs, settings, use_cache=use_cache, progress=progress)
     k24 = capytaine_hydrostatic_stiffness(mb, props.mass, props.cog, rho=settings.rho, g=settings.g)
     volumes = np.array([float(b.mesh.volume) for b in mb.bodies])
     cobs = np.array([np.asarray(b.mesh.center_of_buoyancy, dtype=float) for b in mb.bodies])

@@ -143,6 +143,40 @@ def test_cache_hit_returns_same_database_without_solving(db, monkeypatch):
         bem.build_hydro_database(resolution="coarse", settings=other)
 
 
+def test_a_design_sharing_the_hull_reuses_the_solve(db, monkeypatch):
+    """A tower change leaves the wetted panels as they are: its database comes from the hull's
+    solve (the baseline's, no new solve) with its own mass and stiffness; a hull change is a new
+    hull key. (Two solves of one hull are not bit-identical: capytaine's first frequency of a
+    solve differs by up to ~1e-3 from run to run in one process, hence the comparison with the
+    baseline's own solve.)"""
+    from hydro_fmu.bem import cache as hydro_cache
+    from hydro_fmu.bem.bodies import make_multibody
+    from hydro_fmu.design import mass, meshes
+    from hydro_fmu.design.platform import baseline, design_from_dict
+
+    base = baseline()
+    tower = design_from_dict({"tower": {"l_t": 0.9 * base.l_t}})
+
+    def no_solve(*args, **kwargs):
+        raise AssertionError("the hull cache should have answered")
+
+    monkeypatch.setattr(bem, "solve_bem", no_solve)
+    shared = bem.build_hydro_database(tower, "coarse", SETTINGS)
+    assert shared.attrs["cache_key"] != db.attrs["cache_key"]
+    for name in ("added_mass", "radiation_damping", "excitation", "added_mass_inf", "irf"):
+        np.testing.assert_array_equal(getattr(shared, name), getattr(db, name), err_msg=name)
+    np.testing.assert_array_equal(shared.mass_matrices, mass.allocate(tower).mass_matrices())
+    assert not np.array_equal(shared.mass_matrices, db.mass_matrices)
+
+    def key(design):
+        refs = meshes.reference_points(design)
+        mb = make_multibody(meshes.submerged_meshes(design, resolution="coarse"), refs)
+        return hydro_cache.hull_key(mb, refs, SETTINGS.as_dict())
+
+    assert key(tower) == key(base)
+    assert key(design_from_dict({"platform": {"l_s": 0.9 * base.l_s}})) != key(tower)
+
+
 def test_bad_inputs_are_refused():
     with pytest.raises(HexsimInputError, match="resolution"):
         bem.build_hydro_database(resolution="medium")
