@@ -205,7 +205,7 @@ def _rotor(inp: FDInputs, omega: Array, dw: Array, linearisation: str, normal: f
     return rotor, w_wind
 
 
-_CTL, _HYDRO, _GRID = Memo(1), Memo(1), Memo(4)
+_CTL, _PLANT, _HYDRO, _GRID = Memo(1), Memo(1), Memo(1), Memo(4)
 
 
 def _hydro(db: HydroDatabase, omega: Array, heading: float):
@@ -233,8 +233,22 @@ def _chaos(omega: Array, dw: Array, spectrum: Array) -> list[Array]:
 
 
 def _controller(tab, spec, params, cls):
+    """The built-in controller of ``params`` (kept for the last one); its plant schedule, which
+    the pitch loop's omega_pc and zeta_pc and the floating feedback kp_float do not change, kept
+    per turbine (``_PLANT``)."""
+    from dataclasses import replace
+
+    from turbine_fmu.controller import pitch_gains, plant_schedule
+
     key = (id(tab.data), repr(spec), repr(params))
-    return _CTL.get(key, lambda: cls(tab, spec, params), keep=tab)
+    plant_params = replace(params, omega_pc=0.0, zeta_pc=0.0, kp_float=0.0)
+    pkey = (id(tab.data), repr(spec), repr(plant_params))
+
+    def build():
+        plant = _PLANT.get(pkey, lambda: plant_schedule(tab, spec, params), keep=tab)
+        return cls(tab, spec, params, tuning=pitch_gains(plant, spec, params))
+
+    return _CTL.get(key, build, keep=tab)
 
 
 def evaluate(

@@ -55,10 +55,13 @@ class DragTerm:
         """Relative-velocity std per row from the responses: waves (per unit amplitude, with
         variance weights) and other sources [(response (nw, 9), weights (nw,))]."""
         miw = -1j * omega
-        s_wave = self.W - self.G @ (miw[:, None] * x_wave).T  # (m, nw)
-        var = (np.abs(s_wave) ** 2) @ w_wave
-        for x, w in x_other:
-            var += (np.abs(self.G @ (miw[:, None] * x).T) ** 2) @ w
+        var = np.zeros(len(self.coeff))
+        for k, (x, w) in enumerate([(x_wave, w_wave)] + list(x_other)):
+            v = np.ascontiguousarray((miw[:, None] * x).T)  # (9, nw) body velocities
+            s = (self.G @ v.view(float)).view(complex)  # real G: re and im parts apart
+            if k == 0:
+                s = self.W - s  # the waves' relative velocity
+            var += (s.real**2 + s.imag**2) @ w
         return np.sqrt(var)
 
 

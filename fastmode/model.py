@@ -218,6 +218,14 @@ def solve(
     return sol
 
 
+def _solve(z: CArray, *forces: CArray | None) -> list[CArray | None]:
+    """z x = f per frequency for every force (nw, 9) given (None: None), one factorisation."""
+    given = [f for f in forces if f is not None]
+    x = np.linalg.solve(z, np.stack(given, axis=-1))
+    it = iter(range(len(given)))
+    return [None if f is None else x[..., next(it)] for f in forces]
+
+
 def _respond(
     qm,
     kmoor6,
@@ -263,9 +271,7 @@ def _respond(
     f_wave = hy.excitation
     it = 0
     z = z0
-    x_wave = np.linalg.solve(z, f_wave[..., None])[..., 0]
-    x_wind = np.linalg.solve(z, f_wind[..., None])[..., 0]
-    x_res = None if f_res is None else np.linalg.solve(z, f_res[..., None])[..., 0]
+    x_wave, x_wind, x_res = _solve(z, f_wave, f_wind, f_res)
     if drag is not None:
         sigma = np.zeros(len(drag.coeff))
         for it in range(1, max_iter + 1):
@@ -276,10 +282,7 @@ def _respond(
             bdrag = drag.damping(sigma)
             z = z0 - 1j * omega[:, None, None] * bdrag[None]
             f_wave = hy.excitation + drag.excitation(sigma)
-            x_wave = np.linalg.solve(z, f_wave[..., None])[..., 0]
-            x_wind = np.linalg.solve(z, f_wind[..., None])[..., 0]
-            if f_res is not None:
-                x_res = np.linalg.solve(z, f_res[..., None])[..., 0]
+            x_wave, x_wind, x_res = _solve(z, f_wave, f_wind, f_res)
             if change < drag_tol:
                 break
     return Solution(

@@ -26,7 +26,7 @@ The per-step work is plain-Python scalar arithmetic on precomputed uniform grids
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -164,6 +164,30 @@ def _aero_torque(tab: RotorTables, spec: TurbineSpec, v: float, om: float, beta:
 
 def tune(tab: RotorTables, spec: TurbineSpec, p: ControllerParams) -> Tuning:
     """Derive torque and pitch gains and the operating schedule from the aero tables."""
+    return pitch_gains(plant_schedule(tab, spec, p), spec, p)
+
+
+def pitch_gains(
+    plant: tuple[Tuning, list[float], list[float]], spec: TurbineSpec, p: ControllerParams
+) -> Tuning:
+    """The tuning with the pitch loop's gain schedule placed by ``p.omega_pc``, ``p.zeta_pc`` on
+    the plant of :func:`plant_schedule` (which does not depend on them)."""
+    t, a_sched, b_sched = plant
+    Ng = spec.gearbox_ratio
+    sched_kp, sched_ki = [], []
+    for A, B in zip(a_sched, b_sched, strict=True):
+        sched_kp.append(-(2 * p.zeta_pc * p.omega_pc + A) / (B * Ng))
+        sched_ki.append(-(p.omega_pc**2) / (B * Ng))
+    sched_kp = np.r_[sched_kp[0], sched_kp]
+    sched_ki = np.r_[sched_ki[0], sched_ki]
+    return replace(t, kp_sched=np.array(sched_kp), ki_sched=np.array(sched_ki))
+
+
+def plant_schedule(
+    tab: RotorTables, spec: TurbineSpec, p: ControllerParams
+) -> tuple[Tuning, list[float], list[float]]:
+    """(tuning without the pitch gains, A, B of the pitch loop's plant on the above-rated
+    schedule): everything of :func:`tune` that ``p.omega_pc`` and ``p.zeta_pc`` do not change."""
     R, rho, Ng = spec.rotor_radius, spec.rho_air, spec.gearbox_ratio
     area = math.pi * R**2
     J = spec.drivetrain_inertia
@@ -223,11 +247,9 @@ def tune(tab: RotorTables, spec: TurbineSpec, p: ControllerParams) -> Tuning:
         if p.pc_const_power_pole:
             A += p_mech / (om_r * om_r * J)  # d(-Ng Q_gen)/d omega at constant power
         sched_b.append(beta)
-        sched_kp.append(-(2 * p.zeta_pc * p.omega_pc + A) / (B * Ng))
-        sched_ki.append(-(p.omega_pc**2) / (B * Ng))
+        sched_kp.append(A)
+        sched_ki.append(B)
     sched_b = np.r_[p.min_pitch, sched_b]
-    sched_kp = np.r_[sched_kp[0], sched_kp]
-    sched_ki = np.r_[sched_ki[0], sched_ki]
     # peak shaving: the smallest pitch keeping the thrust below ps_percent x the peak
     min_ps = np.full(winds.size, p.min_pitch)
     if p.ps_percent < 1.0:
@@ -240,18 +262,20 @@ def tune(tab: RotorTables, spec: TurbineSpec, p: ControllerParams) -> Tuning:
             j = int(np.argmax(ctb <= limit))
             min_ps[n] = betas[j]
     return Tuning(
-        tsr_opt, cp_opt, k, kp_vs, ki_vs, rated_wind, sched_b, np.array(sched_kp),
-        np.array(sched_ki), winds, pitch_op, om_op, thrust_op, min_ps,
-    )  # fmt: skip
+        tsr_opt, cp_opt, k, kp_vs, ki_vs, rated_wind, sched_b, np.empty(0), np.empty(0), winds,
+        pitch_op, om_op, thrust_op, min_ps,
+    ), sched_kp, sched_ki  # fmt: skip
 
 
 class BuiltinController:
     """ROSCO-style controller stepping at the communication step (see the module docstring)."""
 
-    def __init__(self, tab: RotorTables, spec: TurbineSpec, params: ControllerParams | None = None):
+    def __init__(self, tab: RotorTables, spec: TurbineSpec, params: ControllerParams | None = None,
+                 tuning: Tuning | None = None):  # fmt: skip
+        """``tuning``: ``tune(tab, spec, params)`` when already derived (a study's cache)."""
         self.p = p = params or ControllerParams()
         self.spec = spec
-        self.tuning = t = tune(tab, spec, p)
+        self.tuning = t = tune(tab, spec, p) if tuning is None else tuning
         self._kp = _Uniform1D(t.pitch_sched, t.kp_sched)
         self._ki = _Uniform1D(t.pitch_sched, t.ki_sched)
         self._minpitch = _Uniform1D(t.wind_sched, t.min_pitch_ps)

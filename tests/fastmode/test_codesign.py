@@ -37,7 +37,7 @@ def test_cached_design_equals_uncached():
     a, b = samples(2, seed=5)
 
     def cold(design):
-        for memo in (api._CTL, api._HYDRO, api._GRID, turbine._STEADY):
+        for memo in (api._CTL, api._PLANT, api._HYDRO, api._GRID, turbine._STEADY):
             memo.clear()
         return evaluate_design(scen, design)
 
