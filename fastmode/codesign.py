@@ -124,9 +124,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     designs = samples(args.n, args.seed)
     t0 = time.perf_counter()
     if args.workers > 1:
+        import dask
         from dask.distributed import Client, LocalCluster
 
-        with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True) as lc:
+        # Dask's nanny sets MALLOC_TRIM_THRESHOLD_=65536 in its workers, which turns glibc's
+        # dynamic mmap threshold off: every numpy temporary above 128 kB is then mmapped afresh
+        # (page faults; measured: 0.5 CPU-s per design, 46 % of it in the kernel, against 0.19 s
+        # in one process). Unset here: a design's arrays are small and short-lived.
+        trim = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+        with dask.config.set(trim), LocalCluster(n_workers=args.workers, threads_per_worker=1,
+                                                 processes=True) as lc:  # fmt: skip
             with Client(lc) as client:
                 remote = client.scatter(scen, broadcast=True)  # sent once, not per task
                 parts = batches(designs, args.workers)
