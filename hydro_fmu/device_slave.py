@@ -84,6 +84,14 @@ class HexsimDevice(HexsimSlave):
         if causality == "parameter" and name in self._fmu.parameters:
             start = type(start)(self._fmu.parameters[name])
             self._set_params.discard(name)
+        prev = self._declared.get(pub)
+        if prev is not None:  # one published parameter setting several device parameters
+            if prev != (causality, unit, start) or causality != "parameter":
+                raise HexsimInputError(f"device file {self._device.source} [fmu.names]",
+                                       f"{pub!r} published for variables that are not "
+                                       "parameters of one unit and start value")  # fmt: skip
+            return
+        self._declared[pub] = (causality, unit, start)
         self.declare(pub, causality, start, unit, what, **kw)
 
     def p(self, name: str):
@@ -99,6 +107,7 @@ class HexsimDevice(HexsimSlave):
         self._device = dev = load_device(self._dir / DEVICE_FILE)
         self._fmu = dev.fmu
         self._pub: dict[str, str] = {}
+        self._declared: dict[str, tuple] = {}  # published name -> (causality, unit, start)
         self._set_params = set(self._fmu.parameters)
         kin = device_kinematics(dev, np.zeros((len(dev.bodies), 3)))  # names only
         d = self._d
@@ -135,6 +144,16 @@ class HexsimDevice(HexsimSlave):
           kind="integer")  # fmt: skip
         d("end_stops", "parameter", True, "", "the device file's end stops", kind="boolean")
         d("drag", "parameter", True, "", "the device file's Morison drag members", kind="boolean")
+        d("drag_ca", "parameter", 0.0, "1", "Morison inertia correction Ca of the drag members "
+          "with a volume (0: the BEM added mass alone)")  # fmt: skip
+        for c in self._coords:
+            rot = self._cu[c] == "rad"
+            d(f"{c}_quadratic_drag", "parameter", 0.0, "N.m.s2" if rot else "N.s2/m2",
+              f"quadratic drag -c u|u| on {c} (any > 0: RK4 steps)")  # fmt: skip
+        d("radiation", "parameter", 0, "", "0 fitted state space, 1 convolution of K(t)",
+          kind="integer")  # fmt: skip
+        d("database_file", "parameter", "", "", "hydro database (BEMIO HDF5) of the device's "
+          "bodies; empty: the device file's", kind="string")  # fmt: skip
         sources = self._fmu.sources([lp.name for lp in dev.load_points])
         self._sources = [pt for _, pt in sources]  # the load point of each source
         inputs = []
@@ -190,9 +209,47 @@ class HexsimDevice(HexsimSlave):
         self._dyn = None
 
     # -- set-up ---------------------------------------------------------------------------------
+    def _database_device(self):
+        """The device of the FMU parameter ``database_file`` (empty: the device file's): the
+        file's ``[fmu] database_device`` generator's device of that database, or the file's
+        bodies over it; a database that does not fit them is refused, naming the file."""
+        from hydro_fmu.device.model import build_device_model
+
+        name = str(self.p("database_file"))
+        if not name:
+            return copy.deepcopy(self._device)
+        path, where = Path(name), self._pub["database_file"]
+        if not path.is_file():
+            raise HexsimInputError(where, f"hydro database not found: {path}")
+        own = self._device
+        try:
+            if self._fmu.database_device == "platform":
+                from hydro_fmu.device.database import read_bemio_database
+                from hydro_fmu.device.platform import platform_device
+
+                dev = platform_device(read_bemio_database(path), path, fmu_interface=True)
+                dev.fmu = own.fmu
+            else:
+                dev = copy.deepcopy(own)
+                dev.database_file, dev.database_format = path, "bemio"
+            build_device_model(dev)  # its bodies against the database
+        except Exception as exc:  # noqa: BLE001 - any failure: the file does not fit
+            raise HexsimInputError(where, f"{path} does not fit the bodies of device file "
+                                   f"{own.source}: {exc}") from None  # fmt: skip
+
+        def shape(d):
+            return ([b.name for b in d.bodies], [(j.name, j.type) for j in d.joints],
+                    [lp.name for lp in d.load_points],
+                    [j.name for j in d.joints if j.pto is not None and j.pto.end_stops])  # fmt: skip
+
+        if shape(dev) != shape(own):
+            raise HexsimInputError(where, f"{path}: its device {shape(dev)} is not that of "
+                                   f"device file {own.source} {shape(own)}")  # fmt: skip
+        return dev
+
     def _device_now(self):
-        """The device file's device with the PTO parameters applied (a copy)."""
-        dev = copy.deepcopy(self._device)
+        """The device (``_database_device``) with the PTO parameters applied (a copy)."""
+        dev = self._database_device()
         mode = int(self.p("pto_mode"))
         if mode not in (0, 1, 2):
             raise HexsimInputError(self._pub["pto_mode"], f"must be 0, 1 or 2, got {mode}")
@@ -252,17 +309,26 @@ class HexsimDevice(HexsimSlave):
         waves = self._waves(model.db)
         rad = None
         cache = self._dir / RADIATION_FILE
-        if cache.exists():  # the fit made at build time (None if for another device)
+        conv = int(self.p("radiation"))
+        if conv not in (0, 1):
+            raise HexsimInputError(self._pub["radiation"], f"must be 0 or 1, got {conv}")
+        if cache.exists() and not conv:  # the fit made at build time (None if for another)
             rad = RadiationModel.load(cache, key=radiation_key(dev.database_file))
         react = [j.name for j in dev.joints] if self.p("joint_reactions") else []
         hs = int(self.p("hydrostatics"))
         if hs not in (0, 1):
             raise HexsimInputError(self._pub["hydrostatics"], f"0 linear or 1 nonlinear, got {hs}")
+        check_positive(self._pub["drag_ca"], self.p("drag_ca"), allow_zero=True)
+        for c in self._coords:
+            check_positive(self._pub[f"{c}_quadratic_drag"], self.p(f"{c}_quadratic_drag"),
+                           allow_zero=True)  # fmt: skip
         pto_index = [model.kin.joint_coordinates(j.name).start for j in self._ptos]
         locked = pto_index if int(self.p("pto_mode")) == 1 else []
         dyn = self._dyn = DeviceDynamics(
             model, waves, self.p("internal_step"), radiation=rad, reactions=react,
             hydrostatics=("linear", "nonlinear")[hs], locked=locked,
+            drag_ca=self.p("drag_ca"), force_convolution=bool(conv),
+            quadratic_drag=[self.p(f"{c}_quadratic_drag") for c in self._coords],
         )  # fmt: skip
         if not self.p("drag"):
             dyn.drag = None

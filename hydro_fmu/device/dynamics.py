@@ -132,12 +132,20 @@ class DeviceDynamics:
         reactions: Sequence[str] = (),
         hydrostatics: str = "linear",
         locked: Sequence[int] = (),
+        drag_ca: float = 0.0,
+        quadratic_drag: Sequence[float] | None = None,
+        force_convolution: bool = False,
     ):
         """``reactions``: the joints whose reaction wrenches to compute (``reaction``);
         ``hydrostatics``: ``"linear"`` (C_q) or ``"nonlinear"`` (the bodies' hull meshes);
         ``locked``: coordinates held where they start, at rest (today's locked flaps: no
         acceleration, (M + A_inf) inverted over the others; the coordinate and its radiation
-        memory kept; ``lock_reaction`` the generalized force that holds them)."""
+        memory kept; ``lock_reaction`` the generalized force that holds them); ``drag_ca``:
+        the drag members' Morison inertia correction; ``quadratic_drag``: c_k per coordinate,
+        -c_k u_k |u_k| at every RK4 stage (any c_k > 0: every step by RK4, as today's platform
+        model); ``force_convolution``: the radiation memory by convolution for every pair (no
+        state-space fit; ``radiation`` must then be None), the kernel matched to the BEM data
+        at the step (today's platform ``radiation = 1``)."""
         self.model = model
         self.h = check_positive("internal_step", internal_step)
         n = self.n = model.n_q
@@ -154,6 +162,8 @@ class DeviceDynamics:
             free = np.setdiff1d(np.arange(n), self.locked)
             self.minv = np.zeros((n, n))
             self.minv[np.ix_(free, free)] = np.linalg.inv(minf[np.ix_(free, free)])
+        if radiation is not None and force_convolution:
+            raise HexsimInputError("radiation", "a given fit and force_convolution exclude")
         if radiation is None:
             radiation = fit_radiation(
                 db.irf_time,
@@ -163,8 +173,10 @@ class DeviceDynamics:
                 reduce(J, db.added_mass),
                 self.a_inf,
                 np.diag(minf),
+                force_convolution=force_convolution,
             )
         self.rad = radiation
+        self._all_convolved = force_convolution
         self._has_conv = radiation.has_convolution
         self.hydrostatics = None  # MeshHydrostatics when nonlinear
         stiffness = model.C
@@ -220,7 +232,16 @@ class DeviceDynamics:
             for lp in dev.load_points
         }
         self.body_maps = model.kin.body_map()
-        self.drag = device_drag(model)
+        self.drag = device_drag(model, check_positive("drag_ca", drag_ca, allow_zero=True))
+        quad = np.zeros(n) if quadratic_drag is None else np.asarray(quadratic_drag, float)
+        if quad.shape != (n,) or not np.all(np.isfinite(quad)) or np.any(quad < 0):
+            raise HexsimInputError("quadratic_drag", f"{n} values >= 0, got {quadratic_drag!r}")
+        self.quadratic_drag = quad if np.any(quad > 0) else None
+        # RK4 sub-steps out of contact (quadratic drag): h r / m <= 0.5 for the stops' linear
+        # frequency sqrt((k_s + K_pto) / (M + A_inf)_ii), as today's platform model
+        r = [np.sqrt((p.stop_stiffness + max(p.stiffness, 0.0)) / minf[p.index, p.index])
+             for p in self.ptos if p.stops is not None and p.index not in self.locked]  # fmt: skip
+        self._rate_stops = float(max(r, default=0.0))
         q0 = np.zeros(n) if model.static_force is None else model.static_force
         self.q0 = q0 + f_set
         self.X = np.zeros(self.nx)
@@ -302,7 +323,13 @@ class DeviceDynamics:
                 raise HexsimInputError(
                     "step", "the radiation convolution needs one internal step length throughout"
                 )
-            self._conv[key] = Convolution(self.rad.conv_time, self.rad.conv_kernel, h)
+            # all pairs convolved (force_convolution): today's platform kernel, matched to the
+            # BEM data at the step; else the pairs the fit left: K(t) as tabulated (WEC-Sim's)
+            self._conv[key] = (
+                self.rad.convolution(h)
+                if self._all_convolved
+                else Convolution(self.rad.conv_time, self.rad.conv_kernel, h)
+            )
         return self._conv[key]
 
     def stop_force(self, X: Array | None = None) -> Array:
@@ -340,6 +367,11 @@ class DeviceDynamics:
         (``device.drag``: relative to the undisturbed wave particle velocity)."""
         return np.zeros(self.n) if self.drag is None else self.drag.force(self.t, self.u)
 
+    def quadratic_drag_force(self) -> Array:
+        """c_k u_k |u_k| per coordinate (the drag is its negative; ``quadratic_drag``)."""
+        u = self.u
+        return self.quadratic_drag * u * np.abs(u)
+
     def external_force(self, loads: dict[str, Array] | None) -> Array:
         """Q_ext = sum over load points of J_p^T (F, M) (global, about the point)."""
         f = np.zeros(self.n)
@@ -350,6 +382,9 @@ class DeviceDynamics:
     def _rate(self, X: Array, f: Array) -> Array:
         """dX/dt at state X with the generalized force f (the end stops at X added)."""
         dx = self.A @ X
+        if self.quadratic_drag is not None:
+            u = X[self.iu]
+            f = f - self.quadratic_drag * u * np.abs(u)
         dx[self.iu] += self.minv @ (f + self.stop_force(X))
         dx[self.ie] -= self.set_points
         return dx
@@ -409,6 +444,8 @@ class DeviceDynamics:
         v0, v1 = v[nx : nx + n], v[nx + n :]  # the forcing at the sub-step's ends
         has_const = bool(self.set_points.size)
         c0 = self._in_contact(self.X)
+        quad = self.quadratic_drag is not None
+        m_quad = max(1, int(np.ceil(h * self._rate_stops / 0.5)))
         for i in range(k):
             ti = t + i * h
             ph = self.exc._phasor  # exp(-i w t_i) when the series is at t_i: the drag's too
@@ -431,7 +468,12 @@ class DeviceDynamics:
             c1 = self._in_contact(X1)
             if c0 or c1:
                 m = self._contact_substeps(h, X0, X1)
+                if quad:
+                    m = max(m, m_quad)
                 X1 = self._advance_in_contact(X0, h, f0 + extra, f1 + extra, m)
+                c1 = self._in_contact(X1)
+            elif quad:
+                X1 = self._advance_in_contact(X0, h, f0 + extra, f1 + extra, m_quad)
                 c1 = self._in_contact(X1)
             self.X, c0 = X1, c1
             if conv is not None:
@@ -445,7 +487,10 @@ class DeviceDynamics:
         self._f_last = (self.t, f0)
         self.eta = eta
         self._loads = loads
-        if self.reactions or self.track_acceleration:  # at t + dt (the last sub-step's forcing)
+        if quad or conv is not None:  # at t + dt with the drag and memory of the end state
+            if self.reactions or self.track_acceleration:  # (today's RK4 and convolution)
+                self.update_acceleration(loads)
+        elif self.reactions or self.track_acceleration:  # at t + dt (the last sub-step's forcing)
             f = self.force_now = f0 + extra + (self.stop_force() if self._stops else 0.0)
             self.acc = self._a_u @ self.X + self.minv @ f
 
@@ -457,6 +502,8 @@ class DeviceDynamics:
             f = f + self.hydrostatic_residual()
         if self._stops:
             f = f + self.stop_force()
+        if self.quadratic_drag is not None:
+            f = f - self.quadratic_drag_force()
         conv = self._conv.get(round(self.h_used, 12)) if self._conv else None
         if conv is not None:
             f = f - conv.force()

@@ -21,7 +21,8 @@ the same list with examples); paths are relative to the device file:
   ``[[bodies.drag]]`` optional Morison drag members: ``point`` [m] global at rest, ``area``
                     [m^2], ``cd``, ``directions`` (unit vectors; default the three global axes),
                     ``type`` ``plane`` (default: each direction alone) or ``cylinder`` (two
-                    directions normal to its axis sharing |s_perp|), ``member`` (a label)
+                    directions normal to its axis sharing |s_perp|), ``member`` (a label),
+                    ``volume`` [m^3] (default 0: the FMU's inertia correction ``drag_ca``)
   ``hydrostatics_mesh`` optional hull mesh (STL) for nonlinear hydrostatics, in the body's own
                     frame (origin at its cog at rest, as WEC-Sim's), outward normals
 ``[[joints]]``      one per body (the body is the joint's ``child``)
@@ -84,6 +85,7 @@ class DragMember:
     directions: Array  # (k, 3) unit vectors
     type: str = "plane"  # "plane": each direction alone; "cylinder": two sharing |s_perp|
     member: str = ""  # what it is (e.g. column, pontoon, spoke, flap: morison.MEMBER_CD)
+    volume: float = 0.0  # [m^3] for the FMU's Morison inertia correction (drag_ca)
 
 
 @dataclass
@@ -340,10 +342,11 @@ def _parse_body(c: _Collector, where: str, t, base: Path) -> Body | None:
         if not isinstance(m, dict):
             c.add(w, "must be a table")
             continue
-        _known_keys(c, w, m, {"point", "area", "cd", "directions", "type", "member"})
+        _known_keys(c, w, m, {"point", "area", "cd", "directions", "type", "member", "volume"})
         p = c.vector(f"{w}.point", m.get("point"))
         a = c.number(f"{w}.area", m.get("area"), positive=True)
         cd = c.number(f"{w}.cd", m.get("cd"), nonneg=True)
+        vol = c.number(f"{w}.volume", m.get("volume", 0.0), nonneg=True)
         kind = m.get("type", "plane")
         if kind not in DRAG_TYPES:
             c.add(f"{w}.type", f"must be one of {', '.join(DRAG_TYPES)}, got {kind!r}")
@@ -364,7 +367,7 @@ def _parse_body(c: _Collector, where: str, t, base: Path) -> Body | None:
             if len(dirs) != 2 or abs(float(dirs[0] @ dirs[1])) > 1e-9:
                 c.add(f"{w}.directions", "a cylinder needs exactly two perpendicular directions")
         if p is not None and a is not None and cd is not None and kind in DRAG_TYPES:
-            drag.append(DragMember(p, a, cd, dirs, kind, str(label)))
+            drag.append(DragMember(p, a, cd, dirs, kind, str(label), vol or 0.0))
     mesh = None
     if "hydrostatics_mesh" in t:
         mesh = base / str(t["hydrostatics_mesh"])

@@ -5,7 +5,14 @@ By default a device FMU's variable names come from the device (``hydro_fmu.devic
 declares another interface for the same model, key by key:
 
 ``names``        table: device variable name -> published FMU name (any output, input or
-                 parameter; each published name once)
+                 parameter; each published name once, but one published parameter may set
+                 several device parameters of one unit, e.g. today's ``drag_flap`` the three
+                 hinges' ``<coordinate>_quadratic_drag``; checked when the FMU is built)
+``database_device`` optional: the generator that makes the whole device file from a database
+                 (``"platform"``: ``hydro_fmu.device.platform``); with the FMU parameter
+                 ``database_file`` set, the device is generated from that database (bodies,
+                 drag members, end stops, PI gains) and must have the file's variables;
+                 without it the database replaces ``[database] file`` for the file's bodies
 ``[[fmu.load_inputs]]`` several load sources entering at one load point, summed: ``point`` (a
                  load point) and ``prefix`` (inputs ``<prefix>_Fx .. _Mz``); default one source
                  per load point, named after it
@@ -25,7 +32,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 JONSWAP_BANDS = ("database", "peak")
-KEYS = {"names", "load_inputs", "accelerations", "parameters", "jonswap_band"}
+KEYS = {"names", "load_inputs", "accelerations", "parameters", "jonswap_band", "database_device"}
+GENERATORS = ("platform",)  # database_device
 
 
 @dataclass
@@ -37,6 +45,7 @@ class FmuInterface:
     accelerations: list[str] = field(default_factory=list)
     parameters: dict[str, float | int | bool] = field(default_factory=dict)
     jonswap_band: str = "database"
+    database_device: str | None = None  # the generator of the device from a database
 
     def name(self, device_name: str) -> str:
         """The published name of the device variable ``device_name``."""
@@ -65,9 +74,6 @@ def parse_interface(c, table, load_points: set[str]) -> FmuInterface:
     for k, v in names.items():
         if c.name(f"fmu.names.{k}", v):
             out.names[k] = v
-    targets = list(out.names.values())
-    for v in sorted({v for v in targets if targets.count(v) > 1}):
-        c.add("fmu.names", f"{v!r} published for more than one variable")
     if "load_inputs" in table:
         raw = table["load_inputs"]
         out.load_inputs = []
@@ -103,4 +109,9 @@ def parse_interface(c, table, load_points: set[str]) -> FmuInterface:
         c.add("fmu.jonswap_band", f"must be one of {JONSWAP_BANDS}, got {band!r}")
     else:
         out.jonswap_band = band
+    gen = table.get("database_device")
+    if gen is not None and gen not in GENERATORS:
+        c.add("fmu.database_device", f"must be one of {GENERATORS}, got {gen!r}")
+    else:
+        out.database_device = gen
     return out

@@ -11,7 +11,10 @@ the turbine and mooring loads enter. Drag members: today's Morison strips of the
 With ``fmu_interface`` the file is today's hydro FMU as a device FMU: the optimal damping at the
 FMU's wave period (today's default), today's end stops and PI gains (``pto_mode`` 2), and an
 ``[fmu]`` table publishing today's variable names (``hydro_fmu.parameters``,
-``hexsim_common.signals``) and start values.
+``hexsim_common.signals``; today's per-DOF ``drag_translation``, ``drag_rotation``,
+``drag_flap`` each set the quadratic drag of their coordinates) and start values, with
+``database_device = "platform"``: another design's database (FMU parameter ``database_file``)
+regenerates the whole device from it, as today's hydro FMU follows a design.
 """
 
 from __future__ import annotations
@@ -69,7 +72,7 @@ def drag_members(db: HydroDatabase) -> list[list[str]]:
         out[int(s.body[k])].append(
             f'{{member = "{s.member[k]}", type = "{kind}", cd = {cd!r}, '
             f"area = {float(s.coeff[k] / (0.5 * db.rho * cd))!r}, point = {_vec(s.point[k])}, "
-            f"directions = {dirs}}}"
+            f"directions = {dirs}, volume = {float(s.volume[k])!r}}}"
         )
     return out
 
@@ -130,10 +133,13 @@ def todays_names() -> dict[str, str]:
         for mine, today in (("damping", "pto_damping"), ("stiffness", "pto_stiffness"),
                             ("set_position", "pto_angle")):  # fmt: skip
             out[f"{hinge}_{mine}"] = f"{today}_{FLAPS[i]}"
+        out[f"{hinge}_angle_quadratic_drag"] = "drag_flap"
+    for k, dof in enumerate(FREE_DOFS):  # today's per-DOF quadratic drag, one value per group
+        out[f"{FREE_JOINT}_{dof}_quadratic_drag"] = ("drag_translation", "drag_rotation")[k // 3]
     out["drag"] = "viscous_drag"
     fields = set(HydroParameters.__dataclass_fields__)
-    missing = {v for k, v in out.items() if k.endswith(("_damping", "_stiffness", "_position"))
-               or k == "drag"} - fields  # fmt: skip
+    missing = {v for k, v in out.items() if k.endswith(("_damping", "_stiffness", "_position",
+               "_quadratic_drag")) or k == "drag"} - fields  # fmt: skip
     if missing:
         raise RuntimeError(f"not hydro parameters: {sorted(missing)}")
     return out
@@ -147,7 +153,8 @@ def _fmu_table() -> list[str]:
         return group[0].name.removesuffix("_" + LOAD[0].name)
 
     step = HydroParameters().internal_step
-    lines = ["", "[fmu]", 'jonswap_band = "peak"', f'accelerations = ["{LOAD_POINT}"]',
+    lines = ["", "[fmu]", 'jonswap_band = "peak"', 'database_device = "platform"',
+             f'accelerations = ["{LOAD_POINT}"]',
              f"parameters = {{ internal_step = {step!r} }}", "", "[fmu.names]"]  # fmt: skip
     lines += [f'{k} = "{v}"' for k, v in todays_names().items()]
     for group in (AERO_LOAD, MOOR_LOAD):
