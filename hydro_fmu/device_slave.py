@@ -213,14 +213,14 @@ class HexsimDevice(HexsimSlave):
         """The device of the FMU parameter ``database_file`` (empty: the device file's): the
         file's ``[fmu] database_device`` generator's device of that database, or the file's
         bodies over it; a database that does not fit them is refused, naming the file."""
-        from hydro_fmu.device.model import build_device_model
-
         name = str(self.p("database_file"))
         if not name:
             return copy.deepcopy(self._device)
         path, where = Path(name), self._pub["database_file"]
         if not path.is_file():
             raise HexsimInputError(where, f"hydro database not found: {path}")
+        from hydro_fmu.device.file import FORMATS
+
         own = self._device
         try:
             if self._fmu.database_device == "platform":
@@ -231,11 +231,10 @@ class HexsimDevice(HexsimSlave):
                 dev.fmu = own.fmu
             else:
                 dev = copy.deepcopy(own)
-                dev.database_file, dev.database_format = path, "bemio"
-            build_device_model(dev)  # its bodies against the database
+                dev.database_file = path
+                dev.database_format = FORMATS.get(path.suffix.lower(), "bemio")
         except Exception as exc:  # noqa: BLE001 - any failure: the file does not fit
-            raise HexsimInputError(where, f"{path} does not fit the bodies of device file "
-                                   f"{own.source}: {exc}") from None  # fmt: skip
+            raise self._misfit(path, exc) from None
 
         def shape(d):
             return ([b.name for b in d.bodies], [(j.name, j.type) for j in d.joints],
@@ -246,6 +245,10 @@ class HexsimDevice(HexsimSlave):
             raise HexsimInputError(where, f"{path}: its device {shape(dev)} is not that of "
                                    f"device file {own.source} {shape(own)}")  # fmt: skip
         return dev
+
+    def _misfit(self, path, exc: Exception) -> HexsimInputError:
+        return HexsimInputError(self._pub["database_file"], f"{path} does not fit the bodies of "
+                                f"device file {self._device.source}: {exc}")  # fmt: skip
 
     def _device_now(self):
         """The device (``_database_device``) with the PTO parameters applied (a copy)."""
@@ -305,7 +308,12 @@ class HexsimDevice(HexsimSlave):
 
         check_positive(self._pub["internal_step"], self.p("internal_step"))
         dev = self._device_now()
-        model = build_device_model(dev)
+        try:
+            model = build_device_model(dev)  # the bodies against the database
+        except Exception as exc:  # noqa: BLE001 - with another database: it does not fit
+            if not self.p("database_file"):
+                raise
+            raise self._misfit(dev.database_file, exc) from None
         waves = self._waves(model.db)
         rad = None
         cache = self._dir / RADIATION_FILE

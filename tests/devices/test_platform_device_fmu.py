@@ -27,24 +27,32 @@ def fmus(tmp_path_factory):
     return ssp, d / "p.fmu"
 
 
-# today's parameters the device FMU has not (a scenario setting one is refused by the master,
-# naming it): Morison Ca, per-DOF quadratic drag, full convolution, another database
-NOT_IN_DEVICE = {"database_file", "drag_ca", "drag_flap", "drag_rotation", "drag_translation",
-                 "radiation"}  # fmt: skip
+@pytest.fixture(scope="module")
+def heavy_database(tmp_path_factory):
+    """Another design's database: the baseline with its flaps 10 % heavier (mass matrices)."""
+    import dataclasses
+
+    from hydro_fmu.io.bemio import load_baseline, write_bemio_h5
+
+    db = load_baseline()
+    m = db.mass_matrices.copy()
+    m[1:4] *= 1.1
+    path = tmp_path_factory.mktemp("heavy") / "heavy_flaps.h5"
+    return write_bemio_h5(dataclasses.replace(db, mass_matrices=m), path)
 
 
 @pytest.mark.regression
 def test_platform_device_fmu_has_todays_variables(fmus):
-    """Every variable of today's hydro.fmu but NOT_IN_DEVICE is in the device FMU with the same
-    causality, variability, type, unit and start value; the FMU is the device slave's."""
+    """Every variable of today's hydro.fmu is in the device FMU with the same causality,
+    variability, type, unit and start value; the FMU is the device slave's."""
     ssp, fmu = fmus
     today = {v.name: v for v in read_model_description(str(ssp.parent / "hydro.fmu"))
              .modelVariables}  # fmt: skip
     md = read_model_description(str(fmu))
     mine = {v.name: v for v in md.modelVariables}
     assert md.coSimulation.modelIdentifier != "hydro_slave"
-    assert set(today) - set(mine) == NOT_IN_DEVICE
-    for name in set(today) - NOT_IN_DEVICE:
+    assert set(today) <= set(mine), set(today) - set(mine)
+    for name in today:
         a, b = today[name], mine[name]
         for key in ("causality", "variability", "type", "unit", "start"):
             assert getattr(a, key) == getattr(b, key), (name, key)
@@ -90,6 +98,14 @@ def _simulate(fmu, **start):
     return simulate_fmu(str(fmu), stop_time=20.0, output_interval=0.02, start_values=sv)
 
 
+HEAVY = "<heavy flaps database>"  # replaced by the heavy_database file
+
+
+@pytest.fixture(scope="module")
+def todays_default(fmus):
+    return _simulate(fmus[0].parent / "hydro.fmu")
+
+
 @pytest.mark.regression
 @pytest.mark.parametrize(
     "start",
@@ -101,17 +117,26 @@ def _simulate(fmu, **start):
                       "end_stops": False}, marks=pytest.mark.slow),
         pytest.param({"wave_gamma": 1.0, "wave_period_is_te": True, "viscous_drag": False},
                      marks=pytest.mark.slow),
+        {"drag_ca": 0.5},
+        {"drag_translation": 3e5, "drag_rotation": 1e9, "drag_flap": 1e8},
+        {"radiation": 1},
+        pytest.param({"database_file": HEAVY}, marks=pytest.mark.slow),  # 2 fits: 30 s
     ],
-    ids=["pi-held", "locked", "regular-damping-no-stops", "pm-te-no-drag"],
+    ids=["pi-held", "locked", "regular-damping-no-stops", "pm-te-no-drag", "morison-ca",
+         "quadratic-drag", "convolution", "database"],
 )  # fmt: skip
-def test_platform_device_fmu_options_as_todays(fmus, start):
+def test_platform_device_fmu_options_as_todays(fmus, heavy_database, todays_default, start):
     """Today's options through FMPy, no inputs, 20 s: today's PI-held flaps (pto_mode 2), its
     locked flaps (pto_mode 1, at 0.3, 0, -0.1 rad: the lock's torque too), regular waves with
     given damping and stiffness and no end stops, Pierson-Moskowitz from Te without Morison
-    drag: every output within 1e-9 of the range of the outputs of its unit, at least 1 kW for the
-    powers (the sway, roll, yaw of these head seas are round-off, ~1e-14, of either model;
-    today's locked flaps drift by 1e-15 rad, their power by 6e-9 W)."""
+    drag, the Morison inertia correction Ca, today's per-DOF quadratic drag (RK4 steps), the
+    radiation memory by convolution, another design's database (flaps 10 % heavier): every
+    output within 1e-9 of the range of the outputs of its unit, at least 1 kW for the powers
+    (the sway, roll, yaw of these head seas are round-off, ~1e-14, of either model; today's
+    locked flaps drift by 1e-15 rad, their power by 6e-9 W); each option changes today's
+    outputs by more than 1e-6 of that range (so the comparison is not of two defaults)."""
     ssp, fmu = fmus
+    start = {k: str(heavy_database) if v == HEAVY else v for k, v in start.items()}
     a, b = _simulate(ssp.parent / "hydro.fmu", **start), _simulate(fmu, **start)
     units = {v.name: v.unit for v in read_model_description(str(fmu)).modelVariables}
     cols = a.dtype.names[1:]
@@ -122,6 +147,8 @@ def test_platform_device_fmu_options_as_todays(fmus, start):
     for c in cols:
         assert np.abs(a[c] - b[c]).max() <= 1e-9 * span[units[c]], c
     assert np.ptp(a["flap1_angle"]) > 1e-3 or np.ptp(a["flap1_pto_torque"]) > 1e6
+    d = todays_default
+    assert max(np.abs(a[c] - d[c]).max() / span[units[c]] for c in cols) > 1e-6
 
 
 @pytest.mark.regression
@@ -131,13 +158,25 @@ def test_platform_device_fmu_options_as_todays(fmus, start):
         ({"pto_mode": 3}, "bad input: pto_mode: must be 0, 1 or 2, got 3"),
         ({"hydrostatics": 1}, "hydrostatics_mesh"),
         ({"hydrostatics": 2}, "bad input: hydrostatics: 0 linear or 1 nonlinear, got 2"),
+        ({"radiation": 2}, "bad input: radiation: must be 0 or 1, got 2"),
+        ({"drag_flap": -1.0}, "bad input: drag_flap: must be >= 0"),
+        ({"database_file": "no_such.h5"}, "bad input: database_file: hydro database not "
+         "found: no_such.h5"),
+        ({"database_file": "OSWEC"}, "bad input: database_file: .*oswec_hydrodynamics.nc does "
+         "not fit the bodies of device file .*device.toml"),
     ],
-)
+)  # fmt: skip
 def test_platform_device_fmu_refuses_what_it_cannot_match(fmus, start, message):
     """Today's nonlinear hydrostatics (the design's exact statics and Euler-angle rates; the
-    platform's device file names no hull meshes) and a PTO mode of none are refused at
-    initialisation, naming the parameter."""
+    platform's device file names no hull meshes), a PTO or radiation mode of none, a negative
+    drag and a database that is missing or not the platform's (OSWEC's) are refused at
+    initialisation, naming the parameter (and the files)."""
     from fmpy import simulate_fmu
+
+    from hydro_fmu.device.file import DEVICES_DIR
+
+    oswec = DEVICES_DIR / "oswec" / "oswec_hydrodynamics.nc"
+    start = {k: str(oswec) if v == "OSWEC" else v for k, v in start.items()}
 
     logs = []
     with pytest.raises(Exception, match="fmi2ExitInitializationMode"):
