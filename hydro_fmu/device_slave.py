@@ -237,9 +237,9 @@ class HexsimDevice(HexsimSlave):
             raise self._misfit(path, exc) from None
 
         def shape(d):
-            return ([b.name for b in d.bodies], [(j.name, j.type) for j in d.joints],
-                    [lp.name for lp in d.load_points],
-                    [j.name for j in d.joints if j.pto is not None and j.pto.end_stops])  # fmt: skip
+            stops = [j.name for j in d.joints if j.pto is not None and j.pto.end_stops]
+            joints = [(j.name, j.type) for j in d.joints]
+            return [b.name for b in d.bodies], joints, [p.name for p in d.load_points], stops
 
         if shape(dev) != shape(own):
             raise HexsimInputError(where, f"{path}: its device {shape(dev)} is not that of "
