@@ -176,7 +176,6 @@ def test_bad_fmu_table_lists_every_problem():
     for e in [
         "fmu.colour: unknown key",
         "fmu.names.pto_force: must be an identifier",
-        "fmu.names: 'heave' published for more than one variable",
         "fmu.load_inputs[0].point: 'nowhere' is not a load point",
         "fmu.load_inputs[1]: must be a table of point and prefix",
         "fmu.accelerations: must be a list of load points",
@@ -205,3 +204,17 @@ def test_fmu_names_of_no_variable_are_refused_by_the_slave(tmp_path):
                                         .replace("float_q", "float_z"))  # fmt: skip
     slave = HexsimDevice(instance_name="y", resources=str(tmp_path))
     assert slave.heave == 0.0 and slave.internal_step == 1.0 and not hasattr(slave, "float_z")
+    # one published name for two outputs: refused; for two parameters of one unit: one
+    # parameter setting both (today's drag_translation)
+    base = text.replace("wave_size", "internal_step")
+    two = 'float_z = "heave", spar_z = "heave"'
+    (tmp_path / DEVICE_FILE).write_text(base.replace('float_q = "heave"', two))
+    with pytest.raises(HexsimInputError, match="'heave' published for variables that are not "
+                       "parameters of one unit"):  # fmt: skip
+        HexsimDevice(instance_name="z", resources=str(tmp_path))
+    heave, pto = "spar_floating_heave_quadratic_drag", "pto_position_quadratic_drag"
+    two = f'{heave} = "cz", {pto} = "cz"'
+    (tmp_path / DEVICE_FILE).write_text(base.replace('float_q = "heave"', two))
+    slave = HexsimDevice(instance_name="w", resources=str(tmp_path))
+    slave.cz = 5.0
+    assert slave.p(heave) == slave.p(pto) == 5.0
