@@ -332,12 +332,19 @@ class HexsimDevice(HexsimSlave):
                            allow_zero=True)  # fmt: skip
         pto_index = [model.kin.joint_coordinates(j.name).start for j in self._ptos]
         locked = pto_index if int(self.p("pto_mode")) == 1 else []
-        dyn = self._dyn = DeviceDynamics(
-            model, waves, self.p("internal_step"), radiation=rad, reactions=react,
-            hydrostatics=("linear", "nonlinear")[hs], locked=locked,
-            drag_ca=self.p("drag_ca"), force_convolution=bool(conv),
-            quadratic_drag=[self.p(f"{c}_quadratic_drag") for c in self._coords],
-        )  # fmt: skip
+        try:
+            dyn = self._dyn = DeviceDynamics(
+                model, waves, self.p("internal_step"), radiation=rad, reactions=react,
+                hydrostatics=("linear", "nonlinear")[hs], locked=locked,
+                drag_ca=self.p("drag_ca"), force_convolution=bool(conv),
+                quadratic_drag=[self.p(f"{c}_quadratic_drag") for c in self._coords],
+            )  # fmt: skip
+        except HexsimInputError as exc:
+            if hs != 1 or "hydrostatics_mesh" not in str(exc):
+                raise
+            where = f"device file {self._device.source}"
+            raise HexsimInputError(self._pub["hydrostatics"],
+                                   f"1 needs the hull meshes of {where}: {exc}") from None
         if not self.p("drag"):
             dyn.drag = None
         dyn.X[: model.n_q] = [self.p(f"{c}_start") for c in self._coords]

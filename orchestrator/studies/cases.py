@@ -32,6 +32,7 @@ import numpy as np
 
 from hexsim_common.errors import HexsimInputError
 
+HYDRO_FMU_ENV = "HEXSIM_HYDRO_FMU"  # another FMU in the hydro FMU's place (e.g. the device FMU)
 RECORD_INTERVAL = 0.1  # s: the studies record every 5th step of 0.02 s (statistics only)
 DATABASE_PARAMETER = "hydro.database_file"  # hydro FMU parameter: BEMIO HDF5 of the design
 
@@ -115,12 +116,23 @@ def prepare_system() -> tuple[str, str]:
     """Build the FMUs and the SSP system if stale (once, before the cases); (path, id).
 
     The id (SHA-256 of the .ssp, which holds the three FMUs) goes into every coupled case's
-    inputs, so results of other FMU builds are never mixed into a study.
+    inputs, so results of other FMU builds are never mixed into a study. With the environment
+    variable ``HEXSIM_HYDRO_FMU`` = an FMU file (e.g. our platform's device FMU from
+    ``hexsim device platform`` + ``hexsim device build``), that FMU takes the hydro FMU's place
+    (``System.swap``; the system saved beside that file as ``<stem>_system.ssp``).
     """
     import hashlib
+    import os
 
     hx = _module("orchestrator.hexplatform", "the master's system builder")
     path = Path(hx.ensure_built(hx.default_fmus_dir()))
+    other = os.environ.get(HYDRO_FMU_ENV)
+    if other:
+        api = _module("orchestrator.api", "the master's Python API")
+        system = api.load_system(path)
+        system.swap("hydro", other)
+        path = system.save(Path(other).with_name(Path(other).stem + "_system.ssp"))
+        system.close()
     return str(path), hashlib.sha256(path.read_bytes()).hexdigest()[:16]
 
 
