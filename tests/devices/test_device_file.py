@@ -218,3 +218,26 @@ def test_fmu_names_of_no_variable_are_refused_by_the_slave(tmp_path):
     slave = HexsimDevice(instance_name="w", resources=str(tmp_path))
     slave.cz = 5.0
     assert slave.p(heave) == slave.p(pto) == 5.0
+
+
+def test_database_file_must_fit_the_device_files_bodies(tmp_path):
+    """The device FMU's ``database_file`` replaces the file's database under its bodies; one
+    that does not fit them (our platform's for RM3's float and spar) is refused at
+    initialisation, naming the parameter and both files."""
+    from hydro_fmu.device_slave import DEVICE_FILE, HexsimDevice
+    from hydro_fmu.io.bemio import BASELINE_FILE
+
+    rm3 = DEVICES_DIR / "rm3"
+    text = (rm3 / "rm3.toml").read_text()
+    for name in ("rm3.out", "float.stl", "plate.stl"):
+        text = text.replace(f'"{name}"', f'"{(rm3 / name).as_posix()}"')
+    (tmp_path / DEVICE_FILE).write_text(text)
+    slave = HexsimDevice(instance_name="db", resources=str(tmp_path))
+    slave.database_file = str(BASELINE_FILE)
+    why = (r"(?s)database_file: .*baseline_hydro.h5 does not fit the bodies of device file "
+           r".*device.toml: .*'float' is not one of the database's bodies")  # fmt: skip
+    with pytest.raises(HexsimInputError, match=why):
+        slave.initialize()
+    slave.database_file = str(tmp_path / "none.h5")
+    with pytest.raises(HexsimInputError, match="database_file: hydro database not found"):
+        slave.initialize()
