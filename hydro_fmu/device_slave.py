@@ -18,7 +18,11 @@ Waves: ``wave_kind`` 0 none / 1 regular / 2 JONSWAP (``wave_gamma`` 1: Pierson-M
 ``internal_step``. ``pto_mode`` 0 the file's PTOs, 1 every PTO joint locked at
 ``<joint>_set_position`` (``<joint>_force`` the lock's), 2 held there by a PI with the file's
 ``held_gains``. ``end_stops`` false: the file's
-end stops left out; ``drag`` false: its drag members left out. With ``joint_reactions`` true:
+end stops left out; ``drag`` false: its drag members left out; ``drag_ca`` their Morison inertia
+correction (members with a ``volume``); ``<coordinate>_quadratic_drag`` c in -c u|u| (RK4 steps);
+``radiation`` 0 the state-space fit, 1 every pair convolved; ``database_file`` another database
+(``[fmu] database_device``: the device regenerated from it; else under the file's bodies,
+checked). With ``joint_reactions`` true:
 per joint the wrench it transmits to its child ``<joint>_reaction_Fx .. _Mz``
 (``hydro_fmu.device.reactions``). ``hydrostatics`` 0 linear (default) / 1 nonlinear: buoyancy
 and weight from the bodies' ``hydrostatics_mesh`` at the pose (``hydro_fmu.device.hydrostatics``;

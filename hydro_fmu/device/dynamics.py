@@ -18,8 +18,10 @@ undisturbed wave particle velocity, today's strip code) is evaluated at the star
 internal step and held over it. PTO end stops (``timedomain.pto.end_stop_force``: the flaps'
 buffer d^n (k_s + c_s d') past a stop, never pulling) switch a step that starts or ends past a
 stop to RK4 on the whole system, as today's platform model, in sub-steps short beside the
-contact's time scales (``_contact_substeps``). A joint held by a
-PI (``held_by = "pi"``) keeps its coordinate: -kp (q - x_set) - kd u in K_pto, B_pto and
+contact's time scales (``_contact_substeps``); with ``quadratic_drag`` (-c u|u| per
+coordinate, today's per-DOF drag) every internal step is RK4, the drag at each stage;
+``force_convolution``: every pair's memory convolved (today's platform ``radiation = 1``).
+A joint held by a PI (``held_by = "pi"``) keeps its coordinate: -kp (q - x_set) - kd u in K_pto, B_pto and
 -ki e with de/dt = q - x_set an extra state.
 
 ``locked`` coordinates (the device FMU's ``pto_mode`` 1, today's held flaps) stay where they
