@@ -21,8 +21,8 @@ stop to RK4 on the whole system, as today's platform model, in sub-steps short b
 contact's time scales (``_contact_substeps``); with ``quadratic_drag`` (-c u|u| per
 coordinate, today's per-DOF drag) every internal step is RK4, the drag at each stage;
 ``force_convolution``: every pair's memory convolved (today's platform ``radiation = 1``).
-A joint held by a PI (``held_by = "pi"``) keeps its coordinate: -kp (q - x_set) - kd u in K_pto, B_pto and
--ki e with de/dt = q - x_set an extra state.
+A joint held by a PI (``held_by = "pi"``) keeps its coordinate: -kp (q - x_set) - kd u in
+K_pto, B_pto and -ki e with de/dt = q - x_set an extra state.
 
 ``locked`` coordinates (the device FMU's ``pto_mode`` 1, today's held flaps) stay where they
 start, at rest: (M_q + A_inf,q) is inverted over the others only (their rows of the inverse
