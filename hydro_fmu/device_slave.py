@@ -20,9 +20,9 @@ Waves: ``wave_kind`` 0 none / 1 regular / 2 JONSWAP (``wave_gamma`` 1: Pierson-M
 ``held_gains``. ``end_stops`` false: the file's
 end stops left out; ``drag`` false: its drag members left out; ``drag_ca`` their Morison inertia
 correction (members with a ``volume``); ``<coordinate>_quadratic_drag`` c in -c u|u| (RK4 steps);
-``radiation`` 0 the state-space fit, 1 every pair convolved; ``database_file`` another database
-(``[fmu] database_device``: the device regenerated from it; else under the file's bodies,
-checked). With ``joint_reactions`` true:
+``radiation`` 0 the state-space fit, 1 every pair convolved (``[fmu] convolution_kernel``);
+``database_file`` another database (``[fmu] database_device``: the device regenerated from it;
+else under the file's bodies, checked). With ``joint_reactions`` true:
 per joint the wrench it transmits to its child ``<joint>_reaction_Fx .. _Mz``
 (``hydro_fmu.device.reactions``). ``hydrostatics`` 0 linear (default) / 1 nonlinear: buoyancy
 and weight from the bodies' ``hydrostatics_mesh`` at the pose (``hydro_fmu.device.hydrostatics``;
@@ -341,6 +341,7 @@ class HexsimDevice(HexsimSlave):
                 model, waves, self.p("internal_step"), radiation=rad, reactions=react,
                 hydrostatics=("linear", "nonlinear")[hs], locked=locked,
                 drag_ca=self.p("drag_ca"), force_convolution=bool(conv),
+                matched_kernel=self._fmu.convolution_kernel == "matched",
                 quadratic_drag=[self.p(f"{c}_quadratic_drag") for c in self._coords],
             )  # fmt: skip
         except HexsimInputError as exc:

@@ -20,7 +20,8 @@ buffer d^n (k_s + c_s d') past a stop, never pulling) switch a step that starts 
 stop to RK4 on the whole system, as today's platform model, in sub-steps short beside the
 contact's time scales (``_contact_substeps``); with ``quadratic_drag`` (-c u|u| per
 coordinate, today's per-DOF drag) every internal step is RK4, the drag at each stage;
-``force_convolution``: every pair's memory convolved (today's platform ``radiation = 1``).
+``force_convolution``: every pair's memory convolved (``matched_kernel``: today's platform
+``radiation = 1``).
 A joint held by a PI (``held_by = "pi"``) keeps its coordinate: -kp (q - x_set) - kd u in
 K_pto, B_pto and -ki e with de/dt = q - x_set an extra state.
 
@@ -137,6 +138,7 @@ class DeviceDynamics:
         drag_ca: float = 0.0,
         quadratic_drag: Sequence[float] | None = None,
         force_convolution: bool = False,
+        matched_kernel: bool = False,
     ):
         """``reactions``: the joints whose reaction wrenches to compute (``reaction``);
         ``hydrostatics``: ``"linear"`` (C_q) or ``"nonlinear"`` (the bodies' hull meshes);
@@ -146,8 +148,9 @@ class DeviceDynamics:
         the drag members' Morison inertia correction; ``quadratic_drag``: c_k per coordinate,
         -c_k u_k |u_k| at every RK4 stage (any c_k > 0: every step by RK4, as today's platform
         model); ``force_convolution``: the radiation memory by convolution for every pair (no
-        state-space fit; ``radiation`` must then be None), the kernel matched to the BEM data
-        at the step (today's platform ``radiation = 1``)."""
+        state-space fit; ``radiation`` must then be None), K(t) as tabulated or, with
+        ``matched_kernel``, matched to the BEM data at the step (today's platform
+        ``radiation = 1``; RM3's WAMIT data diverge with it)."""
         self.model = model
         self.h = check_positive("internal_step", internal_step)
         n = self.n = model.n_q
@@ -178,7 +181,7 @@ class DeviceDynamics:
                 force_convolution=force_convolution,
             )
         self.rad = radiation
-        self._all_convolved = force_convolution
+        self._matched = force_convolution and matched_kernel
         self._has_conv = radiation.has_convolution
         self.hydrostatics = None  # MeshHydrostatics when nonlinear
         stiffness = model.C
@@ -325,11 +328,11 @@ class DeviceDynamics:
                 raise HexsimInputError(
                     "step", "the radiation convolution needs one internal step length throughout"
                 )
-            # all pairs convolved (force_convolution): today's platform kernel, matched to the
-            # BEM data at the step; else the pairs the fit left: K(t) as tabulated (WEC-Sim's)
+            # K(t) as tabulated (WEC-Sim's), or today's platform kernel matched to the BEM data
+            # at the step (all pairs convolved, matched_kernel)
             self._conv[key] = (
                 self.rad.convolution(h)
-                if self._all_convolved
+                if self._matched
                 else Convolution(self.rad.conv_time, self.rad.conv_kernel, h)
             )
         return self._conv[key]

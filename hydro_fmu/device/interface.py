@@ -8,6 +8,10 @@ declares another interface for the same model, key by key:
                  parameter; each published name once, but one published parameter may set
                  several device parameters of one unit, e.g. today's ``drag_flap`` the three
                  hinges' ``<coordinate>_quadratic_drag``; checked when the FMU is built)
+``convolution_kernel`` the kernel of the FMU's ``radiation = 1`` (every pair convolved):
+                 ``"tabulated"`` (default: K(t) = (2/pi) int B cos(wt) dw as tabulated, WEC-Sim's;
+                 RM3 needs it) or ``"matched"`` (matched to the BEM data at the step:
+                 today's platform FMU, ``RadiationModel.convolution``)
 ``database_device`` optional: the generator that makes the whole device file from a database
                  (``"platform"``: ``hydro_fmu.device.platform``); with the FMU parameter
                  ``database_file`` set, the device is generated from that database (bodies,
@@ -32,7 +36,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 JONSWAP_BANDS = ("database", "peak")
-KEYS = {"names", "load_inputs", "accelerations", "parameters", "jonswap_band", "database_device"}
+KEYS = {"names", "load_inputs", "accelerations", "parameters", "jonswap_band", "database_device",
+        "convolution_kernel"}
+KERNELS = ("tabulated", "matched")  # convolution_kernel
 GENERATORS = ("platform",)  # database_device
 
 
@@ -46,6 +52,7 @@ class FmuInterface:
     parameters: dict[str, float | int | bool] = field(default_factory=dict)
     jonswap_band: str = "database"
     database_device: str | None = None  # the generator of the device from a database
+    convolution_kernel: str = "tabulated"  # of the FMU's radiation = 1
 
     def name(self, device_name: str) -> str:
         """The published name of the device variable ``device_name``."""
@@ -109,6 +116,11 @@ def parse_interface(c, table, load_points: set[str]) -> FmuInterface:
         c.add("fmu.jonswap_band", f"must be one of {JONSWAP_BANDS}, got {band!r}")
     else:
         out.jonswap_band = band
+    kernel = table.get("convolution_kernel", "tabulated")
+    if kernel not in KERNELS:
+        c.add("fmu.convolution_kernel", f"must be one of {KERNELS}, got {kernel!r}")
+    else:
+        out.convolution_kernel = kernel
     gen = table.get("database_device")
     if gen is not None and gen not in GENERATORS:
         c.add("fmu.database_device", f"must be one of {GENERATORS}, got {gen!r}")

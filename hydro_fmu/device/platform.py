@@ -154,6 +154,7 @@ def _fmu_table() -> list[str]:
 
     step = HydroParameters().internal_step
     lines = ["", "[fmu]", 'jonswap_band = "peak"', 'database_device = "platform"',
+             'convolution_kernel = "matched"',
              f'accelerations = ["{LOAD_POINT}"]',
              f"parameters = {{ internal_step = {step!r} }}", "", "[fmu.names]"]  # fmt: skip
     lines += [f'{k} = "{v}"' for k, v in todays_names().items()]
