@@ -156,8 +156,8 @@ def test_platform_device_fmu_options_as_todays(fmus, heavy_database, todays_defa
     "start, message",
     [
         ({"pto_mode": 3}, "bad input: pto_mode: must be 0, 1 or 2, got 3"),
-        ({"hydrostatics": 1}, "bad input: hydrostatics: 1 needs the hull meshes of device file .*"
-         "body platform.hydrostatics_mesh"),
+        ({"hydrostatics": 1}, "(?s)bad input: hydrostatics: 1 needs the hull meshes of device "
+         "file .*body platform.hydrostatics_mesh"),
         ({"hydrostatics": 2}, "bad input: hydrostatics: 0 linear or 1 nonlinear, got 2"),
         ({"radiation": 2}, "bad input: radiation: must be 0 or 1, got 2"),
         ({"drag_flap": -1.0}, "bad input: drag_flap: must be >= 0"),
