@@ -18,7 +18,11 @@ Waves: ``wave_kind`` 0 none / 1 regular / 2 JONSWAP (``wave_gamma`` 1: Pierson-M
 ``internal_step``. ``pto_mode`` 0 the file's PTOs, 1 every PTO joint locked at
 ``<joint>_set_position`` (``<joint>_force`` the lock's), 2 held there by a PI with the file's
 ``held_gains``. ``end_stops`` false: the file's
-end stops left out; ``drag`` false: its drag members left out. With ``joint_reactions`` true:
+end stops left out; ``drag`` false: its drag members left out; ``drag_ca`` their Morison inertia
+correction (members with a ``volume``); ``<coordinate>_quadratic_drag`` c in -c u|u| (RK4 steps);
+``radiation`` 0 the state-space fit, 1 every pair convolved (``[fmu] convolution_kernel``);
+``database_file`` another database (``[fmu] database_device``: the device regenerated from it;
+else under the file's bodies, checked). With ``joint_reactions`` true:
 per joint the wrench it transmits to its child ``<joint>_reaction_Fx .. _Mz``
 (``hydro_fmu.device.reactions``). ``hydrostatics`` 0 linear (default) / 1 nonlinear: buoyancy
 and weight from the bodies' ``hydrostatics_mesh`` at the pose (``hydro_fmu.device.hydrostatics``;
@@ -84,6 +88,14 @@ class HexsimDevice(HexsimSlave):
         if causality == "parameter" and name in self._fmu.parameters:
             start = type(start)(self._fmu.parameters[name])
             self._set_params.discard(name)
+        prev = self._declared.get(pub)
+        if prev is not None:  # one published parameter setting several device parameters
+            if prev != (causality, unit, start) or causality != "parameter":
+                raise HexsimInputError(f"device file {self._device.source} [fmu.names]",
+                                       f"{pub!r} published for variables that are not "
+                                       "parameters of one unit and start value")  # fmt: skip
+            return
+        self._declared[pub] = (causality, unit, start)
         self.declare(pub, causality, start, unit, what, **kw)
 
     def p(self, name: str):
@@ -99,6 +111,7 @@ class HexsimDevice(HexsimSlave):
         self._device = dev = load_device(self._dir / DEVICE_FILE)
         self._fmu = dev.fmu
         self._pub: dict[str, str] = {}
+        self._declared: dict[str, tuple] = {}  # published name -> (causality, unit, start)
         self._set_params = set(self._fmu.parameters)
         kin = device_kinematics(dev, np.zeros((len(dev.bodies), 3)))  # names only
         d = self._d
@@ -135,6 +148,16 @@ class HexsimDevice(HexsimSlave):
           kind="integer")  # fmt: skip
         d("end_stops", "parameter", True, "", "the device file's end stops", kind="boolean")
         d("drag", "parameter", True, "", "the device file's Morison drag members", kind="boolean")
+        d("drag_ca", "parameter", 0.0, "1", "Morison inertia correction Ca of the drag members "
+          "with a volume (0: the BEM added mass alone)")  # fmt: skip
+        for c in self._coords:
+            rot = self._cu[c] == "rad"
+            d(f"{c}_quadratic_drag", "parameter", 0.0, "N.m.s2" if rot else "N.s2/m2",
+              f"quadratic drag -c u|u| on {c} (any > 0: RK4 steps)")  # fmt: skip
+        d("radiation", "parameter", 0, "", "0 fitted state space, 1 convolution of K(t)",
+          kind="integer")  # fmt: skip
+        d("database_file", "parameter", "", "", "hydro database (BEMIO HDF5) of the device's "
+          "bodies; empty: the device file's", kind="string")  # fmt: skip
         sources = self._fmu.sources([lp.name for lp in dev.load_points])
         self._sources = [pt for _, pt in sources]  # the load point of each source
         inputs = []
@@ -190,9 +213,50 @@ class HexsimDevice(HexsimSlave):
         self._dyn = None
 
     # -- set-up ---------------------------------------------------------------------------------
+    def _database_device(self):
+        """The device of the FMU parameter ``database_file`` (empty: the device file's): the
+        file's ``[fmu] database_device`` generator's device of that database, or the file's
+        bodies over it; a database that does not fit them is refused, naming the file."""
+        name = str(self.p("database_file"))
+        if not name:
+            return copy.deepcopy(self._device)
+        path, where = Path(name), self._pub["database_file"]
+        if not path.is_file():
+            raise HexsimInputError(where, f"hydro database not found: {path}")
+        from hydro_fmu.device.file import FORMATS
+
+        own = self._device
+        try:
+            if self._fmu.database_device == "platform":
+                from hydro_fmu.device.database import read_bemio_database
+                from hydro_fmu.device.platform import platform_device
+
+                dev = platform_device(read_bemio_database(path), path, fmu_interface=True)
+                dev.fmu = own.fmu
+            else:
+                dev = copy.deepcopy(own)
+                dev.database_file = path
+                dev.database_format = FORMATS.get(path.suffix.lower(), "bemio")
+        except Exception as exc:  # noqa: BLE001 - any failure: the file does not fit
+            raise self._misfit(path, exc) from None
+
+        def shape(d):
+            stops = [j.name for j in d.joints if j.pto is not None and j.pto.end_stops]
+            joints = [(j.name, j.type) for j in d.joints]
+            return [b.name for b in d.bodies], joints, [p.name for p in d.load_points], stops
+
+        if shape(dev) != shape(own):
+            raise HexsimInputError(where, f"{path}: its device {shape(dev)} is not that of "
+                                   f"device file {own.source} {shape(own)}")  # fmt: skip
+        return dev
+
+    def _misfit(self, path, exc: Exception) -> HexsimInputError:
+        return HexsimInputError(self._pub["database_file"], f"{path} does not fit the bodies of "
+                                f"device file {self._device.source}: {exc}")  # fmt: skip
+
     def _device_now(self):
-        """The device file's device with the PTO parameters applied (a copy)."""
-        dev = copy.deepcopy(self._device)
+        """The device (``_database_device``) with the PTO parameters applied (a copy)."""
+        dev = self._database_device()
         mode = int(self.p("pto_mode"))
         if mode not in (0, 1, 2):
             raise HexsimInputError(self._pub["pto_mode"], f"must be 0, 1 or 2, got {mode}")
@@ -248,22 +312,44 @@ class HexsimDevice(HexsimSlave):
 
         check_positive(self._pub["internal_step"], self.p("internal_step"))
         dev = self._device_now()
-        model = build_device_model(dev)
+        try:
+            model = build_device_model(dev)  # the bodies against the database
+        except Exception as exc:  # noqa: BLE001 - with another database: it does not fit
+            if not self.p("database_file"):
+                raise
+            raise self._misfit(dev.database_file, exc) from None
         waves = self._waves(model.db)
         rad = None
         cache = self._dir / RADIATION_FILE
-        if cache.exists():  # the fit made at build time (None if for another device)
+        conv = int(self.p("radiation"))
+        if conv not in (0, 1):
+            raise HexsimInputError(self._pub["radiation"], f"must be 0 or 1, got {conv}")
+        if cache.exists() and not conv:  # the fit made at build time (None if for another)
             rad = RadiationModel.load(cache, key=radiation_key(dev.database_file))
         react = [j.name for j in dev.joints] if self.p("joint_reactions") else []
         hs = int(self.p("hydrostatics"))
         if hs not in (0, 1):
             raise HexsimInputError(self._pub["hydrostatics"], f"0 linear or 1 nonlinear, got {hs}")
+        check_positive(self._pub["drag_ca"], self.p("drag_ca"), allow_zero=True)
+        for c in self._coords:
+            check_positive(self._pub[f"{c}_quadratic_drag"], self.p(f"{c}_quadratic_drag"),
+                           allow_zero=True)  # fmt: skip
         pto_index = [model.kin.joint_coordinates(j.name).start for j in self._ptos]
         locked = pto_index if int(self.p("pto_mode")) == 1 else []
-        dyn = self._dyn = DeviceDynamics(
-            model, waves, self.p("internal_step"), radiation=rad, reactions=react,
-            hydrostatics=("linear", "nonlinear")[hs], locked=locked,
-        )  # fmt: skip
+        try:
+            dyn = self._dyn = DeviceDynamics(
+                model, waves, self.p("internal_step"), radiation=rad, reactions=react,
+                hydrostatics=("linear", "nonlinear")[hs], locked=locked,
+                drag_ca=self.p("drag_ca"), force_convolution=bool(conv),
+                matched_kernel=self._fmu.convolution_kernel == "matched",
+                quadratic_drag=[self.p(f"{c}_quadratic_drag") for c in self._coords],
+            )  # fmt: skip
+        except HexsimInputError as exc:
+            if hs != 1 or "hydrostatics_mesh" not in str(exc):
+                raise
+            where = f"device file {self._device.source}"
+            raise HexsimInputError(self._pub["hydrostatics"],
+                                   f"1 needs the hull meshes of {where}: {exc}") from None
         if not self.p("drag"):
             dyn.drag = None
         dyn.X[: model.n_q] = [self.p(f"{c}_start") for c in self._coords]
