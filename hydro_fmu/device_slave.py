@@ -324,7 +324,8 @@ class HexsimDevice(HexsimSlave):
         conv = int(self.p("radiation"))
         if conv not in (0, 1):
             raise HexsimInputError(self._pub["radiation"], f"must be 0 or 1, got {conv}")
-        if cache.exists() and not conv:  # the fit made at build time (None if for another)
+        matched = self._fmu.convolution_kernel == "matched"
+        if cache.exists() and (not conv or matched):  # the build-time fit (None if for another)
             rad = RadiationModel.load(cache, key=radiation_key(dev.database_file))
         react = [j.name for j in dev.joints] if self.p("joint_reactions") else []
         hs = int(self.p("hydrostatics"))
@@ -341,7 +342,7 @@ class HexsimDevice(HexsimSlave):
                 model, waves, self.p("internal_step"), radiation=rad, reactions=react,
                 hydrostatics=("linear", "nonlinear")[hs], locked=locked,
                 drag_ca=self.p("drag_ca"), force_convolution=bool(conv),
-                matched_kernel=self._fmu.convolution_kernel == "matched",
+                matched_kernel=matched,
                 quadratic_drag=[self.p(f"{c}_quadratic_drag") for c in self._coords],
             )  # fmt: skip
         except HexsimInputError as exc:

@@ -147,10 +147,10 @@ class DeviceDynamics:
         memory kept; ``lock_reaction`` the generalized force that holds them); ``drag_ca``:
         the drag members' Morison inertia correction; ``quadratic_drag``: c_k per coordinate,
         -c_k u_k |u_k| at every RK4 stage (any c_k > 0: every step by RK4, as today's platform
-        model); ``force_convolution``: the radiation memory by convolution for every pair (no
-        state-space fit; ``radiation`` must then be None), K(t) as tabulated or, with
-        ``matched_kernel``, matched to the BEM data at the step (today's platform
-        ``radiation = 1``; RM3's WAMIT data diverge with it)."""
+        model); ``force_convolution``: the radiation memory by convolution for every pair, K(t)
+        as tabulated or, with ``matched_kernel``, matched to the BEM data at the step from the
+        passive state-space fit's K(t) (today's platform ``radiation = 1``; a given
+        ``radiation`` fit is that prior; RM3's WAMIT data diverge with it)."""
         self.model = model
         self.h = check_positive("internal_step", internal_step)
         n = self.n = model.n_q
@@ -168,7 +168,16 @@ class DeviceDynamics:
             self.minv = np.zeros((n, n))
             self.minv[np.ix_(free, free)] = np.linalg.inv(minf[np.ix_(free, free)])
         if radiation is not None and force_convolution:
-            raise HexsimInputError("radiation", "a given fit and force_convolution exclude")
+            # a given state-space fit is the matched kernel's prior (as fitting afresh makes it)
+            conv_data = (db.omega, reduce(J, db.radiation_damping), reduce(J, db.added_mass),
+                         self.a_inf)  # fmt: skip
+            given = radiation.convolved(db.irf_time, reduce_stack(J, db.irf), conv_data)
+            if not matched_kernel or given is None:
+                raise HexsimInputError(
+                    "radiation", "a given fit and force_convolution need the matched kernel "
+                    "and a passive state-space fit of every pair"
+                )  # fmt: skip
+            radiation = given
         if radiation is None:
             radiation = fit_radiation(
                 db.irf_time,
