@@ -287,7 +287,6 @@ _BARY = np.array(
     + [[b, b, a] for a, b in zip(_DUN_A, _DUN_B, strict=True)]
 )
 _BARY_W = np.concatenate([_DUN_W, _DUN_W, _DUN_W])  # sums to 1
-_MID = np.array([[0.5, 0.5, 0.0], [0.0, 0.5, 0.5], [0.5, 0.0, 0.5]])  # degree-2 exact
 
 
 def clip_triangles(tris: Array, level: float | Array = 0.0) -> Array:
@@ -321,13 +320,17 @@ def clip_triangles(tris: Array, level: float | Array = 0.0) -> Array:
     return np.concatenate([triA, triB], axis=-3)
 
 
-def _points_and_sz(tris: Array, bary: Array) -> tuple[Array, Array]:
-    sz = 0.5 * (
+def _signed_area_z(tris: Array) -> Array:
+    """The triangles' z components of their vector area (..., T)."""
+    return 0.5 * (
         (tris[..., 1, 0] - tris[..., 0, 0]) * (tris[..., 2, 1] - tris[..., 0, 1])
         - (tris[..., 1, 1] - tris[..., 0, 1]) * (tris[..., 2, 0] - tris[..., 0, 0])
     )
+
+
+def _points_and_sz(tris: Array, bary: Array) -> tuple[Array, Array]:
     pts = np.einsum("qk,...kc->...qc", bary, tris)  # (..., T, Q, 3)
-    return pts, sz
+    return pts, _signed_area_z(tris)
 
 
 def solid_moments(tris: Array, level: float | Array = np.inf) -> dict[str, Array]:
@@ -379,10 +382,17 @@ def wet_integrals(tris: Array, segments: Array | None = None) -> dict[str, Array
     """
     n = tris.shape[-3]
     c = clip_triangles(tris, 0.0)
-    pts, sz = _points_and_sz(c, _MID)
+    sz = _signed_area_z(c)
+    pts = 0.5 * (c + c[..., [1, 2, 0], :])  # edge midpoints: degree-2 exact
     x, y, z = pts[..., 0], pts[..., 1], pts[..., 2]
-    f = np.stack([z, x * z, y * z, 0.5 * z * z, np.ones_like(z), x, y, x * x, y * y, x * y], -1)
-    per_tri = sz[..., None] * f.mean(-2)  # (..., 2n, 10)
+
+    def mean(g: Array) -> Array:  # over the 3 midpoints
+        return (g[..., 0] + g[..., 1] + g[..., 2]) / 3.0
+
+    xz, yz = x * z, y * z
+    f = [mean(z), mean(xz), mean(yz), mean(0.5 * z * z), np.ones(z.shape[:-1]), mean(x),
+         mean(y), mean(x * x), mean(y * y), mean(x * y)]  # fmt: skip
+    per_tri = sz[..., None] * np.stack(f, -1)  # (..., 2n, 10)
     per_tri = per_tri[..., :n, :] + per_tri[..., n:, :]
     if segments is None:
         tot = per_tri.sum(-2)  # (..., 10)
