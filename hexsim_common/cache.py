@@ -9,11 +9,14 @@ from __future__ import annotations
 
 import hashlib
 import os
+from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 from hexsim_common.logs import get_logger
 
 log = get_logger("cache")
+T = TypeVar("T")
 
 
 def cache_dir(kind: str) -> Path:
@@ -64,3 +67,26 @@ def verify(path: str | Path) -> bool:
         log.warning("cache entry %s does not match its content hash: not used, recomputed", path)
         return False
     return True
+
+
+def write_sealed(path: str | Path, write: Callable[[Path], object]) -> Path:
+    """A cache entry written safely: ``write(tmp)`` to a temporary name beside ``path``, sealed
+    with its content hash, then renamed into place (a crash leaves no half-written entry)."""
+    path = Path(path)
+    tmp = path.with_suffix(f".tmp{os.getpid()}{path.suffix}")
+    write(tmp)
+    seal(tmp, path)
+    os.replace(tmp, path)
+    return path
+
+
+def read_verified(path: str | Path, read: Callable[[Path], T]) -> T | None:
+    """``read(path)`` of a cache entry, or None when it is absent, does not match its sealed
+    hash (with a warning) or cannot be read."""
+    path = Path(path)
+    if not path.exists() or not verify(path):
+        return None
+    try:
+        return read(path)
+    except (OSError, KeyError, ValueError):
+        return None

@@ -61,6 +61,14 @@ def check_range(name: str, value: Any, lo: float, hi: float) -> float:
     return x
 
 
+def check_finite_named(names: Iterable[str], values: Iterable[float]) -> None:
+    """Raise naming the first of ``names`` whose value in ``values`` is NaN or infinite (an FMU's
+    inputs, checked after their sum came out non-finite)."""
+    for name, v in zip(names, values, strict=True):
+        if not math.isfinite(v):
+            raise HexsimInputError(name, f"must be finite, got {v}")
+
+
 def check_finite_array(name: str, values: Iterable[float]) -> None:
     """Raise if any element of ``values`` is NaN or infinite, naming its index."""
     for i, v in enumerate(values):

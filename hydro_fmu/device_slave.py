@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hexsim_common.errors import HexsimInputError, check_positive
+from hexsim_common.errors import HexsimInputError, check_finite_named, check_positive
 from hexsim_common.fmi_slave import HexsimSlave
 from hexsim_common.signals import ACCELERATION, LOAD, POSE, VELOCITY, names
 from hydro_fmu.device.kinematics import FREE_DOFS
@@ -136,8 +136,7 @@ class HexsimDevice(HexsimSlave):
         self._ptos = [j for j in dev.joints if j.pto is not None and not j.pto.locked]
         self._stopped = [j for j in self._ptos if j.pto.end_stops is not None]
         for j in self._ptos:
-            u = "m" if j.type == "prismatic" else "rad"
-            f = "N" if j.type == "prismatic" else "N.m"
+            u, f = ("m", "N") if j.type == "prismatic" else ("rad", "N.m")
             d(f"{j.name}_damping", "parameter", -1.0, f"{f}.s/{u}",
               f"PTO damping of {j.name}; < 0: the device file's")  # fmt: skip
             d(f"{j.name}_stiffness", "parameter", float(j.pto.stiffness), f"{f}/{u}",
@@ -186,13 +185,14 @@ class HexsimDevice(HexsimSlave):
                 out("lin", f"{lp.name}_{sig.name}", sig.unit, f"{lp.name} displacement {sig.name}")
             for sig in VELOCITY:
                 out("lin", f"{lp.name}_{sig.name}", sig.unit, f"{lp.name} velocity {sig.name}")
+        force_unit = {j.name: "N" if j.type == "prismatic" else "N.m" for j in self._ptos}
         for j in self._ptos:
-            f = "N" if j.type == "prismatic" else "N.m"
+            f = force_unit[j.name]
             out("force", f"{j.name}_force", f, f"PTO force/torque of {j.name} (stops excluded)")
             out("power", f"{j.name}_power", "W", f"absorbed PTO power of {j.name}")
         for j in self._stopped:
-            f = "N" if j.type == "prismatic" else "N.m"
-            out("stop", f"{j.name}_stop_force", f, f"end-stop force of {j.name} (0 inside)")
+            out("stop", f"{j.name}_stop_force", force_unit[j.name],
+                f"end-stop force of {j.name} (0 inside)")  # fmt: skip
         for pt in self._fmu.accelerations:
             for sig in ACCELERATION:
                 out("acc", f"{pt}_{sig.name}", sig.unit, f"{pt} acceleration {sig.name}")
@@ -256,6 +256,8 @@ class HexsimDevice(HexsimSlave):
 
     def _device_now(self):
         """The device (``_database_device``) with the PTO parameters applied (a copy)."""
+        from hydro_fmu.device.file import WAVE_PERIOD
+
         dev = self._database_device()
         mode = int(self.p("pto_mode"))
         if mode not in (0, 1, 2):
@@ -268,7 +270,7 @@ class HexsimDevice(HexsimSlave):
             damping = self.p(f"{name}_damping")
             if damping >= 0:
                 p.damping = float(damping)
-            elif p.damping == "optimal" and p.optimal_period == "wave_period":
+            elif p.damping == "optimal" and p.optimal_period == WAVE_PERIOD:
                 if period > 0:
                     p.optimal_period = period
                 elif int(self.p("wave_kind")) != 0:
@@ -376,9 +378,7 @@ class HexsimDevice(HexsimSlave):
     def _loads(self) -> dict:
         f = self._in
         if not math.isfinite(np.add.reduce(f)):
-            for name, v in zip(self._inputs, f.tolist(), strict=True):
-                if not math.isfinite(v):
-                    raise HexsimInputError(name, f"must be finite, got {v}")
+            check_finite_named(self._inputs, f.tolist())
         loads: dict = {}
         for k, pt in enumerate(self._sources):
             w = f[6 * k : 6 * k + 6]

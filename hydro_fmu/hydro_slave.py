@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hexsim_common.errors import HexsimInputError, check_positive
+from hexsim_common.errors import HexsimInputError, check_finite_named, check_positive
 from hexsim_common.fmi_slave import HexsimSlave
 from hexsim_common.signals import AERO_LOAD, MOOR_LOAD, names
 from hydro_fmu.parameters import INPUTS, OUTPUT_GROUPS, OUTPUTS, HydroParameters
@@ -73,9 +73,7 @@ class HexsimHydro(HexsimSlave):
     def step(self, t: float, dt: float) -> None:
         f = self._aero + self._moor
         if not math.isfinite(np.add.reduce(f)):  # a non-finite input makes the sum non-finite
-            for name, v in zip(self._inputs, self._in.tolist(), strict=True):
-                if not math.isfinite(v):
-                    raise HexsimInputError(name, f"must be finite, got {v}")
+            check_finite_named(self._inputs, self._in.tolist())
         self._dyn.step(t, dt, f)
         self._publish()
 

@@ -235,7 +235,7 @@ def plant_schedule(
     above = pitch_op > p.min_pitch + 1e-6
     rated_wind = float(winds[np.argmax(above)]) if above.any() else float(winds[-1])
     # gain schedule on the above-rated branch
-    sched_b, sched_kp, sched_ki = [], [], []
+    sched_b, plant_a, plant_b = [], [], []  # the pitch loop plant A, B per point
     for v, beta in zip(winds[above], pitch_op[above], strict=True):
         db = math.radians(0.25)
         q_up = _aero_torque(tab, spec, v, om_r, beta + db)
@@ -247,8 +247,8 @@ def plant_schedule(
         if p.pc_const_power_pole:
             A += p_mech / (om_r * om_r * J)  # d(-Ng Q_gen)/d omega at constant power
         sched_b.append(beta)
-        sched_kp.append(A)
-        sched_ki.append(B)
+        plant_a.append(A)
+        plant_b.append(B)
     sched_b = np.r_[p.min_pitch, sched_b]
     # peak shaving: the smallest pitch keeping the thrust below ps_percent x the peak
     min_ps = np.full(winds.size, p.min_pitch)
@@ -264,7 +264,7 @@ def plant_schedule(
     return Tuning(
         tsr_opt, cp_opt, k, kp_vs, ki_vs, rated_wind, sched_b, np.empty(0), np.empty(0), winds,
         pitch_op, om_op, thrust_op, min_ps,
-    ), sched_kp, sched_ki  # fmt: skip
+    ), plant_a, plant_b  # fmt: skip
 
 
 class BuiltinController:

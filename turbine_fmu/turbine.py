@@ -35,7 +35,7 @@ import math
 from dataclasses import dataclass
 from dataclasses import field as dc_field
 
-from hexsim_common.errors import HexsimInputError
+from hexsim_common.errors import check_finite_named
 from hexsim_common.signals import inputs_of, names
 from turbine_fmu.controller import BuiltinController, ControllerParams
 from turbine_fmu.parked import ParkedRotor, tower_drag_area
@@ -139,9 +139,7 @@ class Turbine:
         """Set the 18 kinematic inputs (pose, velocities, accelerations), checked finite."""
         u = list(values)
         if not math.isfinite(sum(u)):  # a finite sum means every value is finite
-            for i, v in enumerate(u):
-                if not math.isfinite(v):
-                    raise HexsimInputError(self.inputs[i], f"must be finite, got {v}")
+            check_finite_named(self.inputs, u)
         self.u = u
 
     # -- one step -------------------------------------------------------------------------------

@@ -18,11 +18,10 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from pathlib import Path
 
 from hexsim_common.cache import cache_dir as shared_cache_dir
-from hexsim_common.cache import seal, verify
+from hexsim_common.cache import read_verified, write_sealed
 from hydro_fmu.database import HydroDatabase
 
 FORMAT_VERSION = "hexsim-hydro-db-1"
@@ -77,25 +76,14 @@ def load_hull(key: str):
     matching its content hash."""
     from hydro_fmu.io.bemio import read_capytaine_netcdf
 
-    path = hull_path(key)
-    if not path.exists() or not verify(path):
-        return None
-    try:
-        return read_capytaine_netcdf(path)
-    except (OSError, KeyError, ValueError):
-        return None
+    return read_verified(hull_path(key), read_capytaine_netcdf)
 
 
 def store_hull(key: str, dataset) -> Path:
     """Write capytaine's ``dataset`` of one solve as the entry of hull ``key``."""
     from hydro_fmu.io.bemio import write_capytaine_netcdf
 
-    path = hull_path(key)
-    tmp = path.with_suffix(f".tmp{os.getpid()}.nc")
-    write_capytaine_netcdf(dataset, tmp)
-    seal(tmp, path)
-    os.replace(tmp, path)
-    return path
+    return write_sealed(hull_path(key), lambda tmp: write_capytaine_netcdf(dataset, tmp))
 
 
 def entry_paths(key: str) -> tuple[Path, Path]:
@@ -109,13 +97,7 @@ def load(key: str) -> HydroDatabase | None:
     content hash (then with a warning)."""
     from hydro_fmu.io.bemio import read_database
 
-    h5, _ = entry_paths(key)
-    if not h5.exists() or not verify(h5):
-        return None
-    try:
-        return read_database(h5)
-    except (OSError, KeyError, ValueError):
-        return None
+    return read_verified(entry_paths(key)[0], read_database)
 
 
 def store(key: str, db: HydroDatabase, dataset=None) -> Path:
@@ -123,13 +105,7 @@ def store(key: str, db: HydroDatabase, dataset=None) -> Path:
     from hydro_fmu.io.bemio import write_bemio_h5, write_capytaine_netcdf
 
     h5, nc = entry_paths(key)
-    tmp = h5.with_suffix(f".tmp{os.getpid()}.h5")
-    write_bemio_h5(db, tmp)
-    seal(tmp, h5)
-    os.replace(tmp, h5)
+    write_sealed(h5, lambda tmp: write_bemio_h5(db, tmp))
     if dataset is not None:
-        tmpn = nc.with_suffix(f".tmp{os.getpid()}.nc")
-        write_capytaine_netcdf(dataset, tmpn)
-        seal(tmpn, nc)
-        os.replace(tmpn, nc)
+        write_sealed(nc, lambda tmp: write_capytaine_netcdf(dataset, tmp))
     return h5

@@ -17,7 +17,7 @@ import tomllib
 from pathlib import Path
 
 from hexsim_common.errors import HexsimInputError, HexsimInputErrors, check_positive
-from hydro_fmu.device.file import DEVICES_DIR, load_device
+from hydro_fmu.device.file import DEVICES_DIR, WAVE_PERIOD, load_device
 
 REQUIREMENTS = ["numpy>=2", "scipy>=1.11", "h5py>=3.10"]
 DATABASE_FILE = "database.h5"  # the device's database in the FMU, as our BEMIO h5
@@ -103,7 +103,7 @@ def _fixed_period(dev):
 
     dev = copy.deepcopy(dev)
     for j in dev.joints:
-        if j.pto is not None and j.pto.optimal_period == "wave_period":
+        if j.pto is not None and j.pto.optimal_period == WAVE_PERIOD:
             j.pto.optimal_period = 10.0
     return dev
 

@@ -381,9 +381,10 @@ class DeviceDynamics:
         (``device.drag``: relative to the undisturbed wave particle velocity)."""
         return np.zeros(self.n) if self.drag is None else self.drag.force(self.t, self.u)
 
-    def quadratic_drag_force(self) -> Array:
-        """c_k u_k |u_k| per coordinate (the drag is its negative; ``quadratic_drag``)."""
-        u = self.u
+    def quadratic_drag_force(self, u: Array | None = None) -> Array:
+        """c_k u_k |u_k| per coordinate at velocity u (default the current; the drag is its
+        negative; ``quadratic_drag``)."""
+        u = self.u if u is None else u
         return self.quadratic_drag * u * np.abs(u)
 
     def external_force(self, loads: dict[str, Array] | None) -> Array:
@@ -397,8 +398,7 @@ class DeviceDynamics:
         """dX/dt at state X with the generalized force f (the end stops at X added)."""
         dx = self.A @ X
         if self.quadratic_drag is not None:
-            u = X[self.iu]
-            f = f - self.quadratic_drag * u * np.abs(u)
+            f = f - self.quadratic_drag_force(X[self.iu])
         dx[self.iu] += self.minv @ (f + self.stop_force(X))
         dx[self.ie] -= self.set_points
         return dx
@@ -462,8 +462,7 @@ class DeviceDynamics:
         m_quad = max(1, int(np.ceil(h * self._rate_stops / 0.5)))
         for i in range(k):
             ti = t + i * h
-            ph = self.exc._phasor  # exp(-i w t_i) when the series is at t_i: the drag's too
-            z = ph[1] if ph is not None and ph[0] == ti else None
+            z = self.exc.phasor_at(ti)  # exp(-i w t_i) of the excitation: the drag's too
             f1, eta = self.exc.at_next(ti, h)
             extra = f_ext
             if self.drag is not None:  # at the step's start, held over it
@@ -543,10 +542,6 @@ class DeviceDynamics:
         return (self.body_maps @ self.u).reshape(-1, 6)
 
     def pto_own_force(self) -> Array:
-        """Force/torque of each PTO on its coordinate, end stops excluded."""
-        return self._pto_linear()
-
-    def _pto_linear(self) -> Array:
         """The PTOs' own force/torque on their coordinates (damper + spring, or the PI's
         -kp (q - x_set) - ki int - kd u), end stops excluded."""
         q, u, X, n = self.q, self.u, self.X, self.n
@@ -562,12 +557,12 @@ class DeviceDynamics:
     def pto_force(self) -> Array:
         """Force/torque of each PTO on its coordinate (its own, end stops included)."""
         fs = self.stop_force()
-        return self._pto_linear() + np.array([fs[p.index] for p in self.ptos])
+        return self.pto_own_force() + np.array([fs[p.index] for p in self.ptos])
 
     def pto_power(self) -> Array:
         """Absorbed power of each PTO (its own force, stops excluded: -F v)."""
         u = self.u
-        return -self._pto_linear() * np.array([u[p.index] for p in self.ptos])
+        return -self.pto_own_force() * np.array([u[p.index] for p in self.ptos])
 
     def get_state(self) -> dict:
         conv = {k: c.get_state() for k, c in self._conv.items()}

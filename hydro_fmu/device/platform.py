@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from hydro_fmu.database import BODIES, HydroDatabase
-from hydro_fmu.device.file import Device, device_from_dict
+from hydro_fmu.device.file import WAVE_PERIOD, Device, device_from_dict
 
 FREE_JOINT = "platform_motion"
 HINGES = ("hinge1", "hinge2", "hinge3")
@@ -231,7 +231,7 @@ def platform_device_toml(
         if pto_damping is not None or stops is not None or held is not None or fmu_interface:
             lines += ["", "[joints.pto]"]
         if fmu_interface and pto_damping is None:
-            lines += ['damping = "optimal"', 'optimal_period = "wave_period"']
+            lines += ['damping = "optimal"', f'optimal_period = "{WAVE_PERIOD}"']
         if fmu_interface and held is None:
             lines += [f"held_gains = {_vec(gains[i])}"]
         if held is not None:

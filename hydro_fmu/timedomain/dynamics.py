@@ -504,8 +504,7 @@ class HydroDynamics:
         the step's input vector); returns (``at_t1``, F_exc(t + h), eta(t + h))."""
         fc = self._f_const
         np.add(self._f_base6, f_ext, out=self._f_const6)
-        ph = self.exc._phasor  # exp(-i w t) of the excitation, if it is at t (the drag's)
-        ph = ph[1] if ph is not None and ph[0] == t else None
+        ph = self.exc.phasor_at(t)  # exp(-i w t) of the excitation, if it is at t (the drag's)
         (f0, f1), (_, e1) = self._excitation(t, h, 1)
         np.add(fc, f0, out=at_t)
         np.add(fc, f1, out=at_t1)

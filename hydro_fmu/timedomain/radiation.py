@@ -25,6 +25,8 @@ stacked into one block-diagonal
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -187,6 +189,11 @@ class PairFit:
     r2_a: float
 
 
+def _convolved_fits(fits: list[PairFit]) -> list[PairFit]:
+    """The same pairs (their fit figures kept) marked convolved."""
+    return [dataclasses.replace(f, method="conv") for f in fits]
+
+
 @dataclass
 class RadiationModel:
     """The radiation memory of the reduced system: state space plus optional convolution."""
@@ -241,7 +248,7 @@ class RadiationModel:
         a passive fit of every pair (then the convolution must be fitted afresh)."""
         if not (self.passive and self.n_states and all(f.method == "ss" for f in self.fits)):
             return None
-        fits = [PairFit(f.i, f.j, "conv", f.order, f.r2_k, f.r2_b, f.r2_a) for f in self.fits]
+        fits = _convolved_fits(self.fits)
         prior = (self.a, self.b, self.c)
         return RadiationModel.convolution_only(t, irf, fits, conv_data, self.passive, prior)
 
@@ -256,13 +263,7 @@ class RadiationModel:
             return None
         if self.conv_data is None:
             return Convolution(self.conv_time, self.conv_kernel, dt)
-        prior = None
-        if self.prior is not None:
-            a, b, c = self.prior
-
-            def prior(t: Array) -> Array:
-                return ss_irf_mimo(a, b, c, t)
-
+        prior = None if self.prior is None else functools.partial(ss_irf_mimo, *self.prior)
         taps, g = matched_kernel(*self.conv_data, dt, prior=prior)
         return Convolution(None, g, dt, taps=taps)
 
@@ -598,12 +599,11 @@ def fit_radiation(
         blocks.append((j, a, b, cc))
     # all or nothing: dropping pairs from a passive fit would break its passivity
     if min(min(f.r2_b, f.r2_a) for f in fits) < r2_min:
-        fits = [PairFit(f.i, f.j, "conv", f.order, f.r2_k, f.r2_b, f.r2_a) for f in fits]
+        fits = _convolved_fits(fits)
         return RadiationModel.convolution_only(t, irf, fits, conv_data, passive)
-    if force_convolution:  # convolved, from the fit if it is good (else K(t) of B)
-        good = passive and min(min(f.r2_b, f.r2_a) for f in fits) >= r2_min
-        fits = [PairFit(f.i, f.j, "conv", f.order, f.r2_k, f.r2_b, f.r2_a) for f in fits]
-        prior = _stack(blocks, n) if good else None
+    if force_convolution:  # convolved, from the fit if it is passive (else K(t) of B)
+        fits = _convolved_fits(fits)
+        prior = _stack(blocks, n) if passive else None
         return RadiationModel.convolution_only(t, irf, fits, conv_data, passive, prior)
     A, B, C = _stack(blocks, n)
     return RadiationModel(A, B, C, conv, t, fits, passive)

@@ -393,6 +393,11 @@ class ExcitationSeries:
         self._phasor = (t, z, 0)
         return self._values(t, z)
 
+    def phasor_at(self, t: float) -> NDArray[np.complex128] | None:
+        """exp(-i w t) of the last :meth:`at` / :meth:`at_next` if that was at t, else None."""
+        ph = self._phasor
+        return ph[1] if ph is not None and ph[0] == t else None
+
     def get_state(self) -> tuple:
         """(serial, phasors :meth:`at_next` would rotate, with their time and age)."""
         return (self.serial, self._phasor)

@@ -59,13 +59,12 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 from hexsim_common import tower
-from hexsim_common.cache import cache_dir, seal, verify
+from hexsim_common.cache import cache_dir, verify, write_sealed
 
 TURBINE = "turbine"
 MOORING_TABLE_PARAMETER = "mooring.table_file"
@@ -247,11 +246,7 @@ def mooring_table_file(
         t = generate_line_table(spec) if grid is None else generate_table(spec, grid, workers)
     else:
         raise ValueError(f"unknown mooring table kind {setting['table']!r}")
-    tmp = path.with_suffix(f".tmp{os.getpid()}.h5")
-    save_table(t, tmp, dtype="float64")
-    seal(tmp, path)
-    os.replace(tmp, path)
-    return path
+    return write_sealed(path, lambda tmp: save_table(t, tmp, dtype="float64"))
 
 
 def fmu_parameter_names(fmu: str | Path) -> set[str]:
