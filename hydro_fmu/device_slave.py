@@ -26,7 +26,8 @@ else under the file's bodies, checked). With ``joint_reactions`` true:
 per joint the wrench it transmits to its child ``<joint>_reaction_Fx .. _Mz``
 (``hydro_fmu.device.reactions``). ``hydrostatics`` 0 linear (default) / 1 nonlinear: buoyancy
 and weight from the bodies' ``hydrostatics_mesh`` at the pose (``hydro_fmu.device.hydrostatics``;
-every moving body with hydrodynamics needs one).
+every moving body with hydrodynamics needs one), RK4 steps with the exact statics once per
+internal step / 2 the same, exact at every RK4 stage (today's hydro FMU's 1, 2).
 """
 
 from __future__ import annotations
@@ -198,7 +199,9 @@ class HexsimDevice(HexsimSlave):
                 out("acc", f"{pt}_{sig.name}", sig.unit, f"{pt} acceleration {sig.name}")
         out("eta", "wave_elevation", "m", "incident wave elevation at the origin")
         d("joint_reactions", "parameter", False, "", "compute <joint>_reaction_*", kind="boolean")
-        d("hydrostatics", "parameter", 0, "", "0 linear, 1 nonlinear (hull meshes)", kind="integer")
+        d("hydrostatics", "parameter", 0, "", "0 linear, 1 nonlinear (hull meshes; exact once per "
+          "internal step, linear about it within), 2 nonlinear (exact at every RK4 stage)",
+          kind="integer")  # fmt: skip
         for j in dev.joints:
             for sig in LOAD:
                 what = f"reaction {sig.name} of {j.name} on {j.child} (about the joint, global)"
@@ -331,8 +334,8 @@ class HexsimDevice(HexsimSlave):
             rad = RadiationModel.load(cache, key=radiation_key(dev.database_file))
         react = [j.name for j in dev.joints] if self.p("joint_reactions") else []
         hs = int(self.p("hydrostatics"))
-        if hs not in (0, 1):
-            raise HexsimInputError(self._pub["hydrostatics"], f"0 linear or 1 nonlinear, got {hs}")
+        if hs not in (0, 1, 2):
+            raise HexsimInputError(self._pub["hydrostatics"], f"must be 0, 1 or 2, got {hs}")
         check_positive(self._pub["drag_ca"], self.p("drag_ca"), allow_zero=True)
         for c in self._coords:
             check_positive(self._pub[f"{c}_quadratic_drag"], self.p(f"{c}_quadratic_drag"),
@@ -342,17 +345,18 @@ class HexsimDevice(HexsimSlave):
         try:
             dyn = self._dyn = DeviceDynamics(
                 model, waves, self.p("internal_step"), radiation=rad, reactions=react,
-                hydrostatics=("linear", "nonlinear")[hs], locked=locked,
+                hydrostatics=("linear", "nonlinear", "nonlinear")[hs], locked=locked,
+                statics_update="stage" if hs == 2 else "step",
                 drag_ca=self.p("drag_ca"), force_convolution=bool(conv),
                 matched_kernel=matched,
                 quadratic_drag=[self.p(f"{c}_quadratic_drag") for c in self._coords],
             )  # fmt: skip
         except HexsimInputError as exc:
-            if hs != 1 or "hydrostatics_mesh" not in str(exc):
+            if not hs or "hydrostatics_mesh" not in str(exc):
                 raise
             where = f"device file {self._device.source}"
             raise HexsimInputError(self._pub["hydrostatics"],
-                                   f"1 needs the hull meshes of {where}: {exc}") from None
+                                   f"{hs} needs the hull meshes of {where}: {exc}") from None
         if not self.p("drag"):
             dyn.drag = None
         dyn.X[: model.n_q] = [self.p(f"{c}_start") for c in self._coords]

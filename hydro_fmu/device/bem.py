@@ -45,6 +45,18 @@ def read_stl_triangles(path: str | Path) -> Array:
     return np.frombuffer(raw[84 : 84 + 50 * n], dtype=rec)["v"].astype(float)
 
 
+def write_ascii_stl(path: str | Path, tris: Array, name: str = "hull") -> Path:
+    """Write triangles (n, 3, 3) as an ASCII STL, every coordinate to the bit (``repr``)."""
+    rows = [f"solid {name}"]
+    for t in np.asarray(tris, dtype=float):
+        rows += ["facet normal 0 0 0", "outer loop"]
+        rows += [f"vertex {float(x)!r} {float(y)!r} {float(z)!r}" for x, y, z in t]
+        rows += ["endloop", "endfacet"]
+    path = Path(path)
+    path.write_text("\n".join(rows + [f"endsolid {name}", ""]))
+    return path
+
+
 def stl_mesh(path: str | Path, offset: Sequence[float] = (0.0, 0.0, 0.0), name: str = ""):
     """capytaine Mesh of an STL file translated by ``offset`` (duplicate vertices merged)."""
     import capytaine as cpt

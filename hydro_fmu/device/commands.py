@@ -32,15 +32,15 @@ def _info(args: argparse.Namespace) -> int:
 
 
 def _platform(args: argparse.Namespace) -> int:
-    from hydro_fmu.device.platform import platform_device_toml
+    from hydro_fmu.device.platform import write_platform_device
     from hydro_fmu.io.bemio import BASELINE_FILE, read_database
 
     db_file = Path(args.database) if args.database else BASELINE_FILE
     out = Path(args.out)
     rel = Path(os.path.relpath(db_file.resolve(), out.resolve().parent))
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(platform_device_toml(read_database(db_file), rel, fmu_interface=True))
-    print(f"wrote {out} (database {db_file})")
+    write_platform_device(read_database(db_file), rel, out)
+    print(f"wrote {out} and its hull meshes (database {db_file})")
     return 0
 
 

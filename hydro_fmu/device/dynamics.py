@@ -31,11 +31,14 @@ zero), the coordinate and its radiation memory kept; ``lock_reaction`` is the ge
 the lock exerts, (M_q + A_inf,q) a - (F - C_q q - C_r x_r) on its row.
 
 ``hydrostatics="nonlinear"``: the bodies' buoyancy and weight from their hull meshes at the pose
-(``device.hydrostatics``, exact) replace Q0 - C_q q: Q0 + Q_mesh(q) - Q_mesh(0) (the rest
-balance stays the database's, as in the linear model; a mesh whose volume differs from the
-database's would else float the body to another draft). The exact step keeps the mesh's own
-linearization K_mesh = -dQ_mesh/dq at rest in place of C_q; the rest, Q_mesh(q) - Q_mesh(0) +
-K_mesh q (second order in q), is evaluated at each internal step's start and held over it.
+(``device.hydrostatics``, exact) replace Q0 - C_q q: Q_h(q) = Q0 + Q_mesh(q) - Q_mesh(0) (the
+device file's ``hydrostatics_rest = "database"``, default: a mesh whose volume differs from the
+database's would else float the body to another draft) or Q_mesh(q) (``"mesh"``: today's
+platform FMU), and the free joints' rotations follow the exact Euler-angle rates. Every internal
+step is then today's platform RK4 (``timedomain.dynamics``): the linear part with C_q, the
+residual d(q) = Q_h(q) - (Q0 - C_q q) ``statics_update = "step"`` evaluated once per RK4
+sub-step at its start and continued linearly in time from the previous sub-step's over the
+stages (today's ``hydrostatics`` 1), ``"stage"`` exact at every stage (today's 2).
 """
 
 from __future__ import annotations
@@ -47,7 +50,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hexsim_common.errors import HexsimInputError, check_positive
-from hexsim_common.frames import skew
+from hexsim_common.frames import euler_rates_to_omega, skew
 from hydro_fmu.device.drag import device_drag
 from hydro_fmu.device.hydrostatics import MeshHydrostatics
 from hydro_fmu.device.model import DeviceModel
@@ -139,6 +142,7 @@ class DeviceDynamics:
         quadratic_drag: Sequence[float] | None = None,
         force_convolution: bool = False,
         matched_kernel: bool = False,
+        statics_update: str = "step",
     ):
         """``reactions``: the joints whose reaction wrenches to compute (``reaction``);
         ``hydrostatics``: ``"linear"`` (C_q) or ``"nonlinear"`` (the bodies' hull meshes);
@@ -150,7 +154,9 @@ class DeviceDynamics:
         model); ``force_convolution``: the radiation memory by convolution for every pair, K(t)
         as tabulated or, with ``matched_kernel``, matched to the BEM data at the step from the
         passive state-space fit's K(t) (today's platform ``radiation = 1``; a given
-        ``radiation`` fit is that prior; RM3's WAMIT data diverge with it)."""
+        ``radiation`` fit is that prior; RM3's WAMIT data diverge with it);
+        ``statics_update``: nonlinear hydrostatics once per RK4 sub-step (``"step"``) or at
+        every stage (``"stage"``)."""
         self.model = model
         self.h = check_positive("internal_step", internal_step)
         n = self.n = model.n_q
@@ -193,17 +199,30 @@ class DeviceDynamics:
         self._matched = force_convolution and matched_kernel
         self._has_conv = radiation.has_convolution
         self.hydrostatics = None  # MeshHydrostatics when nonlinear
-        stiffness = model.C
         if hydrostatics == "nonlinear":
             if reactions:
                 raise HexsimInputError(
                     "reactions", "joint reactions are linear only: not with nonlinear hydrostatics"
                 )
+            if statics_update not in ("step", "stage"):
+                raise HexsimInputError("statics_update", f"step or stage, got {statics_update!r}")
             self.hydrostatics = MeshHydrostatics(model)
-            stiffness = self.k_mesh = self.hydrostatics.stiffness()
-            self.q_mesh_rest = self.hydrostatics.generalized_force(np.zeros(n))
+            rest = np.zeros(n) if model.static_force is None else model.static_force
+            # Q_h(q) = Q_mesh(q) + offset: the database's rest balance, or the meshes' own
+            self._mesh_offset = np.zeros(n)
+            if model.device.hydrostatics_rest == "database":
+                self._mesh_offset = rest - self.hydrostatics.generalized_force(np.zeros(n))
+            self._static_rest = rest
         elif hydrostatics != "linear":
             raise HexsimInputError("hydrostatics", f'"linear" or "nonlinear", got {hydrostatics!r}')
+        self.statics_update = statics_update
+        self._res_last: tuple[Array, Array] | None = None  # (q, d(q)) of the last evaluation
+        # (q at the end of the last RK4 sub-step, its length, d at its start)
+        self._st_chain: tuple[Array, float, Array] | None = None
+        # the free joints' rotation coordinates (Euler angles: exact rates when nonlinear)
+        kin = model.kin
+        self._euler = [c.start + 3 for k, c in zip(kin.order, kin.coords, strict=True)
+                       if model.device.joints[k].type == "free"]  # fmt: skip
         self._conv: dict[float, object] = {}  # Convolution per internal step length
         self.ptos = _channels(model)
         pis = [p for p in self.ptos if p.pi is not None]
@@ -212,7 +231,7 @@ class DeviceDynamics:
         self.nf = n + npi  # forcing: generalized force, PI set points
         self.iq, self.iu = slice(0, n), slice(n, 2 * n)
         self.ie, self.ir = slice(2 * n, 2 * n + npi), slice(2 * n + npi, self.nx)
-        self.stiffness = stiffness  # the restoring in the exact step (no PTO)
+        self.stiffness = stiffness = model.C  # the restoring of the linear part (no PTO)
         A = np.zeros((self.nx, self.nx))
         A[self.iq, self.iu] = np.eye(n)
         A[self.iu, self.iq] = -self.minv @ (stiffness + model.K_pto)
@@ -238,7 +257,8 @@ class DeviceDynamics:
         self._stop_hi = [p.stops[1] for p in self._stops]
         self._v = np.zeros(self.nx + 2 * n)  # [X | f0 | f1] of the exact step
         # RK4 in contact: the linear part's fastest rate (its stability) and 1 / I_eff per DOF
-        self._rate_linear = float(np.abs(np.linalg.eigvals(A)).max()) if self._stops else 0.0
+        rk4 = self._stops or self.hydrostatics is not None
+        self._rate_linear = float(np.abs(np.linalg.eigvals(A)).max()) if rk4 else 0.0
         self._inv_inertia = np.diag(self.minv).copy()
         dev = model.device
         self.load_maps = {
@@ -369,12 +389,18 @@ class DeviceDynamics:
         return any(not lo <= v <= hi for v, lo, hi in bounds)
 
     def hydrostatic_residual(self, q: Array | None = None) -> Array:
-        """Nonlinear hydrostatics: Q_mesh(q) - Q_mesh(0) + K_mesh q, the part the exact step
-        does not carry (zeros when linear)."""
+        """Nonlinear hydrostatics: d(q) = Q_h(q) - (Q0 - C_q q), the part the linear model does
+        not carry (zeros when linear; the last evaluation reused at the same q)."""
         if self.hydrostatics is None:
             return np.zeros(self.n)
         q = self.q if q is None else q
-        return self.hydrostatics.generalized_force(q) - self.q_mesh_rest + self.k_mesh @ q
+        last = self._res_last
+        if last is not None and np.array_equal(last[0], q):
+            return last[1]
+        d = self.hydrostatics.generalized_force(q) + self._mesh_offset
+        d -= self._static_rest - self.stiffness @ q
+        self._res_last = (np.array(q, dtype=float), d)
+        return d
 
     def drag_force(self) -> Array:
         """Generalized Morison drag of the drag members at the current time and velocity
@@ -394,13 +420,20 @@ class DeviceDynamics:
             f += self.load_maps[name].T @ np.asarray(w, dtype=float)
         return f
 
-    def _rate(self, X: Array, f: Array) -> Array:
-        """dX/dt at state X with the generalized force f (the end stops at X added)."""
+    def _rate(self, X: Array, f: Array, statics: Array | None = None) -> Array:
+        """dX/dt at state X with the generalized force f (the end stops at X added; nonlinear
+        hydrostatics: their residual ``statics``, else at X, and the Euler-angle rates)."""
         dx = self.A @ X
         if self.quadratic_drag is not None:
             f = f - self.quadratic_drag_force(X[self.iu])
+        if self.hydrostatics is not None:
+            f = f + (self.hydrostatic_residual(X[self.iq]) if statics is None else statics)
         dx[self.iu] += self.minv @ (f + self.stop_force(X))
         dx[self.ie] -= self.set_points
+        n = self.n
+        for i in self._euler if self.hydrostatics is not None else ():
+            a = X[i : i + 3]
+            dx[i : i + 3] = np.linalg.solve(euler_rates_to_omega(*a), X[n + i : n + i + 3])
         return dx
 
     def _contact_substeps(self, h: float, X0: Array, X1: Array) -> int:
@@ -429,17 +462,28 @@ class DeviceDynamics:
 
     def _advance_in_contact(self, X: Array, h: float, f0: Array, f1: Array, m: int) -> Array:
         """The step h from X in m classical RK4 sub-steps of the whole system with the end stops
-        (forcing f0 -> f1 linear in time)."""
+        (forcing f0 -> f1 linear in time); nonlinear hydrostatics as today's platform
+        (``statics_update``, the module's docstring)."""
         hs = h / m
+        chain = self.hydrostatics is not None and self.statics_update == "step"
         for k in range(m):
             a, b = k / m, (k + 1) / m
             fa, fb = (1 - a) * f0 + a * f1, (1 - b) * f0 + b * f1
             fm = 0.5 * (fa + fb)
-            k1 = self._rate(X, fa)
-            k2 = self._rate(X + 0.5 * hs * k1, fm)
-            k3 = self._rate(X + 0.5 * hs * k2, fm)
-            k4 = self._rate(X + hs * k3, fb)
+            s1 = s2 = s4 = None
+            if chain:  # d at the sub-step's start, continued from the previous sub-step's
+                s1 = s2 = s4 = self.hydrostatic_residual(X[self.iq])
+                ch = self._st_chain
+                if ch is not None and ch[1] == hs and np.array_equal(ch[0], X[self.iq]):
+                    dd = s1 - ch[2]
+                    s2, s4 = s1 + 0.5 * dd, s1 + dd
+            k1 = self._rate(X, fa, s1)
+            k2 = self._rate(X + 0.5 * hs * k1, fm, s2)
+            k3 = self._rate(X + 0.5 * hs * k2, fm, s2)
+            k4 = self._rate(X + hs * k3, fb, s4)
             X = X + hs / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+            if chain:
+                self._st_chain = (X[self.iq].copy(), hs, s1)
         return X
 
     def step(self, t: float, dt: float, loads: dict[str, Array] | None = None) -> None:
@@ -458,8 +502,11 @@ class DeviceDynamics:
         v0, v1 = v[nx : nx + n], v[nx + n :]  # the forcing at the sub-step's ends
         has_const = bool(self.set_points.size)
         c0 = self._in_contact(self.X)
-        quad = self.quadratic_drag is not None
-        m_quad = max(1, int(np.ceil(h * self._rate_stops / 0.5)))
+        # RK4 every step (quadratic drag, nonlinear hydrostatics): sub-steps as today's platform
+        # (h r / m <= 0.5 for the stops), and h r / m <= 2 for the fastest linear eigenvalue
+        quad = self.quadratic_drag is not None or self.hydrostatics is not None
+        m_quad = max(1, int(np.ceil(h * self._rate_stops / 0.5)),
+                     int(np.ceil(h * self._rate_linear / 2.0)))  # fmt: skip
         for i in range(k):
             ti = t + i * h
             z = self.exc.phasor_at(ti)  # exp(-i w t_i) of the excitation: the drag's too
@@ -467,8 +514,6 @@ class DeviceDynamics:
             extra = f_ext
             if self.drag is not None:  # at the step's start, held over it
                 extra = extra + self.drag.force(ti, self.u, z)
-            if self.hydrostatics is not None:  # likewise
-                extra = extra + self.hydrostatic_residual()
             if conv is not None:
                 extra = extra - conv.force()
             X0 = self.X
@@ -500,7 +545,7 @@ class DeviceDynamics:
         self._f_last = (self.t, f0)
         self.eta = eta
         self._loads = loads
-        if quad or conv is not None:  # at t + dt with the drag and memory of the end state
+        if quad or conv is not None:  # at t + dt with the drag, statics, memory of the end state
             if self.reactions or self.track_acceleration:  # (today's RK4 and convolution)
                 self.update_acceleration(loads)
         elif self.reactions or self.track_acceleration:  # at t + dt (the last sub-step's forcing)
@@ -569,7 +614,7 @@ class DeviceDynamics:
         reac = {k: (r.hist.copy(), self.acc.copy()) for k, r in self.reactions.items()}
         return {
             "X": self.X.copy(), "t": self.t, "exc": self.exc.get_state(), "conv": conv,
-            "reactions": reac, "loads": self._loads,
+            "reactions": reac, "loads": self._loads, "statics": self._st_chain,
         }  # fmt: skip
 
     def set_state(self, state: dict) -> None:
@@ -583,3 +628,4 @@ class DeviceDynamics:
             self.reactions[k].hist[:] = hist
             self.acc = acc.copy()
         self._loads = state.get("loads")
+        self._st_chain = state.get("statics")

@@ -25,6 +25,9 @@ the same list with examples); paths are relative to the device file:
                     ``volume`` [m^3] (default 0: the FMU's inertia correction ``drag_ca``)
   ``hydrostatics_mesh`` optional hull mesh (STL) for nonlinear hydrostatics, in the body's own
                     frame (origin at its cog at rest, as WEC-Sim's), outward normals
+  ``hydrostatics_mass``, ``hydrostatics_cog`` optional: the weight [kg] and its point at rest
+                    [m, global] the nonlinear hydrostatics apply (default ``mass``, ``cog``; our
+                    platform: its design's mass model, as today's statics)
 ``[[joints]]``      one per body (the body is the joint's ``child``)
   ``name``          identifier, unique; names the joint's coordinates (``<name>_<dof>``)
   ``type``          ``fixed``, ``free`` (6 DOF), ``planar`` (surge, heave, pitch in the x-z
@@ -44,6 +47,9 @@ the same list with examples); paths are relative to the device file:
                     k_s, ``end_stop_damping`` c_s (default 0), ``end_stop_exponent`` n (>= 1,
                     default 1): d^n (k_s + c_s d') past a stop, never pulling (the flaps' law,
                     ``timedomain.pto.buffer_push``)
+``hydrostatics_rest`` optional: the nonlinear hydrostatics at rest: ``"database"`` (default:
+                    the database's Q0 plus the meshes' change from rest) or ``"mesh"`` (the meshes'
+                    own force throughout, as today's platform FMU)
 ``[[load_points]]`` named points where other FMUs' loads enter and whose motion is published:
   ``name``, ``body``, ``point`` [m] global at rest
 ``[fmu]``           optional: the FMU's interface (published names, load sources, start
@@ -98,6 +104,12 @@ class Body:
     reference_point: Array | None = None
     drag: list[DragMember] = field(default_factory=list)
     hydrostatics_mesh: Path | None = None
+    hydrostatics_mass: float | None = None  # the nonlinear statics' weight (default mass)
+    hydrostatics_cog: Array | None = None  # and its point (default cog)
+    hull: Array | None = None  # (T, 3, 3) mesh triangles given in memory (as the mesh's frame)
+
+
+REST_BALANCES = ("database", "mesh")  # hydrostatics_rest
 
 
 @dataclass
@@ -155,6 +167,7 @@ class Device:
     description: str = ""
     source: str = ""
     fmu: FmuInterface = field(default_factory=FmuInterface)
+    hydrostatics_rest: str = "database"  # or "mesh" (REST_BALANCES)
 
     def body(self, name: str) -> Body:
         return next(b for b in self.bodies if b.name == name)
@@ -316,6 +329,8 @@ def _parse_body(c: _Collector, where: str, t, base: Path) -> Body | None:
         "reference_point",
         "drag",
         "hydrostatics_mesh",
+        "hydrostatics_mass",
+        "hydrostatics_cog",
     }
     _known_keys(c, where, t, keys)
     name = c.name(f"{where}.name", t.get("name"))
@@ -373,9 +388,14 @@ def _parse_body(c: _Collector, where: str, t, base: Path) -> Body | None:
         mesh = base / str(t["hydrostatics_mesh"])
         if not mesh.exists():
             c.add(f"{where}.hydrostatics_mesh", f"{mesh} does not exist")
+    hs_mass = hs_cog = None
+    if "hydrostatics_mass" in t:
+        hs_mass = c.number(f"{where}.hydrostatics_mass", t["hydrostatics_mass"], positive=True)
+    if "hydrostatics_cog" in t:
+        hs_cog = c.vector(f"{where}.hydrostatics_cog", t["hydrostatics_cog"])
     if name is None or mass is None or inertia is None or cog is None:
         return None
-    return Body(name, dbb, mass, inertia, cog, ref, drag, mesh)
+    return Body(name, dbb, mass, inertia, cog, ref, drag, mesh, hs_mass, hs_cog)
 
 
 def _parse_joint(c: _Collector, where: str, t) -> Joint | None:
@@ -457,9 +477,13 @@ def _check_tree(c: _Collector, bodies: list[Body], joints: list[Joint]) -> None:
 def device_from_dict(data: dict, base: Path, source: str = "") -> Device:
     """Build and check a Device from parsed TOML; raises HexsimInputErrors listing all problems."""
     c = _Collector()
-    top = {"name", "description", "database", "bodies", "joints", "load_points", "fmu"}
+    top = {"name", "description", "database", "bodies", "joints", "load_points", "fmu",
+           "hydrostatics_rest"}  # fmt: skip
     _known_keys(c, "device", data, top)
     name = c.name("name", data.get("name"))
+    rest = data.get("hydrostatics_rest", "database")
+    if rest not in REST_BALANCES:
+        c.add("hydrostatics_rest", f"must be one of {', '.join(REST_BALANCES)}, got {rest!r}")
     db = data.get("database")
     db_file, fmt, rho = None, None, 1000.0
     if not isinstance(db, dict) or "file" not in db:
@@ -516,6 +540,7 @@ def device_from_dict(data: dict, base: Path, source: str = "") -> Device:
         description=str(data.get("description", "")),
         source=source,
         fmu=fmu,
+        hydrostatics_rest=rest,
     )
 
 

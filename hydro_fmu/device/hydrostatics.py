@@ -10,7 +10,8 @@ integrated exactly over the wetted triangles (p is linear on a flat triangle):
 
 (a the triangle's area vector, c its centroid, z_c = c_z, x_k its vertices; S A = int z x dA),
 the moment about the body's posed reference point. The hull need not be closed above the
-waterline. The body's weight m g acts at its posed cog. The generalized force is
+waterline. The body's weight m g acts at its posed cog (``hydrostatics_mass``,
+``hydrostatics_cog`` if the device file gives them: a statics model's own mass allocation). The generalized force is
 Q(q) = J(q)^T F_b (``DeviceKinematics.body_map_at``: the virtual-work map at the pose).
 Bodies without a mesh and without hydrodynamics contribute their weight; a moving body with
 hydrodynamics but no mesh is refused.
@@ -122,8 +123,10 @@ class MeshHydrostatics:
         dev = self.device = model.device
         self.kin = model.kin
         self.rho, self.g = model.db.rho, model.db.g
-        self.masses = np.asarray(model.masses, dtype=float)
-        self.cogs = np.array([b.cog for b in dev.bodies])
+        self.masses = np.array([m if b.hydrostatics_mass is None else b.hydrostatics_mass
+                                for m, b in zip(model.masses, dev.bodies, strict=True)])  # fmt: skip
+        self.cogs = np.array([b.cog if b.hydrostatics_cog is None else b.hydrostatics_cog
+                              for b in dev.bodies])  # fmt: skip
         moving = np.abs(self.kin.body_map()).reshape(len(dev.bodies), -1).max(axis=1) > 0
         self.moving = moving
         self.hulls: list[BodyHull] = []
@@ -131,7 +134,7 @@ class MeshHydrostatics:
         for i, b in enumerate(dev.bodies):
             if not moving[i]:
                 continue
-            if b.hydrostatics_mesh is None:
+            if b.hydrostatics_mesh is None and b.hull is None:
                 if model.db_index[i] is not None:
                     errors.append(
                         HexsimInputError(
@@ -141,14 +144,15 @@ class MeshHydrostatics:
                         )
                     )
                 continue
-            tris = read_stl_triangles(b.hydrostatics_mesh) + b.cog
+            hull = read_stl_triangles(b.hydrostatics_mesh) if b.hull is None else b.hull
+            tris = hull + b.cog
             vol = mesh_volume(tris)
             if not vol > 0:
+                label = "its hull" if b.hull is not None else b.hydrostatics_mesh.name
                 errors.append(
                     HexsimInputError(
                         f"body {b.name}.hydrostatics_mesh",
-                        f"{b.hydrostatics_mesh.name} encloses {vol:.4g} m^3: normals must "
-                        "point outward",
+                        f"{label} encloses {vol:.4g} m^3: normals must point outward",
                     )
                 )
                 continue

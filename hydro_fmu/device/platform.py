@@ -14,7 +14,11 @@ FMU's wave period (today's default), today's end stops and PI gains (``pto_mode`
 ``hexsim_common.signals``; today's per-DOF ``drag_translation``, ``drag_rotation``,
 ``drag_flap`` each set the quadratic drag of their coordinates) and start values, with
 ``database_device = "platform"``: another design's database (FMU parameter ``database_file``)
-regenerates the whole device from it, as today's hydro FMU follows a design.
+regenerates the whole device from it, as today's hydro FMU follows a design. Today's exact
+hydrostatics (its ``hydrostatics`` 1, 2): each body's hull mesh is its design's prisms
+(``design.hydrostatics.HydrostaticModel``), weighed with the design's mass model, with
+``hydrostatics_rest = "mesh"`` (``write_platform_device`` writes the meshes beside the file;
+``platform_device`` holds them in memory).
 """
 
 from __future__ import annotations
@@ -103,6 +107,22 @@ def pi_gains(db: HydroDatabase) -> list[tuple[float, float, float]]:
     return [(float(p.kp[i]), float(p.ki[i]), float(p.kd[i])) for i in range(3)]
 
 
+def design_statics(db: HydroDatabase) -> list[tuple[np.ndarray, float, np.ndarray]] | None:
+    """Per database body, today's exact statics of the database's design
+    (``design.hydrostatics.HydrostaticModel``): its prisms' triangles (T, 3, 3; global at rest),
+    the mass and cog its mass model weighs it with; None without a design."""
+    import tomllib
+
+    from hydro_fmu.design.hydrostatics import HydrostaticModel
+    from hydro_fmu.design.platform import design_from_dict
+
+    if not db.design_toml:
+        return None
+    m = HydrostaticModel(design_from_dict(tomllib.loads(db.design_toml), "database design"))
+    mp = m.mass_props
+    return [(m.tris[b], float(mp.mass[b]), np.asarray(mp.cog[b], float)) for b in range(len(m.tris))]
+
+
 def todays_names() -> dict[str, str]:
     """Device variable -> today's hydro FMU name, of the platform's device FMU."""
     from hexsim_common.signals import ACCELERATION, POSE, VELOCITY
@@ -171,6 +191,7 @@ def platform_device_toml(
     end_stops: bool = False,
     held: tuple[str, Sequence[float], Sequence[Sequence[float]] | None] | None = None,
     fmu_interface: bool = False,
+    meshes: Sequence[str] | None = None,
 ) -> str:
     """The device file (TOML text) of the platform whose hydro database is ``db``
     (stored at ``database_file``, our BEMIO h5), with the Morison drag members of its design;
@@ -178,17 +199,20 @@ def platform_device_toml(
     end-stop buffers on it (engaging at +-50 deg), ``held`` = (held_by, angles [rad], gains
     (kp, ki, kd) per flap or None) holds the flaps (today's pto_mode 1: ``constraint``,
     2: ``pi``); ``fmu_interface``: today's hydro FMU (its damping rule, end stops, PI gains,
-    names: the module's docstring; ``pto_damping`` None)."""
+    names: the module's docstring; ``pto_damping`` None); ``meshes``: per body the STL file
+    of its design's prisms (``write_platform_device``): today's exact hydrostatics."""
     from hydro_fmu.timedomain.pto import FLAP_BUFFER
 
     if fmu_interface:
         end_stops, gains = True, pi_gains(db)
     drag = drag_members(db)
     stops = end_stop_settings(db) if end_stops else None
+    statics = design_statics(db) if meshes is not None else None
     lines = [
         "# Generated from the design's hydro database (hydro_fmu.device.platform).",
         'name = "platform"',
         'description = "hexagonal platform with three hinged flaps"',
+        *(['hydrostatics_rest = "mesh"'] if meshes is not None else []),
         "",
         "[database]",
         f'file = "{Path(database_file).as_posix()}"',
@@ -206,6 +230,10 @@ def platform_device_toml(
             f"cog = {_vec(cog)}",
             f"reference_point = {_vec(db.reference_points[b])}",
         ]
+        if statics is not None:
+            lines += [f'hydrostatics_mesh = "{Path(meshes[b]).as_posix()}"',
+                      f"hydrostatics_mass = {statics[b][1]!r}",
+                      f"hydrostatics_cog = {_vec(statics[b][2])}"]  # fmt: skip
         if drag[b]:
             lines += ["drag = ["] + [f"  {m}," for m in drag[b]] + ["]"]
     lines += [
@@ -268,10 +296,35 @@ def platform_device(
     held: tuple[str, Sequence[float], Sequence[Sequence[float]] | None] | None = None,
     fmu_interface: bool = False,
 ) -> Device:
-    """The platform's Device (parsed from its generated TOML; see ``platform_device_toml``)."""
+    """The platform's Device (parsed from its generated TOML; see ``platform_device_toml``);
+    with ``fmu_interface`` its design's prisms as the bodies' hulls in memory (today's exact
+    hydrostatics)."""
     import tomllib
 
     path = Path(database_file)
     text = platform_device_toml(db, path.name, pto_damping, end_stops, held, fmu_interface)
-    data = tomllib.loads(text)
-    return device_from_dict(data, path.parent, source="generated platform device")
+    dev = device_from_dict(tomllib.loads(text), path.parent, source="generated platform device")
+    statics = design_statics(db) if fmu_interface else None
+    if statics is not None:
+        dev.hydrostatics_rest = "mesh"
+        for body, (tris, mass, cog) in zip(dev.bodies, statics, strict=True):
+            body.hull, body.hydrostatics_mass, body.hydrostatics_cog = tris - body.cog, mass, cog
+    return dev
+
+
+def write_platform_device(db: HydroDatabase, database_file: str | Path, out: str | Path) -> Path:
+    """Write today's hydro FMU as a device file ``out`` (``platform_device_toml`` with
+    ``fmu_interface``; ``database_file`` as the file names it) and, beside it, each body's hull
+    mesh ``<out stem>_<body>.stl`` (its design's prisms, in the body's frame: today's exact
+    hydrostatics) when the database has a design."""
+    from hydro_fmu.device.bem import write_ascii_stl
+
+    out = Path(out)
+    statics, meshes = design_statics(db), None
+    if statics is not None:
+        meshes = [f"{out.stem}_{name}.stl" for name in BODIES]
+        for b, (tris, _, _) in enumerate(statics):
+            cog = body_properties(db.mass_matrices[b], db.reference_points[b])[1]
+            write_ascii_stl(out.parent / meshes[b], tris - cog, BODIES[b])
+    out.write_text(platform_device_toml(db, database_file, fmu_interface=True, meshes=meshes))
+    return out

@@ -20,38 +20,21 @@ import os
 import sys
 import tempfile
 import time
-import tomllib
 from pathlib import Path
 
 import numpy as np
-
-from tests.devices.test_platform_device import _write_stl
 
 WORK = Path(tempfile.gettempdir()) / "hexsim_platform_device_figures"
 
 
 def prism_device_toml(out: Path) -> Path:
-    """The platform's device file (``[fmu]`` of today's FMU) naming today's prisms as meshes."""
-    from hydro_fmu.design.hydrostatics import HydrostaticModel
-    from hydro_fmu.design.platform import design_from_dict
-    from hydro_fmu.device.platform import platform_device_toml
+    """The platform's device file as ``hexsim device platform`` writes it (today's ``[fmu]``,
+    its design's prisms as hull meshes beside it)."""
+    from hydro_fmu.device.platform import write_platform_device
     from hydro_fmu.io.bemio import BASELINE_FILE, load_baseline
 
-    db = load_baseline()
-    prisms = HydrostaticModel(design_from_dict(tomllib.loads(db.design_toml), "design")).tris
-    text = platform_device_toml(db, BASELINE_FILE.as_posix(), fmu_interface=True)
-    bodies = tomllib.loads(text)["bodies"]
-    lines, b = [], -1
-    for line in text.splitlines():
-        lines.append(line)
-        if lines[-2:-1] == ["[[bodies]]"]:
-            b += 1
-            stl = out / f"body{b}.stl"
-            _write_stl(stl, prisms[b] - np.array(bodies[b]["cog"]))
-            lines.append(f'hydrostatics_mesh = "{stl.as_posix()}"')
-    path = out / "platform_prisms.toml"
-    path.write_text("\n".join(lines) + "\n")
-    return path
+    return write_platform_device(load_baseline(), BASELINE_FILE.as_posix(),
+                                 out / "platform_prisms.toml")  # fmt: skip
 
 
 def hydrostatics(theta_deg: float, duration: float, hs: int = 1, h_dev: float = 0.02,
