@@ -11,8 +11,9 @@ integrated exactly over the wetted triangles (p is linear on a flat triangle):
 (a the triangle's area vector, c its centroid, z_c = c_z, x_k its vertices; S A = int z x dA),
 the moment about the body's posed reference point. The hull need not be closed above the
 waterline. The body's weight m g acts at its posed cog (``hydrostatics_mass``,
-``hydrostatics_cog`` if the device file gives them: a statics model's own mass allocation). The generalized force is
-Q(q) = J(q)^T F_b (``DeviceKinematics.body_map_at``: the virtual-work map at the pose).
+``hydrostatics_cog`` if the device file gives them: a statics model's own mass allocation).
+The generalized force is Q(q) = J(q)^T F_b (``DeviceKinematics.body_map_at``: the
+virtual-work map at the pose).
 Bodies without a mesh and without hydrodynamics contribute their weight; a moving body with
 hydrodynamics but no mesh is refused.
 """
@@ -123,8 +124,9 @@ class MeshHydrostatics:
         dev = self.device = model.device
         self.kin = model.kin
         self.rho, self.g = model.db.rho, model.db.g
+        own = zip(model.masses, dev.bodies, strict=True)
         self.masses = np.array([m if b.hydrostatics_mass is None else b.hydrostatics_mass
-                                for m, b in zip(model.masses, dev.bodies, strict=True)])  # fmt: skip
+                                for m, b in own])  # fmt: skip
         self.cogs = np.array([b.cog if b.hydrostatics_cog is None else b.hydrostatics_cog
                               for b in dev.bodies])  # fmt: skip
         moving = np.abs(self.kin.body_map()).reshape(len(dev.bodies), -1).max(axis=1) > 0

@@ -120,7 +120,7 @@ def design_statics(db: HydroDatabase) -> list[tuple[np.ndarray, float, np.ndarra
         return None
     m = HydrostaticModel(design_from_dict(tomllib.loads(db.design_toml), "database design"))
     mp = m.mass_props
-    return [(m.tris[b], float(mp.mass[b]), np.asarray(mp.cog[b], float)) for b in range(len(m.tris))]
+    return [(t, float(mp.mass[b]), np.asarray(mp.cog[b], float)) for b, t in enumerate(m.tris)]
 
 
 def todays_names() -> dict[str, str]:

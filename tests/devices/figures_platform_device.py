@@ -3,8 +3,9 @@ the repository root, niced; one run each):
 
 ``python -m tests.devices.figures_platform_device hydrostatics THETA_DEG T [HS H_DEV H_TODAY]``
     today's hydrostatics = HS (1, 2: exact prisms, Euler-angle rates, RK4) against the device's
-    mesh hydrostatics on today's prisms (exact step, second-order residual held per step):
-    still water, flap 1 locked at THETA, flaps 2, 3 at 0, the rest load -Q0 held, T seconds.
+    nonlinear hydrostatics (statics_update step, stage) on the prisms ``hexsim device platform``
+    writes, and the device's linear hydrostatics (how much they move the motion): still water,
+    flap 1 locked at THETA, flaps 2, 3 at 0, the rest load -Q0 held, T seconds.
 ``python -m tests.devices.figures_platform_device flap-pitch THETA_DEG DURATION WINDOW``
     the flap-pitch study's default case (hydrostatics 1) through ``run_case`` with today's system
     and with the platform device FMU whose file names the prisms (built here) in hydro's place.
@@ -52,23 +53,28 @@ def hydrostatics(theta_deg: float, duration: float, hs: int = 1, h_dev: float = 
         if j.pto is not None:
             j.pto.damping, j.pto.end_stops = 0.0, None
     ddyn = DeviceDynamics(build_device_model(dev), None, h_dev, hydrostatics="nonlinear",
-                          locked=[6, 7, 8])  # fmt: skip
+                          locked=[6, 7, 8], statics_update="stage" if hs == 2 else "step")
+    lin = DeviceDynamics(build_device_model(dev), None, h_dev, locked=[6, 7, 8])
+    lin.X[6] = theta
     ddyn.X[6] = theta
     tdyn = build_dynamics(BASELINE_FILE, internal_step=h_today, hydrostatics=hs, pto_mode=1,
                           pto_angle=(theta, 0, 0), wave_kind=0)  # fmt: skip
     tdyn.reset()
     f = -tdyn.model.static_force[:6]  # the mooring's pull at rest, held
     dt, n = 0.1, int(round(duration / 0.1))
-    a, b = np.zeros((n + 1, 9)), np.zeros((n + 1, 9))
-    a[0], b[0] = tdyn.X[:9], ddyn.X[:9]
+    a, b, c = np.zeros((n + 1, 9)), np.zeros((n + 1, 9)), np.zeros((n + 1, 9))
+    a[0], b[0], c[0] = tdyn.X[:9], ddyn.X[:9], lin.X[:9]
     for k in range(n):
         tdyn.step(k * dt, dt, f)
         ddyn.step(k * dt, dt, {"reference_point": f})
-        a[k + 1], b[k + 1] = tdyn.X[:9], ddyn.X[:9]
+        lin.step(k * dt, dt, {"reference_point": f})
+        a[k + 1], b[k + 1], c[k + 1] = tdyn.X[:9], ddyn.X[:9], lin.X[:9]
     for i, name in ((0, "x"), (2, "z"), (4, "pitch")):
         span, diff = np.ptp(a[:, i]), np.abs(a[:, i] - b[:, i]).max()
+        moved = np.abs(a[:, i] - c[:, i]).max()
         print(f"{name}: range {span:.4g}, final today {a[-1, i]:.8g} device {b[-1, i]:.8g}, "
-              f"max difference {diff:.3g} = {diff / span:.3g} of the range")  # fmt: skip
+              f"max difference {diff:.3g} = {diff / span:.3g} of the range; linear "
+              f"hydrostatics differ by {moved / span:.3g}")  # fmt: skip
 
 
 def _systems(device_fmu: Path) -> dict[str, str]:

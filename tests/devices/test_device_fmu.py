@@ -181,8 +181,8 @@ def test_fmu_nonlinear_hydrostatics_parameter(fmus):
     """``hydrostatics`` = 1: the RM3 FMU with the meshes' exact hydrostatics follows the
     frequency-domain solution in small waves as the linear one does (H 0.2 m: the same 3 % /
     5 deg, measured 0.6 % / 0.03 deg; nonlinear vs linear FMU within 1 % of the range on the PTO
-    and the float, measured 0.23 %, 0.20 %: the meshes' stiffness); a value other than 0 / 1 is
-    refused naming the parameter."""
+    and the float, measured 0.23 %, 0.20 %: the meshes' stiffness); a value other than 0 / 1 / 2
+    is refused naming the parameter."""
     period, h = 8.0, 0.2
     start = {"wave_kind": 1, "wave_height": h, "wave_period": period, "ramp_time": 20.0,
              "internal_step": DT}  # fmt: skip
@@ -202,10 +202,10 @@ def test_fmu_nonlinear_hydrostatics_parameter(fmus):
     messages = []
     try:
         r = simulate_fmu(
-            str(fmus["rm3"]), stop_time=1.0, output_interval=DT, start_values={"hydrostatics": 2},
+            str(fmus["rm3"]), stop_time=1.0, output_interval=DT, start_values={"hydrostatics": 3},
             logger=lambda *a: messages.append(a[-1].decode()), debug_logging=True,
         )  # fmt: skip
         assert r["time"][-1] < 1.0
     except Exception:  # noqa: BLE001 - fmpy may raise when initialisation fails
         pass
-    assert any("hydrostatics" in m and "got 2" in m for m in messages), messages[-3:]
+    assert any("hydrostatics" in m and "got 3" in m for m in messages), messages[-3:]

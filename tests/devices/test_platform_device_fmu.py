@@ -91,11 +91,25 @@ def test_platform_device_fmu_in_the_ssp_gives_todays_baseline(fmus, tmp_path):
     assert np.ptp(a["hydro.flap1_angle"].to_numpy()) > 0.05
 
 
-def _simulate(fmu, **start):
+def _simulate(fmu, inputs=None, **start):
     from fmpy import simulate_fmu
 
     sv = {"wave_kind": 2, "wave_height": 2.85, "wave_period": 10.04, "ramp_time": 10.0, **start}
-    return simulate_fmu(str(fmu), stop_time=20.0, output_interval=0.02, start_values=sv)
+    return simulate_fmu(str(fmu), stop_time=20.0, output_interval=0.02, start_values=sv,
+                        input=inputs)  # fmt: skip
+
+
+def _worst(a, b, units) -> tuple[float, str]:
+    """The largest |a - b| over the outputs / the range of today's outputs of its unit (at
+    least 1 kW for the powers), and its output."""
+    cols = a.dtype.names[1:]
+    span: dict[str, float] = {}
+    for c in cols:
+        span[units[c]] = max(span.get(units[c], 1e3 if units[c] == "W" else 0.0),
+                             float(np.ptp(a[c])))  # fmt: skip
+    rel = {c: float(np.abs(a[c] - b[c]).max()) / span[units[c]] for c in cols}
+    worst = max(rel, key=rel.get)
+    return rel[worst], worst
 
 
 HEAVY = "<heavy flaps database>"  # replaced by the heavy_database file
@@ -139,16 +153,46 @@ def test_platform_device_fmu_options_as_todays(fmus, heavy_database, todays_defa
     start = {k: str(heavy_database) if v == HEAVY else v for k, v in start.items()}
     a, b = _simulate(ssp.parent / "hydro.fmu", **start), _simulate(fmu, **start)
     units = {v.name: v.unit for v in read_model_description(str(fmu)).modelVariables}
-    cols = a.dtype.names[1:]
-    span = {}
-    for c in cols:
-        span[units[c]] = max(span.get(units[c], 1e3 if units[c] == "W" else 0.0),
-                             float(np.ptp(a[c])))  # fmt: skip
-    for c in cols:
-        assert np.abs(a[c] - b[c]).max() <= 1e-9 * span[units[c]], c
+    worst, where = _worst(a, b, units)
+    assert worst <= 1e-9, where
     assert np.ptp(a["flap1_angle"]) > 1e-3 or np.ptp(a["flap1_pto_torque"]) > 1e6
-    d = todays_default
-    assert max(np.abs(a[c] - d[c]).max() / span[units[c]] for c in cols) > 1e-6
+    assert _worst(a, todays_default, units)[0] > 1e-6
+
+
+@pytest.mark.regression
+@pytest.mark.parametrize(
+    "start",
+    [{"wave_kind": 0, "pto_mode": 1, "pto_angle_1": float(np.radians(30.0))}, {}],
+    ids=["still-water-flap-30deg", "jonswap"],
+)
+def test_platform_device_fmu_exact_hydrostatics_as_todays(fmus, start):
+    """Today's exact hydrostatics (``hydrostatics`` 1: the design's prisms, Euler-angle rates,
+    RK4 with the statics once per 0.02-s step), the device FMU on the prisms ``hexsim device
+    platform`` writes, 20 s through FMPy: in still water with flap 1 locked at 30 deg (flaps 2,
+    3 upright) and the mooring's pull at rest held (moor_Fz = -Q0_z), and in today's JONSWAP
+    (free flaps, end stops): every output within 1e-9 of the range of today's outputs of its
+    unit (measured 1e-13); hydrostatics 1 moves today's outputs by more than 1e-3 of that range
+    against hydrostatics 0 (so the comparison is not of two defaults)."""
+    from hydro_fmu.io.bemio import load_baseline
+    from hydro_fmu.timedomain.reduction import ReducedModel
+
+    ssp, fmu = fmus
+    from hexsim_common.signals import AERO_LOAD, MOOR_LOAD, names
+
+    pull = -float(ReducedModel.from_database(load_baseline()).static_force[2])
+    cols = ["time", *names(AERO_LOAD), *names(MOOR_LOAD)]
+    inputs = np.zeros(2, dtype=[(c, float) for c in cols])
+    inputs["time"], inputs["moor_Fz"] = (0.0, 20.0), pull
+    units = {v.name: v.unit for v in read_model_description(str(fmu)).modelVariables}
+    today = ssp.parent / "hydro.fmu"
+    a = _simulate(today, inputs, hydrostatics=1, **start)
+    b = _simulate(fmu, inputs, hydrostatics=1, **start)
+    worst, where = _worst(a, b, units)
+    moved, moved_where = _worst(a, _simulate(today, inputs, **start), units)
+    print(f"{start}: device vs today {worst:.2e} of the range ({where}); hydrostatics 1 vs 0 "
+          f"{moved:.3g} ({moved_where})")  # fmt: skip
+    assert worst <= 1e-9, where
+    assert moved > 1e-3
 
 
 @pytest.mark.regression
@@ -156,9 +200,7 @@ def test_platform_device_fmu_options_as_todays(fmus, heavy_database, todays_defa
     "start, message",
     [
         ({"pto_mode": 3}, "bad input: pto_mode: must be 0, 1 or 2, got 3"),
-        ({"hydrostatics": 1}, "(?s)bad input: hydrostatics: 1 needs the hull meshes of device "
-         "file .*body platform.hydrostatics_mesh"),
-        ({"hydrostatics": 2}, "bad input: hydrostatics: 0 linear or 1 nonlinear, got 2"),
+        ({"hydrostatics": 3}, "bad input: hydrostatics: must be 0, 1 or 2, got 3"),
         ({"radiation": 2}, "bad input: radiation: must be 0 or 1, got 2"),
         ({"drag_flap": -1.0}, "bad input: drag_flap: must be >= 0"),
         ({"database_file": "no_such.h5"}, "bad input: database_file: hydro database not "
@@ -168,10 +210,9 @@ def test_platform_device_fmu_options_as_todays(fmus, heavy_database, todays_defa
     ],
 )  # fmt: skip
 def test_platform_device_fmu_refuses_what_it_cannot_match(fmus, start, message):
-    """Today's nonlinear hydrostatics (the design's exact statics and Euler-angle rates; the
-    platform's device file names no hull meshes), a PTO or radiation mode of none, a negative
-    drag and a database that is missing or not the platform's (OSWEC's) are refused at
-    initialisation, naming the parameter (and the files)."""
+    """A hydrostatics, PTO or radiation mode of none, a negative drag and a database that is
+    missing or not the platform's (OSWEC's) are refused at initialisation, naming the parameter
+    (and the files)."""
     from fmpy import simulate_fmu
 
     from hydro_fmu.device.file import DEVICES_DIR
