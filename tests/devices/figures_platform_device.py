@@ -97,9 +97,20 @@ def _build(toml: Path) -> Path:
     return fmu
 
 
-def _compare(todo: dict, systems: dict[str, str]) -> None:
+def _relative(a: dict, b: dict) -> dict[str, float]:
+    """|a - b| / |a| of the float summary figures of two cases (timings left out)."""
+    skip = ("wall_time_s", "realtime_factor")
+    return {k: abs(a[k] - b[k]) / max(abs(a[k]), 1e-30) for k in a
+            if isinstance(a[k], float) and isinstance(b.get(k), float)
+            and math.isfinite(a[k]) and k not in skip}  # fmt: skip
+
+
+def _compare(todo: dict, systems: dict[str, str]) -> dict[str, dict]:
+    """Run each case with each system; print the largest relative differences of the
+    summaries (device against today's); returns today's summaries."""
     from orchestrator.studies.cases import run_case
 
+    todays = {}
     for name, inputs in todo.items():
         out = {}
         for s, path in systems.items():
@@ -109,17 +120,16 @@ def _compare(todo: dict, systems: dict[str, str]) -> None:
             except Exception as exc:  # noqa: BLE001 - a refusal is the figure
                 out[s], msg = None, f"refused: {str(exc)[:400]}"
             print(f"{name} [{s}] {msg} ({time.time() - t0:.0f} s)", flush=True)
+        todays[name] = out["today"]
         if out["today"] and out["device"]:
             a, b = out["today"], out["device"]
-            skip = ("wall_time_s", "realtime_factor")
-            rel = {k: abs(a[k] - b[k]) / max(abs(a[k]), 1e-30) for k in a
-                   if isinstance(a[k], float) and isinstance(b.get(k), float)
-                   and math.isfinite(a[k]) and k not in skip}  # fmt: skip
+            rel = _relative(a, b)
             worst = sorted(rel.items(), key=lambda x: -x[1])[:3]
             print(f"   {len(rel)} summary figures, largest relative differences {worst}")
             for k in a:
                 if k.startswith("mean:"):
                     print(f"   {k}: today {a[k]:.9g}, device {b[k]:.9g}, {b[k] - a[k]:.3g}")
+    return todays
 
 
 def flap_pitch(theta_deg: float, duration: float, window: float) -> None:
@@ -167,7 +177,17 @@ def studies(duration: float = 20.0) -> None:
             "scenario": with_changes(base, {"parameters.hydro.database_file": str(heavy)})
         },
     }
-    _compare(todo, _systems(_build(toml)))
+    systems = _systems(_build(toml))
+    todays = _compare(todo, systems)
+    # how much today's hydrostatics = 1 moves the flap-pitch default's summary (vs 0)
+    from orchestrator.studies.cases import run_case
+
+    name = "flap-pitch default (hydrostatics 1)"
+    inputs = dict(todo[name])
+    inputs["scenario"] = with_changes(inputs["scenario"], {"parameters.hydro.hydrostatics": 0})
+    rel = _relative(todays[name], run_case(inputs, system=systems["today"]))
+    print(f"{name}: today's with hydrostatics 0 differs by "
+          f"{sorted(rel.items(), key=lambda x: -x[1])[:3]} (relative)")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -215,7 +215,7 @@ def test_rm3_nonlinear_time_domain_small_and_large_motions():
     dyn, qn = _run(model, "nonlinear", 0.1, 60.0)
     rad = dyn.rad
     mesh_linear = copy.copy(model)
-    mesh_linear.C = dyn.k_mesh
+    mesh_linear.C = dyn.hydrostatics.stiffness()
     _, qk = _run(mesh_linear, "linear", 0.1, 60.0, rad)
     _, ql = _run(model, "linear", 0.1, 60.0, rad)
     last = slice(-300, None)
@@ -241,11 +241,11 @@ def test_oswec_nonlinear_time_domain_small_and_large_waves():
     model = build_device_model("oswec")
     dyn, qn = _run(model, "nonlinear", 0.2, 60.0)
     hs = dyn.hydrostatics
-    k = dyn.k_mesh[0, 0]
+    k = dyn.hydrostatics.stiffness()[0, 0]
     rest = hs.generalized_force(np.zeros(1))[0]
     assert (hs.generalized_force(np.array([0.4]))[0] - rest) / (-k * 0.4) > 1.2
     mesh_linear = copy.copy(model)
-    mesh_linear.C = dyn.k_mesh
+    mesh_linear.C = dyn.hydrostatics.stiffness()
     _, qk = _run(mesh_linear, "linear", 0.2, 60.0, dyn.rad)
     last = slice(-300, None)
     span = np.ptp(qn[last, 0])

@@ -3,7 +3,9 @@ today's hydro dynamics (hydro_fmu.timedomain.dynamics) on the baseline, to round
 today's defaults: Morison drag of the design's members and flaps (relative to the wave particle
 velocity), the optimal flap damping, end stops, linear hydrostatics; the mooring table's loads
 fed back from each model's own pose; today's held and PI flap modes and end-stop contact
-(slow). Not covered (the device model has it not): nonlinear hydrostatics."""
+(slow); today's exact hydrostatics on the design's prisms."""
+
+import tomllib
 
 import numpy as np
 import pytest
@@ -251,44 +253,82 @@ def test_generated_buffer_keys_and_bad_exponent():
             device_from_dict(data, BASELINE_FILE.parent, source="test")
 
 
-def _write_stl(path, tris) -> None:
-    rows = ["solid hull"]
-    for t in tris:
-        rows += ["facet normal 0 0 0", "outer loop"]
-        rows += [f"vertex {float(x)!r} {float(y)!r} {float(z)!r}" for x, y, z in t]
-        rows += ["endloop", "endfacet"]
-    path.write_text("\n".join(rows + ["endsolid hull", ""]))
-
-
 @pytest.mark.regression
 def test_mesh_hydrostatics_on_the_prisms_match_todays_statics(tmp_path):
-    """The device's nonlinear hydrostatics (``device.hydrostatics``) with each body's mesh made
-    of today's exact prisms (``design.hydrostatics.HydrostaticModel.tris``) give today's Q(q)
-    (buoyancy + weight, the design's statics) at single-axis poses and a heave + flap and a roll
-    + pitch pose within 2e-5 of the largest entry (measured 8.6e-6: a constant 9 N in heave,
-    0.9 kg of the 8.1e6 kg through the database's mass matrices; the moments within 2 N m).
-    Today's hydrostatics = 1 also integrates the Euler-angle rates by RK4, which the device's
-    time domain does not (its kinematics are linear about rest): the FMU refuses it."""
-    import tomllib
-
+    """The device's nonlinear hydrostatics (``device.hydrostatics``: pressure integrated over the
+    wetted triangles) on the platform file ``hexsim device platform`` writes (its design's
+    prisms as STL meshes beside it, weighed with the design's mass model) and on the device the
+    FMU regenerates from a database (the prisms in memory) give today's Q(q)
+    (``design.hydrostatics``: buoyancy from the wetted volume and its centre, the mass model's
+    weight) at single-axis poses, a heave + flap and a roll + pitch pose within 1e-12 of the
+    largest entry; the file's rest balance is the meshes' own (today's Q(0), 272 N off the
+    database's Q0 in heave)."""
     from hydro_fmu.design.hydrostatics import HydrostaticModel
     from hydro_fmu.design.platform import design_from_dict
-    from hydro_fmu.device.file import device_from_dict
+    from hydro_fmu.device.file import load_device
     from hydro_fmu.device.hydrostatics import MeshHydrostatics
-    from hydro_fmu.device.platform import platform_device_toml
+    from hydro_fmu.device.platform import write_platform_device
 
     db = load_baseline()
     today = HydrostaticModel(design_from_dict(tomllib.loads(db.design_toml), "database design"))
-    data = tomllib.loads(platform_device_toml(db, BASELINE_FILE.name))
-    for b, body in enumerate(data["bodies"]):
-        _write_stl(tmp_path / f"body{b}.stl", today.tris[b] - np.array(body["cog"]))
-        body["hydrostatics_mesh"] = str(tmp_path / f"body{b}.stl")
-    dev = device_from_dict(data, BASELINE_FILE.parent, source="platform with prism meshes")
-    mesh = MeshHydrostatics(build_device_model(dev, db))
+    path = write_platform_device(db, BASELINE_FILE.as_posix(), tmp_path / "platform.toml")
+    written = load_device(path)
+    assert written.hydrostatics_rest == "mesh"
+    assert sorted(p.name for p in tmp_path.glob("*.stl")) == [
+        "platform_flap1.stl", "platform_flap2.stl", "platform_flap3.stl", "platform_platform.stl"
+    ]  # fmt: skip
+    in_memory = platform_device(db, BASELINE_FILE, fmu_interface=True)
+    assert in_memory.hydrostatics_rest == "mesh"
     poses = [np.zeros(9)] + [np.eye(9)[i] * s for i, s in
                              ((2, 0.5), (2, -1.0), (3, 0.05), (4, 0.05), (5, 0.1), (6, 0.3),
                               (7, -0.2), (0, 2.0))]  # fmt: skip
     poses += [np.r_[0, 0, 0.3, 0, 0, 0, 0.2, 0, 0], np.r_[0, 0, 0, 0.03, 0.04, 0, 0, 0, 0]]
-    for q in poses:
-        ref = today.generalized_force(q)
-        assert np.abs(mesh.generalized_force(q) - ref).max() < 2e-5 * np.abs(ref).max(), q
+    for dev in (written, in_memory):
+        for j in dev.joints:
+            if j.pto is not None:
+                j.pto.damping = 0.0
+        mesh = MeshHydrostatics(build_device_model(dev, db))
+        for q in poses:
+            ref = today.generalized_force(q)
+            assert np.abs(mesh.generalized_force(q) - ref).max() < 1e-12 * np.abs(ref).max(), q
+    q0 = build_device_model(in_memory, db).static_force
+    assert today.generalized_force(np.zeros(9))[2] - q0[2] == pytest.approx(272.07, abs=0.1)
+
+
+@pytest.mark.regression
+@pytest.mark.parametrize("hs", [1, 2])
+def test_platform_device_nonlinear_hydrostatics_as_todays(hs):
+    """Today's ``hydrostatics`` 1 (exact statics once per RK4 sub-step, continued over its
+    stages) and 2 (at every stage) against the device's (``statics_update`` "step", "stage") on
+    its design's prisms: still water, flaps locked at 0.3, -0.4, 0.2 rad, the platform started
+    rolling, pitching and yawing (0.02, -0.03, 0.05 rad/s: the Euler-angle rates' coupling),
+    the rest load -Q0 held, 10 s at 0.02 s: q and u within 1e-9 of their range (measured
+    ~1e-13); the linear hydrostatics differ by more than 1e-2 of it."""
+    db = load_baseline()
+    angles = np.array([0.3, -0.4, 0.2])
+    u0 = np.r_[0, 0, 0, 0.02, -0.03, 0.05, 0, 0, 0]
+    today = build_dynamics(db, internal_step=0.02, hydrostatics=hs, pto_mode=1,
+                           pto_angle=tuple(angles), wave_kind=0)  # fmt: skip
+    today.reset(u0=u0)
+    dev = platform_device(db, BASELINE_FILE, fmu_interface=True)
+    for j in dev.joints:
+        if j.pto is not None:
+            j.pto.damping, j.pto.end_stops = 0.0, None
+    model = build_device_model(dev, db)
+    runs = []
+    for mode in ("nonlinear", "linear"):
+        d = DeviceDynamics(model, None, 0.02, radiation=today.rad, hydrostatics=mode,
+                           locked=[6, 7, 8], statics_update="stage" if hs == 2 else "step")
+        d.X[6:9], d.X[9:18] = angles, u0
+        runs.append(d)
+    f = -today.model.static_force[:6]
+    rec = np.zeros((3, 501, 18))
+    rec[:, 0] = today.X[:18], runs[0].X[:18], runs[1].X[:18]
+    for k in range(500):
+        today.step(k * 0.02, 0.02, f)
+        for d in runs:
+            d.step(k * 0.02, 0.02, {"reference_point": f})
+        rec[:, k + 1] = today.X[:18], runs[0].X[:18], runs[1].X[:18]
+    span = np.maximum(np.ptp(rec[0], axis=0), 1e-12)
+    assert np.all(np.abs(rec[1] - rec[0]).max(axis=0) <= 1e-9 * span)
+    assert (np.abs(rec[2] - rec[0]).max(axis=0) / span)[[2, 3, 4, 5]].min() > 1e-2
