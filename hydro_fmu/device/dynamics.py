@@ -43,6 +43,7 @@ stages (today's ``hydrostatics`` 1), ``"stage"`` exact at every stage (today's 2
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -505,8 +506,7 @@ class DeviceDynamics:
         # RK4 every step (quadratic drag, nonlinear hydrostatics): sub-steps as today's platform
         # (h r / m <= 0.5 for the stops), and h r / m <= 2 for the fastest linear eigenvalue
         quad = self.quadratic_drag is not None or self.hydrostatics is not None
-        m_quad = max(1, int(np.ceil(h * self._rate_stops / 0.5)),
-                     int(np.ceil(h * self._rate_linear / 2.0)))  # fmt: skip
+        m_quad = max(1, math.ceil(h * self._rate_stops / 0.5), math.ceil(h * self._rate_linear / 2))
         for i in range(k):
             ti = t + i * h
             z = self.exc.phasor_at(ti)  # exp(-i w t_i) of the excitation: the drag's too

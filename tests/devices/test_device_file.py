@@ -28,6 +28,7 @@ def test_shipped_devices_read():
 BAD = """
 name = "bad device"
 colour = "red"
+hydrostatics_rest = "design"
 [database]
 file = "missing.out"
 [[bodies]]
@@ -40,6 +41,8 @@ name = "b"
 mass = "equilibrium"
 inertia = [[1, 2, 0], [0, 1, 0], [0, 0, 1]]
 cog = [0, 0, 0]
+hydrostatics_mass = 0
+hydrostatics_cog = [0, 0]
 [[joints]]
 name = "j1"
 type = "hinge"
@@ -73,6 +76,9 @@ def test_bad_file_lists_every_problem(tmp_path):
     expected = [
         "name: must be an identifier",
         "device.colour: unknown key",
+        "hydrostatics_rest: must be one of database, mesh, got 'design'",
+        "body b.hydrostatics_mass: must be > 0",
+        "body b.hydrostatics_cog: must be a list of 3 numbers",
         "database.file:",
         "body a.mass: must be > 0",
         "body a.cog: must be a list of 3 numbers",

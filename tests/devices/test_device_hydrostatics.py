@@ -206,11 +206,12 @@ def _run(model, mode, height, duration, rad=None, **start):
 @pytest.mark.independent
 def test_rm3_nonlinear_time_domain_small_and_large_motions():
     """RM3, regular waves H 0.1 m, T 8 s, 60 s: the nonlinear time domain equals the linear one
-    with the mesh's own stiffness within 1e-4 of each coordinate's range (measured 7e-6: the
-    residual is second order) and the database's linear model within 1.5 % on heave and PTO
-    (the mesh's C differs by 0.3 %). A free decay of the PTO from +3 m (float lifted: the cone
-    emerges, the restoring 0.849 of the linear one): it falls less in the first 0.5 s, by about
-    that ratio (0.83..0.9; measured 0.864, the float back in the wall-sided range by then)."""
+    with the mesh's own stiffness within 1e-4 of each coordinate's range (measured 6.8e-5: the
+    residual is second order; the nonlinear model steps by RK4, the linear one exactly) and the
+    database's linear model within 1.5 % on heave and PTO (the mesh's C differs by 0.3 %). A free
+    decay of the PTO from +3 m (float lifted: the cone emerges, the restoring 0.849 of the linear
+    one): it falls less in the first 0.5 s, by about
+    that ratio (0.83..0.9; measured 0.868, the float back in the wall-sided range by then)."""
     model = build_device_model("rm3")
     dyn, qn = _run(model, "nonlinear", 0.1, 60.0)
     rad = dyn.rad
@@ -237,7 +238,7 @@ def test_oswec_nonlinear_time_domain_small_and_large_waves():
     pitch equals the linear one with the mesh's stiffness within 2e-3 of its range (measured
     4e-4); the flap's restoring stiffens with the angle (1.315 x K theta at 0.4 rad), which
     brings the natural period nearer the wave's: in H 2.5 m waves the pitch range is larger
-    than the linear one by 3-12 % (measured 7.0 %)."""
+    than the linear one by 3-12 % (measured 6.7 %)."""
     model = build_device_model("oswec")
     dyn, qn = _run(model, "nonlinear", 0.2, 60.0)
     hs = dyn.hydrostatics
