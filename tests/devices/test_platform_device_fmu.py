@@ -162,33 +162,33 @@ def test_platform_device_fmu_options_as_todays(fmus, heavy_database, todays_defa
 @pytest.mark.regression
 @pytest.mark.parametrize(
     "start",
-    [{"wave_kind": 0, "pto_mode": 1, "pto_angle_1": float(np.radians(30.0))}, {}],
-    ids=["still-water-flap-30deg", "jonswap"],
-)
+    [{"wave_kind": 0, "pto_mode": 1, "pto_angle_1": float(np.radians(30.0))}, {},
+     pytest.param({"hydrostatics": 2}, marks=pytest.mark.slow)],
+    ids=["still-water-flap-30deg", "jonswap", "jonswap-every-stage"],
+)  # fmt: skip
 def test_platform_device_fmu_exact_hydrostatics_as_todays(fmus, start):
     """Today's exact hydrostatics (``hydrostatics`` 1: the design's prisms, Euler-angle rates,
     RK4 with the statics once per 0.02-s step), the device FMU on the prisms ``hexsim device
     platform`` writes, 20 s through FMPy: in still water with flap 1 locked at 30 deg (flaps 2,
     3 upright) and the mooring's pull at rest held (moor_Fz = -Q0_z), and in today's JONSWAP
-    (free flaps, end stops): every output within 1e-9 of the range of today's outputs of its
-    unit (measured 1e-13); hydrostatics 1 moves today's outputs by more than 1e-3 of that range
-    against hydrostatics 0 (so the comparison is not of two defaults)."""
+    (free flaps, end stops; slow: with ``hydrostatics`` 2, exact at every RK4 stage): every output within 1e-9 of the range of today's outputs of its unit (measured
+    1e-13); hydrostatics 1 moves today's outputs by more than 1e-3 of that range against
+    hydrostatics 0 (so the comparison is not of two defaults)."""
+    from hexsim_common.signals import AERO_LOAD, MOOR_LOAD, names
     from hydro_fmu.io.bemio import load_baseline
     from hydro_fmu.timedomain.reduction import ReducedModel
 
     ssp, fmu = fmus
-    from hexsim_common.signals import AERO_LOAD, MOOR_LOAD, names
-
+    start = {"hydrostatics": 1, **start}
     pull = -float(ReducedModel.from_database(load_baseline()).static_force[2])
     cols = ["time", *names(AERO_LOAD), *names(MOOR_LOAD)]
     inputs = np.zeros(2, dtype=[(c, float) for c in cols])
     inputs["time"], inputs["moor_Fz"] = (0.0, 20.0), pull
     units = {v.name: v.unit for v in read_model_description(str(fmu)).modelVariables}
     today = ssp.parent / "hydro.fmu"
-    a = _simulate(today, inputs, hydrostatics=1, **start)
-    b = _simulate(fmu, inputs, hydrostatics=1, **start)
+    a, b = _simulate(today, inputs, **start), _simulate(fmu, inputs, **start)
     worst, where = _worst(a, b, units)
-    moved, moved_where = _worst(a, _simulate(today, inputs, **start), units)
+    moved, moved_where = _worst(a, _simulate(today, inputs, **{**start, "hydrostatics": 0}), units)
     print(f"{start}: device vs today {worst:.2e} of the range ({where}); hydrostatics 1 vs 0 "
           f"{moved:.3g} ({moved_where})")  # fmt: skip
     assert worst <= 1e-9, where
