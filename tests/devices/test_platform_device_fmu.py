@@ -171,8 +171,9 @@ def test_platform_device_fmu_exact_hydrostatics_as_todays(fmus, start):
     RK4 with the statics once per 0.02-s step), the device FMU on the prisms ``hexsim device
     platform`` writes, 20 s through FMPy: in still water with flap 1 locked at 30 deg (flaps 2,
     3 upright) and the mooring's pull at rest held (moor_Fz = -Q0_z), and in today's JONSWAP
-    (free flaps, end stops; slow: with ``hydrostatics`` 2, exact at every RK4 stage): every output within 1e-9 of the range of today's outputs of its unit (measured
-    1e-13); hydrostatics 1 moves today's outputs by more than 1e-3 of that range against
+    (free flaps, end stops; slow: with ``hydrostatics`` 2, exact at every RK4 stage): every
+    output within 1e-9 of the range of today's outputs of its unit (measured 1e-13);
+    hydrostatics 1 moves today's outputs by more than 1e-3 of that range against
     hydrostatics 0 (so the comparison is not of two defaults)."""
     from hexsim_common.signals import AERO_LOAD, MOOR_LOAD, names
     from hydro_fmu.io.bemio import load_baseline
