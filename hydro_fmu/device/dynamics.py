@@ -421,20 +421,25 @@ class DeviceDynamics:
             f += self.load_maps[name].T @ np.asarray(w, dtype=float)
         return f
 
-    def _rate(self, X: Array, f: Array, statics: Array | None = None) -> Array:
-        """dX/dt at state X with the generalized force f (the end stops at X added; nonlinear
-        hydrostatics: their residual ``statics``, else at X, and the Euler-angle rates)."""
+    def _rate(self, X: Array, f: Array) -> Array:
+        """dX/dt at state X with the generalized force f (the end stops at X added)."""
         dx = self.A @ X
         if self.quadratic_drag is not None:
             f = f - self.quadratic_drag_force(X[self.iu])
-        if self.hydrostatics is not None:
-            f = f + (self.hydrostatic_residual(X[self.iq]) if statics is None else statics)
         dx[self.iu] += self.minv @ (f + self.stop_force(X))
         dx[self.ie] -= self.set_points
+        return dx
+
+    def _rate_nonlinear(self, X: Array, f: Array, statics: Array | None) -> Array:
+        """``_rate`` with the nonlinear hydrostatics' residual ``statics`` (None: at X) and the
+        free joints' Euler-angle rates."""
+        if statics is None:
+            statics = self.hydrostatic_residual(X[self.iq])
+        dx = self._rate(X, f + statics)
         n = self.n
-        for i in self._euler if self.hydrostatics is not None else ():
-            a = X[i : i + 3]
-            dx[i : i + 3] = np.linalg.solve(euler_rates_to_omega(*a), X[n + i : n + i + 3])
+        for i in self._euler:
+            e = euler_rates_to_omega(*X[i : i + 3])
+            dx[i : i + 3] = np.linalg.solve(e, X[n + i : n + i + 3])
         return dx
 
     def _contact_substeps(self, h: float, X0: Array, X1: Array) -> int:
@@ -463,10 +468,26 @@ class DeviceDynamics:
 
     def _advance_in_contact(self, X: Array, h: float, f0: Array, f1: Array, m: int) -> Array:
         """The step h from X in m classical RK4 sub-steps of the whole system with the end stops
-        (forcing f0 -> f1 linear in time); nonlinear hydrostatics as today's platform
-        (``statics_update``, the module's docstring)."""
+        (forcing f0 -> f1 linear in time; nonlinear hydrostatics: ``_advance_nonlinear``)."""
+        if self.hydrostatics is not None:
+            return self._advance_nonlinear(X, h, f0, f1, m)
         hs = h / m
-        chain = self.hydrostatics is not None and self.statics_update == "step"
+        for k in range(m):
+            a, b = k / m, (k + 1) / m
+            fa, fb = (1 - a) * f0 + a * f1, (1 - b) * f0 + b * f1
+            fm = 0.5 * (fa + fb)
+            k1 = self._rate(X, fa)
+            k2 = self._rate(X + 0.5 * hs * k1, fm)
+            k3 = self._rate(X + 0.5 * hs * k2, fm)
+            k4 = self._rate(X + hs * k3, fb)
+            X = X + hs / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return X
+
+    def _advance_nonlinear(self, X: Array, h: float, f0: Array, f1: Array, m: int) -> Array:
+        """``_advance_in_contact`` with the nonlinear hydrostatics as today's platform
+        (``statics_update``, the module's docstring: today's ``HydroDynamics._rk4``)."""
+        hs = h / m
+        chain = self.statics_update == "step"
         for k in range(m):
             a, b = k / m, (k + 1) / m
             fa, fb = (1 - a) * f0 + a * f1, (1 - b) * f0 + b * f1
@@ -478,10 +499,10 @@ class DeviceDynamics:
                 if ch is not None and ch[1] == hs and np.array_equal(ch[0], X[self.iq]):
                     dd = s1 - ch[2]
                     s2, s4 = s1 + 0.5 * dd, s1 + dd
-            k1 = self._rate(X, fa, s1)
-            k2 = self._rate(X + 0.5 * hs * k1, fm, s2)
-            k3 = self._rate(X + 0.5 * hs * k2, fm, s2)
-            k4 = self._rate(X + hs * k3, fb, s4)
+            k1 = self._rate_nonlinear(X, fa, s1)
+            k2 = self._rate_nonlinear(X + 0.5 * hs * k1, fm, s2)
+            k3 = self._rate_nonlinear(X + 0.5 * hs * k2, fm, s2)
+            k4 = self._rate_nonlinear(X + hs * k3, fb, s4)
             X = X + hs / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
             if chain:
                 self._st_chain = (X[self.iq].copy(), hs, s1)
