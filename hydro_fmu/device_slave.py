@@ -234,7 +234,9 @@ class HexsimDevice(HexsimSlave):
                 from hydro_fmu.device.database import read_bemio_database
                 from hydro_fmu.device.platform import platform_device
 
-                dev = platform_device(read_bemio_database(path), path, fmu_interface=True)
+                hulls = int(self.p("hydrostatics")) != 0  # today's exact statics: its prisms
+                dev = platform_device(read_bemio_database(path), path, fmu_interface=True,
+                                      hulls=hulls)  # fmt: skip
                 dev.fmu = own.fmu
             else:
                 dev = copy.deepcopy(own)

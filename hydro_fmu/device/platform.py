@@ -23,6 +23,7 @@ hydrostatics (its ``hydrostatics`` 1, 2): each body's hull mesh is its design's 
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -110,15 +111,19 @@ def pi_gains(db: HydroDatabase) -> list[tuple[float, float, float]]:
 def design_statics(db: HydroDatabase) -> list[tuple[np.ndarray, float, np.ndarray]] | None:
     """Per database body, today's exact statics of the database's design
     (``design.hydrostatics.HydrostaticModel``): its prisms' triangles (T, 3, 3; global at rest),
-    the mass and cog its mass model weighs it with; None without a design."""
+    the mass and cog its mass model weighs it with; None without a design (cached per design:
+    the arrays are shared, not to be changed)."""
+    return _design_statics(db.design_toml) if db.design_toml else None
+
+
+@functools.lru_cache(maxsize=4)
+def _design_statics(design_toml: str) -> list[tuple[np.ndarray, float, np.ndarray]]:
     import tomllib
 
     from hydro_fmu.design.hydrostatics import HydrostaticModel
     from hydro_fmu.design.platform import design_from_dict
 
-    if not db.design_toml:
-        return None
-    m = HydrostaticModel(design_from_dict(tomllib.loads(db.design_toml), "database design"))
+    m = HydrostaticModel(design_from_dict(tomllib.loads(design_toml), "database design"))
     mp = m.mass_props
     return [(t, float(mp.mass[b]), np.asarray(mp.cog[b], float)) for b, t in enumerate(m.tris)]
 
@@ -295,16 +300,17 @@ def platform_device(
     end_stops: bool = False,
     held: tuple[str, Sequence[float], Sequence[Sequence[float]] | None] | None = None,
     fmu_interface: bool = False,
+    hulls: bool = False,
 ) -> Device:
     """The platform's Device (parsed from its generated TOML; see ``platform_device_toml``);
-    with ``fmu_interface`` its design's prisms as the bodies' hulls in memory (today's exact
-    hydrostatics)."""
+    with ``hulls`` its design's prisms as the bodies' hulls in memory, weighed as today's
+    statics, ``hydrostatics_rest = "mesh"`` (today's exact hydrostatics)."""
     import tomllib
 
     path = Path(database_file)
     text = platform_device_toml(db, path.name, pto_damping, end_stops, held, fmu_interface)
     dev = device_from_dict(tomllib.loads(text), path.parent, source="generated platform device")
-    statics = design_statics(db) if fmu_interface else None
+    statics = design_statics(db) if hulls else None
     if statics is not None:
         dev.hydrostatics_rest = "mesh"
         for body, (tris, mass, cog) in zip(dev.bodies, statics, strict=True):

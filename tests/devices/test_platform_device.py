@@ -277,7 +277,7 @@ def test_mesh_hydrostatics_on_the_prisms_match_todays_statics(tmp_path):
     assert sorted(p.name for p in tmp_path.glob("*.stl")) == [
         "platform_flap1.stl", "platform_flap2.stl", "platform_flap3.stl", "platform_platform.stl"
     ]  # fmt: skip
-    in_memory = platform_device(db, BASELINE_FILE, fmu_interface=True)
+    in_memory = platform_device(db, BASELINE_FILE, fmu_interface=True, hulls=True)
     assert in_memory.hydrostatics_rest == "mesh"
     poses = [np.zeros(9)] + [np.eye(9)[i] * s for i, s in
                              ((2, 0.5), (2, -1.0), (3, 0.05), (4, 0.05), (5, 0.1), (6, 0.3),
@@ -310,7 +310,7 @@ def test_platform_device_nonlinear_hydrostatics_as_todays(hs):
     today = build_dynamics(db, internal_step=0.02, hydrostatics=hs, pto_mode=1,
                            pto_angle=tuple(angles), wave_kind=0)  # fmt: skip
     today.reset(u0=u0)
-    dev = platform_device(db, BASELINE_FILE, fmu_interface=True)
+    dev = platform_device(db, BASELINE_FILE, fmu_interface=True, hulls=True)
     for j in dev.joints:
         if j.pto is not None:
             j.pto.damping, j.pto.end_stops = 0.0, None
