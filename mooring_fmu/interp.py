@@ -53,6 +53,14 @@ class TableInterpolator:
 
     def __call__(self, pose: Sequence[float]) -> tuple[NDArray[np.float64], bool]:
         """(values, clamped): values = (Fx Fy Fz Mx My Mz, tension1..n) at ``pose``."""
+        return self._at(pose)
+
+    def values(self, pose: Sequence[float]) -> tuple[list[float], bool]:
+        """:meth:`__call__` with the values as a list (what a slave publishes)."""
+        v, clamped = self._at(pose)
+        return v.tolist(), clamped
+
+    def _at(self, pose: Sequence[float]) -> tuple[NDArray[np.float64], bool]:
         base = 0
         clamped = False
         tw = []
@@ -88,9 +96,10 @@ class LineTableInterpolator:
 
     Pure-Python scalar arithmetic (cheaper than numpy calls for 3 lines): R = Rz Ry Rx, each
     fairlead's arm r = R f and position p = pose + r, its span and height from the anchor,
-    bilinear interpolation of the pulls (hf towards the anchor, vf down), the pull vector F, and
-    the sums of F and r x F. A fairlead outside the table's (span, height) range is clamped to
-    its edge (the call reports it).
+    bilinear interpolation of the pulls (hf towards the anchor, vf down; the 4 + 4 corner values
+    of each cell kept together in one tuple), the pull vector F, and the sums of F and r x F. A
+    fairlead outside the table's (span, height) range is clamped to its edge (the call reports
+    it).
     """
 
     def __init__(self, table: LineTable):
@@ -99,8 +108,14 @@ class LineTableInterpolator:
         self._inv_ds = 1.0 / float(table.span[1] - table.span[0])
         self._inv_dh = 1.0 / float(table.height[1] - table.height[0])
         self._ns, self._nh = table.hf.shape
-        self._hf = table.hf.ravel().tolist()
-        self._vf = table.vf.ravel().tolist()
+        ns, nh = self._ns, self._nh
+        h, v = table.hf.tolist(), table.vf.tolist()
+        # cell k = i nh + j (None for j = nh - 1): hf, vf at (i, j), (i, j+1), (i+1, j), (i+1, j+1)
+        self._cells = [
+            (h[i][j], h[i][j + 1], h[i + 1][j], h[i + 1][j + 1],
+             v[i][j], v[i][j + 1], v[i + 1][j], v[i + 1][j + 1]) if j < nh - 1 else None
+            for i in range(ns - 1) for j in range(nh)
+        ]  # fmt: skip
         self._lines = [(*f, *a) for f, a in zip(table.fairleads.tolist(), table.anchors.tolist(),
                                                 strict=True)]  # fmt: skip
 
@@ -112,16 +127,22 @@ class LineTableInterpolator:
 
     def __call__(self, pose: Sequence[float]) -> tuple[NDArray[np.float64], bool]:
         """(values, clamped): values = (Fx Fy Fz Mx My Mz, tension1..n) at ``pose``."""
+        values, clamped = self.values(pose)
+        return np.array(values), clamped
+
+    def values(self, pose: Sequence[float]) -> tuple[list[float], bool]:
+        """:meth:`__call__` with the values as a list (what a slave publishes)."""
         x, y, z, roll, pitch, yaw = pose
         cr, sr, cp, sp, cy, sy = cos(roll), sin(roll), cos(pitch), sin(pitch), cos(yaw), sin(yaw)
         r00, r01, r02 = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
         r10, r11, r12 = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
         r20, r21, r22 = -sp, cp * sr, cp * cr
         s0, h0, inv_ds, inv_dh = self._s0, self._h0, self._inv_ds, self._inv_dh
-        ns, nh, hft, vft = self._ns, self._nh, self._hf, self._vf
+        ns, nh, cells = self._ns, self._nh, self._cells
+        i_end, j_end = ns - 1, nh - 1
         fx = fy = fz = mx = my = mz = 0.0
         clamped = False
-        out = [0.0] * 6
+        tensions = []
         for lx, ly, lz, ax, ay, az in self._lines:
             rx = r00 * lx + r01 * ly + r02 * lz
             ry = r10 * lx + r11 * ly + r12 * lz
@@ -133,7 +154,7 @@ class LineTableInterpolator:
             v = (z + rz - az - h0) * inv_dh
             i = int(u)
             j = int(v)
-            if u < 0.0 or v < 0.0 or i >= ns - 1 or j >= nh - 1:
+            if u < 0.0 or v < 0.0 or i >= i_end or j >= j_end:
                 clamped = True
                 u = min(max(u, 0.0), ns - 1.0)
                 v = min(max(v, 0.0), nh - 1.0)
@@ -141,10 +162,10 @@ class LineTableInterpolator:
                 j = min(int(v), nh - 2)
             u -= i
             v -= j
-            k = i * nh + j
+            h00, h01, h10, h11, v00, v01, v10, v11 = cells[i * nh + j]
             a, b, c, d = (1.0 - u) * (1.0 - v), (1.0 - u) * v, u * (1.0 - v), u * v
-            hf = a * hft[k] + b * hft[k + 1] + c * hft[k + nh] + d * hft[k + nh + 1]
-            vf = a * vft[k] + b * vft[k + 1] + c * vft[k + nh] + d * vft[k + nh + 1]
+            hf = a * h00 + b * h01 + c * h10 + d * h11
+            vf = a * v00 + b * v01 + c * v10 + d * v11
             gx = hf * dx / span
             gy = hf * dy / span
             fx += gx
@@ -153,9 +174,8 @@ class LineTableInterpolator:
             mx -= ry * vf + rz * gy
             my += rz * gx + rx * vf
             mz += rx * gy - ry * gx
-            out.append(sqrt(hf * hf + vf * vf))
-        out[:6] = fx, fy, fz, mx, my, mz
-        return np.array(out), clamped
+            tensions.append(sqrt(hf * hf + vf * vf))
+        return [fx, fy, fz, mx, my, mz, *tensions], clamped
 
 
 def table_interpolator(

@@ -57,25 +57,25 @@ class TableMooring:
     def step(self, pose: ArrayLike, velocity: ArrayLike, out: NDArray | None = None) -> NDArray:
         """``out`` (10 floats, made if None): Fx .. Mz, tension1 .. 3 (0 for lines the table
         lacks), and 1.0 if the pose was outside the table (clamped), else 0.0."""
-        vel = velocity if type(velocity) is np.ndarray else np.asarray(velocity, dtype=float)
-        if type(pose) is not list:
-            pose = np.asarray(pose, dtype=float).tolist()
-        v = vel.tolist()
-        if not math.isfinite(sum(pose) + sum(v)):  # a finite sum: all finite; else name one
-            for name, x in zip(_IN_NAMES, pose + v, strict=True):
-                check_finite(name, x)
+        x = np.asarray(pose, dtype=float).tolist() + np.asarray(velocity, dtype=float).tolist()
         if out is None:
             out = np.empty(N_OUT)
-        values, clamped = self._interp(pose)
+        out[:] = self.loads(x)
+        return out
+
+    def loads(self, x: list[float]) -> list[float]:
+        """:meth:`step` of ``x`` = pose + velocity (12 floats, a list) as a list of 10 floats."""
+        if not math.isfinite(sum(x)):  # a finite sum: all finite; else name one
+            for name, value in zip(_IN_NAMES, x, strict=True):
+                check_finite(name, value)
+        pose = x[:6]
+        values, clamped = self._interp.values(pose)
         n = len(values)
-        if n >= 9:
-            out[:9] = values[:9]
-        else:  # a table without (all) tensions
-            out[:n] = values
-            out[n:9] = 0.0
+        if n != 9:  # a table without (all) tensions, or with more lines
+            values = values[:9] + [0.0] * (9 - n)
         if self._damped:
-            out[:6] -= self.damping @ vel
-        out[9] = 1.0 if clamped else 0.0
+            values[:6] = (np.array(values[:6]) - self.damping @ np.array(x[6:])).tolist()
+        values.append(1.0 if clamped else 0.0)
         if clamped and not self.warned:
             self.warned = True
             self._warn(
@@ -83,7 +83,7 @@ class TableMooring:
                 "clamped to the table edge; out_of_table = 1 while it lasts (this warning is "
                 "given once)"
             )
-        return out
+        return values
 
     def get_state(self) -> dict:
         return {"warned": self.warned}

@@ -32,9 +32,8 @@ class HexsimMooring(HexsimSlave):
         declare_mooring_io(self)
         self.declare_signals((OUT_OF_TABLE,), "output")
         self.model: TableMooring | None = None
-        self._in = self.real_block(names(INPUTS))  # views of the value store (no copies)
-        self._pose, self._vel = self._in[:6], self._in[6:]
-        self._out = self.real_block(names(OUTPUTS) + (OUT_OF_TABLE.name,))
+        self._in = self.real_block(names(INPUTS))  # a view of the value store (no copy)
+        self._write = self.real_writer(names(OUTPUTS) + (OUT_OF_TABLE.name,))
 
     def _table_path(self) -> Path:
         if self.table_file:
@@ -49,12 +48,12 @@ class HexsimMooring(HexsimSlave):
             damping_names=DAMPING_NAMES,
             warn=lambda msg: self.log(msg, Fmi2Status.warning),
         )
-        self.model.step(self._pose.tolist(), self._vel, self._out)
+        self._write(self.model.loads(self._in.tolist()))
 
     def step(self, t: float, dt: float) -> None:
         if self.model is None:
             raise HexsimInputError("table_file", "no table loaded")
-        self.model.step(self._pose.tolist(), self._vel, self._out)
+        self._write(self.model.loads(self._in.tolist()))
 
     def get_state(self):
         return self.model.get_state() if self.model else {"warned": False}

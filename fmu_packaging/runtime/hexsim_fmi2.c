@@ -95,6 +95,7 @@ typedef struct {
 #define HX_PyBUF_READ 0x100
 #define HX_PyBUF_WRITE 0x200
 #define HX_Py_file_input 257
+#define HX_PY_VECTORCALL_ARGUMENTS_OFFSET ((size_t)1 << (8 * sizeof(size_t) - 1))
 
 #define PY_API(X)                                                                          \
     X(int, Py_IsInitialized, (void))                                                       \
@@ -107,6 +108,9 @@ typedef struct {
     X(PyObject *, Py_CompileString, (const char *, const char *, int))                     \
     X(PyObject *, PyObject_GetAttrString, (PyObject *, const char *))                      \
     X(PyObject *, PyObject_CallFunctionObjArgs, (PyObject *, ...))                         \
+    X(PyObject *, PyObject_VectorcallMethod, (PyObject *, PyObject *const *, size_t,        \
+                                              PyObject *))                                 \
+    X(PyObject *, PyUnicode_InternFromString, (const char *))                              \
     X(PyObject *, PyFloat_FromDouble, (double))                                            \
     X(PyObject *, PyLong_FromLong, (long))                                                 \
     X(long, PyLong_AsLong, (PyObject *))                                                   \
@@ -139,6 +143,7 @@ PY_API(PY_DECLARE)
 
 static int py_ready;               /* function pointers resolved */
 static PyObject *py_loader;        /* the loader module (LOADER_SOURCE) */
+static PyObject *py_do_step;       /* "do_step", interned: the per-step call's method name */
 static char py_problem[8192];      /* why Python could not be reached, for the log */
 
 /* ---- instances ------------------------------------------------------------------------- */
@@ -157,6 +162,8 @@ typedef struct {
     PyObject *capsule;     /* this instance for the logger function */
     PyObject *logger;      /* the Python-callable logger given to the slave */
     PyObject *strings;     /* values of the last fmi2GetString (keeps their UTF-8 alive) */
+    PyObject *step_size;   /* the last step size as a Python float (reused while it holds) */
+    double step_size_value;
     double *real;          /* the store's doubles, by value reference */
     size_t n_vars;
     char *kinds;           /* per value reference, see fmi_slave.py VR_KINDS */
@@ -482,6 +489,8 @@ static int ensure_loader(Instance *in) {
     py_loader = p_PyImport_ExecCodeModule("_hexsim_fmi2_loader", code);
     p_Py_DecRef(code);
     if (py_loader == NULL) return fail_python(in, "fmi2Instantiate (runtime loader)"), 0;
+    py_do_step = p_PyUnicode_InternFromString("do_step"); /* kept for the process's life */
+    if (py_do_step == NULL) return fail_python(in, "fmi2Instantiate (runtime loader)"), 0;
     return 1;
 }
 
@@ -493,7 +502,8 @@ static void unbind(Instance *in) {
         if (m) p_Py_DecRef(m);
         p_PyErr_Clear();
     }
-    PyObject **refs[] = {&in->slave, &in->store, &in->logger, &in->capsule, &in->strings};
+    PyObject **refs[] = {&in->slave,   &in->store,   &in->logger,
+                         &in->capsule, &in->strings, &in->step_size};
     for (size_t i = 0; i < sizeof refs / sizeof *refs; i++) {
         if (*refs[i]) p_Py_DecRef(*refs[i]);
         *refs[i] = NULL;
@@ -885,12 +895,24 @@ HX_EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPo
             return fail(in, "fmi2DoStep: the FMU is in error after an earlier failure");
         return fail(in, "fmi2DoStep: call fmi2ExitInitializationMode first");
     }
+    /* slave.do_step(t, h) by one vectorcall of the interned name: no bound method, no argument
+     * tuple; an instance attribute do_step (a wrapper put there, e.g. a timer) is still found */
     PyGILState_STATE g = p_PyGILState_Ensure();
+    if (in->step_size == NULL || in->step_size_value != communicationStepSize) {
+        if (in->step_size) p_Py_DecRef(in->step_size);
+        in->step_size = p_PyFloat_FromDouble(communicationStepSize);
+        in->step_size_value = communicationStepSize;
+    }
     PyObject *t = p_PyFloat_FromDouble(currentCommunicationPoint);
-    PyObject *h = p_PyFloat_FromDouble(communicationStepSize);
-    fmi2Status st = call_bool(in, "fmi2DoStep", "do_step", t, h);
-    p_Py_DecRef(t);
-    p_Py_DecRef(h);
+    PyObject *args[4] = {NULL, in->slave, t, in->step_size}; /* args[0]: free for the callee */
+    PyObject *r = (t && in->step_size)
+                      ? p_PyObject_VectorcallMethod(py_do_step, args + 1,
+                                                    3 | HX_PY_VECTORCALL_ARGUMENTS_OFFSET, NULL)
+                      : NULL;
+    if (t) p_Py_DecRef(t);
+    int ok = r ? p_PyObject_IsTrue(r) : -1;
+    if (r) p_Py_DecRef(r);
+    fmi2Status st = ok > 0 ? fmi2OK : ok == 0 ? fmi2Error : fail_python(in, "fmi2DoStep");
     p_PyGILState_Release(g);
     if (st == fmi2OK) in->time = currentCommunicationPoint + communicationStepSize;
     else in->mode = MODE_ERROR;
