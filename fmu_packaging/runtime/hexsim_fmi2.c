@@ -92,6 +92,8 @@ typedef struct {
     const char *ml_doc;
 } PyMethodDef;
 #define HX_METH_VARARGS 0x0001
+#define HX_METH_NOARGS 0x0004
+#define HX_METH_FASTCALL 0x0080
 #define HX_PyBUF_READ 0x100
 #define HX_PyBUF_WRITE 0x200
 #define HX_Py_file_input 257
@@ -112,6 +114,7 @@ typedef struct {
                                               PyObject *))                                 \
     X(PyObject *, PyUnicode_InternFromString, (const char *))                              \
     X(PyObject *, PyFloat_FromDouble, (double))                                            \
+    X(double, PyFloat_AsDouble, (PyObject *))                                              \
     X(PyObject *, PyLong_FromLong, (long))                                                 \
     X(long, PyLong_AsLong, (PyObject *))                                                   \
     X(void *, PyLong_AsVoidPtr, (PyObject *))                                              \
@@ -1104,4 +1107,76 @@ HX_EXPORT fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2Val
     (void)vr, (void)nvr, (void)order, (void)value;
     GUARD("fmi2GetRealOutputDerivatives")
     return fail(in, "fmi2GetRealOutputDerivatives: not provided by this FMU");
+}
+
+/* ---- host calls: fmi2SetReal/fmi2DoStep/fmi2GetReal as Python callables ------------------ */
+/* Not part of FMI: for a Python host (hexsim's master) that would otherwise call these three
+ * through ctypes (~0.5-1 us per call in argument conversion and GIL hand-over). The callables
+ * run with the host's GIL held and call the FMI functions above, checks included; the host
+ * keeps the instance and the arrays alive while it uses them (see orchestrator/cosim). */
+typedef struct {
+    fmi2Component c;
+    const fmi2ValueReference *in_vr, *out_vr;
+    size_t n_in, n_out;
+    const fmi2Real *u;
+    fmi2Real *y;
+} HostCalls;
+#define HOST_CAPSULE "hexsim_fmi2.host_calls"
+
+static PyObject *host_set(PyObject *self, PyObject *unused) {
+    (void)unused;
+    HostCalls *h = p_PyCapsule_GetPointer(self, HOST_CAPSULE);
+    return h ? p_PyLong_FromLong(fmi2SetReal(h->c, h->in_vr, h->n_in, h->u)) : NULL;
+}
+static PyObject *host_get(PyObject *self, PyObject *unused) {
+    (void)unused;
+    HostCalls *h = p_PyCapsule_GetPointer(self, HOST_CAPSULE);
+    return h ? p_PyLong_FromLong(fmi2GetReal(h->c, h->out_vr, h->n_out, h->y)) : NULL;
+}
+/* step(t, h) -> fmi2DoStep(c, t, h, fmi2True) */
+static PyObject *host_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    HostCalls *h = p_PyCapsule_GetPointer(self, HOST_CAPSULE);
+    if (h == NULL) return NULL;
+    if (nargs != 2) {
+        PyObject *t = p_PyTuple_New(0); /* raise TypeError through PyArg_ParseTuple */
+        if (t) p_PyArg_ParseTuple(t, "dd:step(t, h)", NULL, NULL), p_Py_DecRef(t);
+        return NULL;
+    }
+    double t = p_PyFloat_AsDouble(args[0]), dt = p_PyFloat_AsDouble(args[1]);
+    if ((t == -1.0 || dt == -1.0) && p_PyErr_Occurred()) return NULL;
+    return p_PyLong_FromLong(fmi2DoStep(h->c, t, dt, fmi2True));
+}
+static PyMethodDef host_defs[3] = {
+    {"fmi2SetReal", host_set, HX_METH_NOARGS, "set_real() -> fmi2SetReal(inputs) status"},
+    {"fmi2DoStep", (PyObject * (*)(PyObject *, PyObject *))(void (*)(void))host_step,
+     HX_METH_FASTCALL, "step(t, h) -> fmi2DoStep(t, h, fmi2True) status"},
+    {"fmi2GetReal", host_get, HX_METH_NOARGS, "get_real() -> fmi2GetReal(outputs) status"},
+};
+static void host_free(PyObject *capsule) { free(p_PyCapsule_GetPointer(capsule, HOST_CAPSULE)); }
+
+/* (set_real, step, get_real) bound to instance c and the host's arrays; call with the GIL held
+ * (ctypes.PyDLL, restype py_object). NULL with a Python exception on failure. */
+HX_EXPORT PyObject *hexsim_fmi2_host_calls(fmi2Component c, const fmi2ValueReference *in_vr,
+                                           size_t n_in, const fmi2Real *u,
+                                           const fmi2ValueReference *out_vr, size_t n_out,
+                                           fmi2Real *y) {
+    if (!py_ready || c == NULL) return NULL;
+    HostCalls *h = malloc(sizeof *h);
+    if (h == NULL) return NULL;
+    *h = (HostCalls){c, in_vr, out_vr, n_in, n_out, u, y};
+    PyObject *cap = p_PyCapsule_New(h, HOST_CAPSULE, (void *)host_free);
+    if (cap == NULL) {
+        free(h);
+        return NULL;
+    }
+    PyObject *out = p_PyTuple_New(3);
+    for (int i = 0; out && i < 3; i++) {
+        PyObject *f = p_PyCFunction_NewEx(&host_defs[i], cap, NULL);
+        if (f == NULL || p_PyTuple_SetItem(out, i, f) != 0) {
+            p_Py_DecRef(out);
+            out = NULL;
+        }
+    }
+    p_Py_DecRef(cap); /* the functions hold it */
+    return out;
 }

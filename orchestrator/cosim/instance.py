@@ -15,6 +15,7 @@ import ctypes
 import shutil
 from collections import deque
 from collections.abc import Mapping, Sequence
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -133,6 +134,7 @@ class FmuInstance:
         self.comp = self.fmu.component
         self.c_comp = ctypes.c_void_p(self.comp)  # for the raw calls (see bind_buffers)
         self.call(t0, "setupExperiment", None, t0, t_stop)
+        self._bind_calls()
 
     def set_start_values(self, t0: float, values: Mapping[str, Any]) -> None:
         """Set parameter and input start values (before initialisation mode)."""
@@ -197,6 +199,8 @@ class FmuInstance:
         self.f_set, self.f_get = raw.fmi2SetReal, raw.fmi2GetReal
         self.f_set.restype = self.f_get.restype = ctypes.c_int
         self.f_step = self.fmu.dll.fmi2DoStep
+        if self.instantiated:
+            self._bind_calls()
         # Integer, Boolean (fmi2Boolean is a C int) and String signals
         self.typed_in, self.typed_out = [], []
         for vtype in SIGNAL_TYPES[1:]:
@@ -219,6 +223,28 @@ class FmuInstance:
                     arr = signals[vtype]
                     ptr = ctypes.cast(arr.ctypes.data + 4 * off, ctypes.POINTER(c_int))
                     self.typed_out.append((vtype, vrs(names_out), len(names_out), off, ptr))
+
+    def _bind_calls(self) -> None:
+        """The master's per-step calls, bound to the instance and the buffers: ``set_real()``
+        (fmi2SetReal of the inputs), ``do_step(t, h)``, ``get_real()`` (fmi2GetReal of the
+        outputs), each returning the status. From hexsim's runtime (``hexsim_fmi2_host_calls``:
+        C functions called with the GIL held, no ctypes conversion), else over ctypes."""
+        if not hasattr(self, "in_vr"):
+            return  # bind_buffers comes later and binds them
+        dll = ctypes.PyDLL(self.fmu.dll._name, handle=self.fmu.dll._handle)
+        host = getattr(dll, "hexsim_fmi2_host_calls", None)
+        if host is not None:
+            vr, dbl = ctypes.POINTER(ctypes.c_uint), ctypes.POINTER(ctypes.c_double)
+            host.argtypes = [ctypes.c_void_p, vr, ctypes.c_size_t, dbl, vr, ctypes.c_size_t, dbl]
+            host.restype = ctypes.py_object
+            self.set_real, self.do_step, self.get_real = host(
+                self.c_comp, self.in_vr, self.n_in, self.in_buf, self.out_vr, self.n_out,
+                self.out_ptr)  # fmt: skip
+            return
+        f_set, f_get, f_step, comp = self.f_set, self.f_get, self.f_step, self.comp
+        self.set_real = partial(f_set, self.c_comp, self.in_vr, self.c_n_in, self.in_buf)
+        self.get_real = partial(f_get, self.c_comp, self.out_vr, self.c_n_out, self.out_ptr)
+        self.do_step = lambda t, h: f_step(comp, t, h, 1)
 
     def get_typed(self, t: float, signals: Mapping[str, Any]) -> None:
         """Read the Integer, Boolean and String outputs into ``signals``."""

@@ -220,7 +220,7 @@ class Master:
     # -- the run --------------------------------------------------------------------------------
     def _get(self, inst: FmuInstance, t: float) -> None:
         if inst.n_out:
-            st = inst.f_get(inst.c_comp, inst.out_vr, inst.c_n_out, inst.out_ptr)
+            st = inst.get_real()
             if st > 1:
                 raise inst.error(t, "fmi2GetReal", st)
         if inst.typed_out:
@@ -230,7 +230,7 @@ class Master:
         if inst.n_in:
             if inst.gather:
                 np.take(self.y, inst.src, out=inst.u)
-            st = inst.f_set(inst.c_comp, inst.in_vr, inst.c_n_in, inst.in_buf)
+            st = inst.set_real()
             if st > 1:
                 raise inst.error(t, "fmi2SetReal", st)
         if inst.typed_in:
@@ -247,8 +247,13 @@ class Master:
     def _advance(self, inst: FmuInstance, t: float, m: int, hs: float) -> None:
         """``inst``'s inputs set from the signal vectors at ``t``, then ``m`` sub-steps ``hs``."""
         self._set(inst, t)
+        if m == 1:  # t + 0 * hs is t
+            st = inst.do_step(t, hs)
+            if st > 1:
+                raise self._step_failed(inst, t, st)
+            return
         for j in range(m):
-            st = inst.f_step(inst.comp, t + j * hs, hs, 1)
+            st = inst.do_step(t + j * hs, hs)
             if st > 1:
                 raise self._step_failed(inst, t + j * hs, st)
 
