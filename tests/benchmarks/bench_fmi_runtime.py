@@ -1,15 +1,22 @@
 """FMI runtime benchmarks: per-call costs, and where each FMU's step time goes in the baseline.
 
     python tests/benchmarks/bench_fmi_runtime.py [--duration 100] [--skip-coupled] [--ecos 600]
+        [--runtime-before OLD.so] [--skip-trivial]
 
 1. A trivial FMU (12 Real inputs, 18 Real outputs, empty step) built twice — with hexsim's runtime
-   and with pythonfmu 0.7's export library — called through raw ctypes as the master calls it:
-   microseconds per fmi2SetReal(12), fmi2GetReal(18), fmi2DoStep; before/after in one run.
+   and with pythonfmu 0.7's export library (and with ``--runtime-before``, an earlier build of
+   hexsim's runtime, e.g. ``git show <commit>:fmu_packaging/runtime/binaries/linux64/...so``) —
+   called through raw ctypes: microseconds per fmi2SetReal(12), fmi2GetReal(18), fmi2DoStep; and
+   through the calls the master makes (``FmuInstance.set_real/do_step/get_real``: for hexsim's
+   runtime its ``hexsim_fmi2_host_calls``, no ctypes); all in one run.
 2. The coupled baseline (baseline-0deg, Jacobi, h = 0.02 s) in this process, with timers put
-   around each slave's ``do_step`` and its model's own step: per FMU per step, the FMI calls as the
-   master makes them (set, step, get), the slave's Python do_step, and the model; overhead =
+   around the master's three calls (set, step, get), each slave's ``do_step`` and its model's own
+   step, one level at a time (in turn every 50 steps: no timer inside another): per FMU per step,
+   the FMI calls as the master makes them, the slave's Python do_step, and the model; overhead =
    FMI - model. Medians over the steps (means below them: they include the periodic costs and
-   the preemptions of a busy machine); each timer adds about 0.2 us to what it wraps.
+   the preemptions of a busy machine), less a timer's own window (measured on an empty function
+   in the same run). Runs on an earlier tree too (a copy of this file there: its master's ctypes
+   calls, its mooring interpolator's ``__call__``).
 3. ``--ecos T [--before OLD.ssp]``: the same .ssp for T s in hexsim's master and in ecos's CLI
    (and an earlier build's .ssp in the same master), wall times of child processes.
 4. ``--before OLD.ssp``: baseline-0deg (waves, wind) for 600 s on the earlier build's FMUs and on
@@ -48,7 +55,7 @@ class HexsimTrivial(HexsimSlave):
 '''
 
 
-def _trivial_fmus(tmp: Path) -> dict[str, Path]:
+def _trivial_fmus(tmp: Path, runtime_before: Path | None = None) -> dict[str, Path]:
     from pythonfmu.builder import HERE as PYTHONFMU
 
     from fmu_packaging.builder import build_fmu
@@ -58,16 +65,22 @@ def _trivial_fmus(tmp: Path) -> dict[str, Path]:
     (pkg / "__init__.py").write_text("")
     (pkg / "trivial_slave.py").write_text(TRIVIAL)
     ours = build_fmu("trivial_fmu", "trivial_slave", tmp / "ours" / "trivial.fmu", (), root=tmp)
-    stock = tmp / "stock" / "trivial.fmu"
-    stock.parent.mkdir()
-    lib = PYTHONFMU / "resources" / "binaries" / "linux64" / "libpythonfmu-export.so"
-    with zipfile.ZipFile(ours) as zin, zipfile.ZipFile(stock, "w") as zout:
-        for info in zin.infolist():
-            if info.filename.startswith("binaries/linux64/"):
-                zout.write(lib, info.filename)
-            elif not info.filename.startswith("binaries/"):
-                zout.writestr(info, zin.read(info))
-    return {"pythonfmu 0.7 export library": stock, "hexsim runtime": ours}
+    found = {"pythonfmu 0.7 export library": PYTHONFMU / "resources" / "binaries" / "linux64"
+             / "libpythonfmu-export.so"}  # fmt: skip
+    if runtime_before is not None:
+        found["hexsim runtime before"] = runtime_before
+    fmus = {}
+    for k, (label, lib) in enumerate(found.items()):
+        fmus[label] = other = tmp / f"other{k}" / "trivial.fmu"
+        other.parent.mkdir()
+        with zipfile.ZipFile(ours) as zin, zipfile.ZipFile(other, "w") as zout:
+            for info in zin.infolist():
+                if info.filename.startswith("binaries/linux64/"):
+                    zout.write(lib, info.filename)
+                elif not info.filename.startswith("binaries/"):
+                    zout.writestr(info, zin.read(info))
+    fmus["hexsim runtime"] = ours
+    return fmus
 
 
 def _per_call(fmu: Path, n: int = 20000) -> dict[str, float]:
@@ -89,10 +102,20 @@ def _per_call(fmu: Path, n: int = 20000) -> dict[str, float]:
     dll, c = s.dll, s.component
     f_set, f_get, f_step = dll.fmi2SetReal, dll.fmi2GetReal, dll.fmi2DoStep
     f_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
+    calls = {"fmi2SetReal(12)": lambda: f_set(c, uvr, 12, u),
+             "fmi2GetReal(18)": lambda: f_get(c, yvr, 18, y),
+             "fmi2DoStep": lambda: f_step(c, 0.0, 0.01, 1)}  # fmt: skip
+    host = getattr(ctypes.PyDLL(dll._name, handle=dll._handle), "hexsim_fmi2_host_calls", None)
+    if host is not None:  # the master's calls (orchestrator.cosim.instance.FmuInstance)
+        p_vr, p_dbl = ctypes.POINTER(ctypes.c_uint), ctypes.POINTER(ctypes.c_double)
+        host.argtypes = [ctypes.c_void_p, p_vr, ctypes.c_size_t, p_dbl, p_vr, ctypes.c_size_t,
+                         p_dbl]  # fmt: skip
+        host.restype = ctypes.py_object
+        h_set, h_step, h_get = host(c, uvr, 12, u, yvr, 18, y)
+        calls.update({"master set_real": h_set, "master get_real": h_get,
+                      "master do_step": lambda: h_step(0.0, 0.01)})  # fmt: skip
     out = {}
-    for name, call in (("fmi2SetReal(12)", lambda: f_set(c, uvr, 12, u)),
-                       ("fmi2GetReal(18)", lambda: f_get(c, yvr, 18, y)),
-                       ("fmi2DoStep", lambda: f_step(c, 0.0, 0.01, 1))):  # fmt: skip
+    for name, call in calls.items():
         best = float("inf")
         for _ in range(3):
             t0 = time.perf_counter()
@@ -107,16 +130,24 @@ def _per_call(fmu: Path, n: int = 20000) -> dict[str, float]:
     return {k: (v - loop) * 1e6 for k, v in out.items()}
 
 
-def bench_calls() -> dict[str, dict[str, float]]:
-    print("== trivial FMU (12 in, 18 out, empty step) through raw ctypes, us per call (best of 3)")
+def bench_calls(runtime_before: Path | None = None) -> dict[str, dict[str, float]]:
+    print("== trivial FMU (12 in, 18 out, empty step), us per call (best of 3): raw ctypes, and "
+          "the master's calls")  # fmt: skip
     res = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for label, fmu in _trivial_fmus(Path(tmp)).items():
+        for label, fmu in _trivial_fmus(Path(tmp), runtime_before).items():
             res[label] = r = _per_call(fmu)
-            print(f"  {label:30s}: " + ", ".join(f"{k} {v:5.2f}" for k, v in r.items())
-                  + f"; per step {sum(r.values()):5.2f}")  # fmt: skip
-    a, b = res.values()
-    print(f"  per step: {sum(a.values()) / sum(b.values()):.1f}x faster with hexsim's runtime")
+            raw = {k: v for k, v in r.items() if k.startswith("fmi2")}
+            print(f"  {label:30s}: " + ", ".join(f"{k} {v:5.2f}" for k, v in raw.items())
+                  + f"; per step {sum(raw.values()):5.2f}")  # fmt: skip
+            master = {k: v for k, v in r.items() if k.startswith("master")}
+            if master:
+                print(f"  {'':30s}  " + ", ".join(f"{k} {v:5.2f}" for k, v in master.items())
+                      + f"; per step {sum(master.values()):5.2f}")  # fmt: skip
+    a, b = res["pythonfmu 0.7 export library"], res["hexsim runtime"]
+    ra = sum(v for k, v in a.items() if k.startswith("fmi2"))
+    rb = sum(v for k, v in b.items() if k.startswith("fmi2"))
+    print(f"  per step through raw ctypes: {ra / rb:.1f}x faster with hexsim's runtime")
     return res
 
 
@@ -146,8 +177,18 @@ class _Timer:
         return getattr(self.fn, name)
 
 
-_MODEL = {"HexsimHydro": ("_dyn", "step"), "HexsimTurbine": ("model", "step"),
-          "HexsimMooring": ("model", "_interp")}  # fmt: skip
+# the model's own step, from the slave (alternatives: this tree's layout, then earlier ones')
+_MODEL = {"HexsimHydro": ("_dyn.step",), "HexsimTurbine": ("model.step",),
+          "HexsimMooring": ("model._interp.values", "model._interp")}  # fmt: skip
+_NAMES = {"hydro": "HexsimHydro", "turbine": "HexsimTurbine", "mooring": "HexsimMooring"}
+
+
+def _master_calls(inst) -> tuple[str, str, str]:
+    """The instance attributes the master calls per step: set, step, get (FmuInstance's
+    ``set_real/do_step/get_real``; before them, its raw ctypes functions ``f_set/f_step/f_get``)."""
+    if hasattr(inst, "set_real"):
+        return ("set_real", "do_step", "get_real")
+    return ("f_set", "f_step", "f_get")
 
 
 def _slaves() -> dict[str, object]:
@@ -157,6 +198,34 @@ def _slaves() -> dict[str, object]:
         if name in _MODEL and any(c.__name__ == "HexsimSlave" for c in type(obj).__mro__):
             found[name] = obj
     return found
+
+
+def _window_bias(n: int = 20000) -> float:
+    """Median window of a _Timer around an empty function of two arguments, us: what each timed
+    figure holds beyond the call it times (two clock reads and the call of the wrapped)."""
+
+    def empty(a, b):
+        pass
+
+    timed = _Timer(empty)
+    for _ in range(n):
+        timed(0.0, 0.02)
+    return timed.median_us()
+
+
+def _model_function(slave, name: str) -> tuple[object, str]:
+    """(owner, attribute) of the slave's model step (this tree's or an earlier one's layout)."""
+    for path in _MODEL[name]:
+        *owners, fn = path.split(".")
+        owner = slave
+        try:
+            for attr in owners:
+                owner = getattr(owner, attr)
+            getattr(owner, fn)
+        except AttributeError:
+            continue
+        return owner, fn
+    raise AttributeError(f"{name}: none of {_MODEL[name]}")
 
 
 def bench_coupled(duration: float) -> None:
@@ -172,47 +241,54 @@ def bench_coupled(duration: float) -> None:
         print("  fmus/hexplatform.ssp missing: run `hexsim build-fmus`")
         return
     s = load_scenario("baseline-0deg", duration=duration)
-    timers: dict[str, tuple[_Timer, _Timer]] = {}
-    calls: dict[str, list[_Timer]] = {}
+    # per component: the three FMI calls, the slave's do_step, the model's step; each a list of
+    # (owner, attribute, original, timer). Timed one level at a time, in turn every 50 steps, so
+    # that no timer sits inside another (the first 50 steps untimed).
+    levels: dict[str, list[list[tuple]]] = {}
+    turn = [0]
 
     with tempfile.TemporaryDirectory() as w:
         desc = read_ssp(ssp, w)
         master = Master(desc, settings_for(s), s.start_values())
 
-        def install(t: float) -> None:
-            if timers:
-                return
-            for name, slave in _slaves().items():
-                owner_attr, fn = _MODEL[name]
-                owner = slave if owner_attr is None else getattr(slave, owner_attr)
-                model = _Timer(getattr(owner, fn))
-                setattr(owner, fn, model)
-                step = _Timer(slave.do_step)
-                slave.do_step = step
-                timers[name] = (step, model)
-            for inst in master.instances:  # the master looks these up at every call
-                calls[inst.name] = [_Timer(getattr(inst, f)) for f in ("f_set", "f_step", "f_get")]
-                inst.f_set, inst.f_step, inst.f_get = calls[inst.name]
+        def rotate(t: float) -> None:
+            if not levels:
+                slaves = _slaves()
+                for inst in master.instances:
+                    calls = _master_calls(inst)
+                    levels[inst.name] = [[(inst, f, getattr(inst, f)) for f in calls]]
+                    slave = slaves.get(_NAMES.get(inst.name, ""))
+                    if slave is not None:
+                        owner, fn = _model_function(slave, _NAMES[inst.name])
+                        levels[inst.name] += [[(slave, "do_step", slave.do_step)],
+                                              [(owner, fn, getattr(owner, fn))]]  # fmt: skip
+                for comp, lv in levels.items():
+                    levels[comp] = [[(o, a, f, _Timer(f)) for o, a, f in level] for level in lv]
+            for lv in levels.values():
+                for k, level in enumerate(lv):
+                    for owner, attr, original, timer in level:
+                        setattr(owner, attr, timer if k == turn[0] % len(lv) else original)
+            turn[0] += 1
 
         with master:
-            master.run(progress=install, progress_every=50)
+            master.run(progress=rotate, progress_every=50)
             wall = master.wall_time_s
-    names = {"hydro": "HexsimHydro", "turbine": "HexsimTurbine", "mooring": "HexsimMooring"}
-    print(f"  wall {wall:.2f} s for {duration:g} s ({duration / wall:.0f}x real time)")
-    for comp, cls in names.items():
-        if cls not in timers:
+    bias = _window_bias()
+    print(f"  wall {wall:.2f} s for {duration:g} s ({duration / wall:.0f}x real time); medians, "
+          f"each one timer's window (its bias, {bias:.2f} us, taken out below)")  # fmt: skip
+    for comp, lv in levels.items():
+        if len(lv) < 3:
             continue
-        step, model = timers[cls]
-        c_set, c_step, c_get = (t.median_us() for t in calls[comp])
-        f, p, m = c_set + c_step + c_get, step.median_us(), model.median_us()
+        (c_set, c_step, c_get), (p,), (m,) = ([t.median_us() - bias for *_, t in level]
+                                              for level in lv)  # fmt: skip
+        f = c_set + c_step + c_get
         print(f"  {comp:8s}: FMI calls {f:6.1f} (set {c_set:4.1f}, step {c_step:6.1f}, get "
-              f"{c_get:4.1f}) = ctypes+runtime {f - p:5.1f} + slave do_step {p:6.1f} (model "
+              f"{c_get:4.1f}) = calls+runtime {f - p:5.1f} + slave do_step {p:6.1f} (model "
               f"{m:6.1f} + slave code {p - m:5.1f}); overhead FMI - model {f - m:5.1f}"
               )  # fmt: skip
-        fm = sum(t.mean_us() for t in calls[comp])
-        print(f"  {'':8s}  means: FMI calls {fm:6.1f}, slave do_step {step.mean_us():6.1f}, model "
-              f"{model.mean_us():6.1f}; overhead FMI - model {fm - model.mean_us():5.1f}"
-              )  # fmt: skip
+        (fm,), (pm,), (mm,) = ([sum(t.mean_us() - bias for *_, t in level)] for level in lv)
+        print(f"  {'':8s}  means: FMI calls {fm:6.1f}, slave do_step {pm:6.1f}, model "
+              f"{mm:6.1f}; overhead FMI - model {fm - mm:5.1f}")  # fmt: skip
 
 
 def _master_wall(ssp: Path, duration: float) -> float:
@@ -300,12 +376,16 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--duration", type=float, default=100.0, help="coupled run length [s]")
     p.add_argument("--skip-coupled", action="store_true")
+    p.add_argument("--skip-trivial", action="store_true", help="no per-call figures (part 1)")
     p.add_argument("--ecos", type=float, default=0.0, metavar="SECONDS",
                    help="also compare with ecos on the .ssp for this long (e.g. 600)")  # fmt: skip
     p.add_argument("--before", type=Path,
                    help="an earlier build's .ssp: baseline-0deg before/after (and --ecos)")
+    p.add_argument("--runtime-before", type=Path, metavar="OLD.so",
+                   help="an earlier build of hexsim's runtime library for the trivial FMU too")
     a = p.parse_args()
-    bench_calls()
+    if not a.skip_trivial:
+        bench_calls(a.runtime_before)
     if not a.skip_coupled:
         bench_coupled(a.duration)
     if a.ecos:
