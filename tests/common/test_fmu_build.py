@@ -99,3 +99,64 @@ def test_reserved_resource_name_is_refused(tmp_path):
     with pytest.raises(HexsimInputError, match="requirements.txt.*reserved"):
         build_fmu("toy_fmu", "toy_slave", tmp_path / "t.fmu", root=TOY,
                   resources={"requirements.txt": b"numpy"})  # fmt: skip
+
+
+def _host_calls(fmu_path, tmp_path):
+    """A toy FMU instance with tau = 2 s initialised, and the runtime's host calls bound to it
+    (input u, output x): what orchestrator.cosim's master steps (FmuInstance._bind_calls)."""
+    import ctypes
+
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+
+    md = read_model_description(str(fmu_path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    s = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu_path), tmp_path),
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="toy")  # fmt: skip
+    cb = fmi2CallbackFunctions()  # its own logger: fmpy's default one may point to a freed one
+    cb.logger = fmi2CallbackLoggerTYPE(lambda *a: s.messages.append(a[-1].decode()))
+    s.messages = []
+    s.instantiate(callbacks=cb)  # kept as s.callbacks
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    host = ctypes.PyDLL(s.dll._name, handle=s.dll._handle).hexsim_fmi2_host_calls
+    p_vr, p_dbl = ctypes.POINTER(ctypes.c_uint), ctypes.POINTER(ctypes.c_double)
+    host.argtypes = [ctypes.c_void_p, p_vr, ctypes.c_size_t, p_dbl, p_vr, ctypes.c_size_t, p_dbl]
+    host.restype = ctypes.py_object
+    bufs = ((ctypes.c_uint * 1)(vr["u"]), (ctypes.c_double * 1)(), (ctypes.c_uint * 1)(vr["x"]),
+            (ctypes.c_double * 1)())  # fmt: skip
+    calls = host(s.component, bufs[0], 1, bufs[1], bufs[2], 1, bufs[3])
+    return s, bufs[1], bufs[3], calls
+
+
+@pytest.mark.independent
+def test_host_calls_step_the_exact_lag(toy_fmu, tmp_path):
+    """set_real, do_step, get_real of hexsim_fmi2_host_calls: x(t) = 1 - exp(-t / tau) for u = 1,
+    and what fmi2GetReal through fmpy reads."""
+    s, u, x, (set_real, do_step, get_real) = _host_calls(toy_fmu, tmp_path)
+    u[0] = 1.0
+    got = []
+    for k in range(8):
+        assert set_real() == 0 and do_step(0.5 * k, 0.5) == 0 and get_real() == 0
+        got.append(x[0])
+    np.testing.assert_allclose(got, 1 - np.exp(-0.5 * np.arange(1, 9) / 2.0), atol=1e-12)
+    vr_x = next(v.valueReference for v in read_model_description(str(toy_fmu)).modelVariables
+                if v.name == "x")  # fmt: skip
+    assert s.getReal([vr_x]) == [got[-1]]
+    s.freeInstance()
+
+
+@pytest.mark.regression
+def test_host_calls_report_failures_as_status(toy_fmu, tmp_path):
+    """A bad input makes do_step return fmi2Error (3) and refuse later steps; a wrong call is a
+    Python TypeError, not a crash."""
+    s, u, x, (set_real, do_step, get_real) = _host_calls(toy_fmu, tmp_path)
+    with pytest.raises(TypeError):
+        do_step(0.0)
+    u[0] = np.nan
+    assert set_real() == 0
+    assert do_step(0.0, 0.5) == 3
+    assert any("u: must be finite" in m for m in s.messages)
+    assert do_step(0.5, 0.5) == 3  # in error after the failure
+    s.freeInstance()
