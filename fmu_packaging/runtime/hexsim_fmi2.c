@@ -10,8 +10,10 @@
  * reference, locked against resizing); fmi2GetReal/fmi2SetReal copy between it and the caller's
  * array in C, with no Python call and no GIL. Integer/Boolean/String go to Python in one call per
  * fmi2 call, the vr and value arrays passed as memoryviews over the caller's memory. Every call
- * into Python holds the GIL through PyGILState_Ensure/Release, from whatever thread it comes.
- * Any failure gives fmi2Error and a message through the logger callback; fmi2Discard is not
+ * into Python holds the GIL through PyGILState_Ensure/Release, from whatever thread it comes;
+ * fmi2DoStep calls slave.do_step(t, h) by one vectorcall of an interned name. A Python host may
+ * take the three per-step calls as Python C functions (hexsim_fmi2_host_calls, at the end): no
+ * ctypes in between. Any failure gives fmi2Error and a message through the logger callback; fmi2Discard is not
  * used. Nothing runs at library unload or process exit (no static destructors, no
  * Py_Finalize): the interpreter simply ends with the process.
  */
