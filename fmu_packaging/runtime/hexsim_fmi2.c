@@ -1120,15 +1120,20 @@ typedef struct {
     fmi2Component c;
     const fmi2ValueReference *in_vr, *out_vr;
     size_t n_in, n_out;
-    const fmi2Real *u;
-    fmi2Real *y;
+    fmi2Real *u;              /* the inputs' values */
+    const ptrdiff_t *src;     /* if not NULL: u[i] = signals[src[i]] before each fmi2SetReal */
+    const fmi2Real *signals;
+    fmi2Real *y;              /* where the outputs go */
 } HostCalls;
 #define HOST_CAPSULE "hexsim_fmi2.host_calls"
 
 static PyObject *host_set(PyObject *self, PyObject *unused) {
     (void)unused;
     HostCalls *h = p_PyCapsule_GetPointer(self, HOST_CAPSULE);
-    return h ? p_PyLong_FromLong(fmi2SetReal(h->c, h->in_vr, h->n_in, h->u)) : NULL;
+    if (h == NULL) return NULL;
+    if (h->src != NULL)
+        for (size_t i = 0; i < h->n_in; i++) h->u[i] = h->signals[h->src[i]];
+    return p_PyLong_FromLong(fmi2SetReal(h->c, h->in_vr, h->n_in, h->u));
 }
 static PyObject *host_get(PyObject *self, PyObject *unused) {
     (void)unused;
@@ -1156,16 +1161,18 @@ static PyMethodDef host_defs[3] = {
 };
 static void host_free(PyObject *capsule) { free(p_PyCapsule_GetPointer(capsule, HOST_CAPSULE)); }
 
-/* (set_real, step, get_real) bound to instance c and the host's arrays; call with the GIL held
+/* (set_real, step, get_real) bound to instance c and the host's arrays (src NULL: u holds the
+ * inputs; else set_real first gathers u[i] = signals[src[i]]); call with the GIL held
  * (ctypes.PyDLL, restype py_object). NULL with a Python exception on failure. */
 HX_EXPORT PyObject *hexsim_fmi2_host_calls(fmi2Component c, const fmi2ValueReference *in_vr,
-                                           size_t n_in, const fmi2Real *u,
+                                           size_t n_in, fmi2Real *u, const ptrdiff_t *src,
+                                           const fmi2Real *signals,
                                            const fmi2ValueReference *out_vr, size_t n_out,
                                            fmi2Real *y) {
     if (!py_ready || c == NULL) return NULL;
     HostCalls *h = malloc(sizeof *h);
     if (h == NULL) return NULL;
-    *h = (HostCalls){c, in_vr, out_vr, n_in, n_out, u, y};
+    *h = (HostCalls){c, in_vr, out_vr, n_in, n_out, u, src, signals, y};
     PyObject *cap = p_PyCapsule_New(h, HOST_CAPSULE, (void *)host_free);
     if (cap == NULL) {
         free(h);

@@ -178,7 +178,9 @@ class FmuInstance:
         self.in_vr = vrs(r_in)
         self.src = np.asarray(sources.get("Real", ()), dtype=np.intp)
         y = signals["Real"]
+        self._signals = y.ctypes.data  # the master's Real signal vector (never reallocated)
         # inputs whose sources follow one another in y are passed from y itself; else gathered
+        # (by the master with np.take before set_real, or by hexsim's set_real itself)
         self.gather = bool(self.n_in) and not np.array_equal(
             self.src, self.src[0] + np.arange(self.n_in)
         )
@@ -235,11 +237,14 @@ class FmuInstance:
         host = getattr(dll, "hexsim_fmi2_host_calls", None)
         if host is not None:
             vr, dbl = ctypes.POINTER(ctypes.c_uint), ctypes.POINTER(ctypes.c_double)
-            host.argtypes = [ctypes.c_void_p, vr, ctypes.c_size_t, dbl, vr, ctypes.c_size_t, dbl]
+            host.argtypes = [ctypes.c_void_p, vr, ctypes.c_size_t, dbl, ctypes.c_void_p,
+                             ctypes.c_void_p, vr, ctypes.c_size_t, dbl]  # fmt: skip
             host.restype = ctypes.py_object
+            src = self.src.ctypes.data if self.gather else None  # it gathers them itself
             self.set_real, self.do_step, self.get_real = host(
-                self.c_comp, self.in_vr, self.n_in, self.in_buf, self.out_vr, self.n_out,
-                self.out_ptr)  # fmt: skip
+                self.c_comp, self.in_vr, self.n_in, self.in_buf, src, self._signals,
+                self.out_vr, self.n_out, self.out_ptr)  # fmt: skip
+            self.gather = False
             return
         f_set, f_get, f_step, comp = self.f_set, self.f_get, self.f_step, self.comp
         self.set_real = partial(f_set, self.c_comp, self.in_vr, self.c_n_in, self.in_buf)

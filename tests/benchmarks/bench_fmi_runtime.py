@@ -108,10 +108,10 @@ def _per_call(fmu: Path, n: int = 20000) -> dict[str, float]:
     host = getattr(ctypes.PyDLL(dll._name, handle=dll._handle), "hexsim_fmi2_host_calls", None)
     if host is not None:  # the master's calls (orchestrator.cosim.instance.FmuInstance)
         p_vr, p_dbl = ctypes.POINTER(ctypes.c_uint), ctypes.POINTER(ctypes.c_double)
-        host.argtypes = [ctypes.c_void_p, p_vr, ctypes.c_size_t, p_dbl, p_vr, ctypes.c_size_t,
-                         p_dbl]  # fmt: skip
+        host.argtypes = [ctypes.c_void_p, p_vr, ctypes.c_size_t, p_dbl, ctypes.c_void_p,
+                         ctypes.c_void_p, p_vr, ctypes.c_size_t, p_dbl]  # fmt: skip
         host.restype = ctypes.py_object
-        h_set, h_step, h_get = host(c, uvr, 12, u, yvr, 18, y)
+        h_set, h_step, h_get = host(c, uvr, 12, u, None, None, yvr, 18, y)
         calls.update({"master set_real": h_set, "master get_real": h_get,
                       "master do_step": lambda: h_step(0.0, 0.01)})  # fmt: skip
     out = {}

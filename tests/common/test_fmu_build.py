@@ -103,7 +103,8 @@ def test_reserved_resource_name_is_refused(tmp_path):
 
 def _host_calls(fmu_path, tmp_path):
     """A toy FMU instance with tau = 2 s initialised, and the runtime's host calls bound to it
-    (input u, output x): what orchestrator.cosim's master steps (FmuInstance._bind_calls)."""
+    (input u, output x): what orchestrator.cosim's master steps (FmuInstance._bind_calls); also
+    a set_real that gathers u from signals[2] (the signal vector of 3 returned last)."""
     import ctypes
 
     from fmpy import extract
@@ -122,25 +123,35 @@ def _host_calls(fmu_path, tmp_path):
     s.exitInitializationMode()
     host = ctypes.PyDLL(s.dll._name, handle=s.dll._handle).hexsim_fmi2_host_calls
     p_vr, p_dbl = ctypes.POINTER(ctypes.c_uint), ctypes.POINTER(ctypes.c_double)
-    host.argtypes = [ctypes.c_void_p, p_vr, ctypes.c_size_t, p_dbl, p_vr, ctypes.c_size_t, p_dbl]
+    host.argtypes = [ctypes.c_void_p, p_vr, ctypes.c_size_t, p_dbl, ctypes.c_void_p,
+                     ctypes.c_void_p, p_vr, ctypes.c_size_t, p_dbl]  # fmt: skip
     host.restype = ctypes.py_object
-    bufs = ((ctypes.c_uint * 1)(vr["u"]), (ctypes.c_double * 1)(), (ctypes.c_uint * 1)(vr["x"]),
-            (ctypes.c_double * 1)())  # fmt: skip
-    calls = host(s.component, bufs[0], 1, bufs[1], bufs[2], 1, bufs[3])
-    return s, bufs[1], bufs[3], calls
+    s.bufs = ((ctypes.c_uint * 1)(vr["u"]), (ctypes.c_double * 1)(), (ctypes.c_uint * 1)(vr["x"]),
+              (ctypes.c_double * 1)(), (ctypes.c_double * 3)(), np.array([2], dtype=np.intp))
+    calls = host(s.component, s.bufs[0], 1, s.bufs[1], None, None, s.bufs[2], 1, s.bufs[3])
+    gather = host(s.component, s.bufs[0], 1, s.bufs[1], s.bufs[5].ctypes.data,
+                  ctypes.addressof(s.bufs[4]), s.bufs[2], 1, s.bufs[3])  # fmt: skip
+    return s, s.bufs[1], s.bufs[3], (*calls, gather[0], s.bufs[4])
 
 
 @pytest.mark.independent
 def test_host_calls_step_the_exact_lag(toy_fmu, tmp_path):
     """set_real, do_step, get_real of hexsim_fmi2_host_calls: x(t) = 1 - exp(-t / tau) for u = 1,
     and what fmi2GetReal through fmpy reads."""
-    s, u, x, (set_real, do_step, get_real) = _host_calls(toy_fmu, tmp_path)
+    s, u, x, (set_real, do_step, get_real, set_gathered, signals) = _host_calls(toy_fmu, tmp_path)
     u[0] = 1.0
     got = []
     for k in range(8):
         assert set_real() == 0 and do_step(0.5 * k, 0.5) == 0 and get_real() == 0
         got.append(x[0])
-    np.testing.assert_allclose(got, 1 - np.exp(-0.5 * np.arange(1, 9) / 2.0), atol=1e-12)
+    signals[2] = 0.0  # then u = 0 from the signal vector: x decays from x(4 s)
+    for k in range(8, 12):
+        assert set_gathered() == 0 and do_step(0.5 * k, 0.5) == 0 and get_real() == 0
+        got.append(x[0])
+    t = 0.5 * np.arange(1, 13)
+    x4 = 1 - np.exp(-4.0 / 2.0)
+    want = np.where(t <= 4.0, 1 - np.exp(-t / 2.0), x4 * np.exp(-(t - 4.0) / 2.0))
+    np.testing.assert_allclose(got, want, atol=1e-12)
     vr_x = next(v.valueReference for v in read_model_description(str(toy_fmu)).modelVariables
                 if v.name == "x")  # fmt: skip
     assert s.getReal([vr_x]) == [got[-1]]
@@ -151,7 +162,7 @@ def test_host_calls_step_the_exact_lag(toy_fmu, tmp_path):
 def test_host_calls_report_failures_as_status(toy_fmu, tmp_path):
     """A bad input makes do_step return fmi2Error (3) and refuse later steps; a wrong call is a
     Python TypeError, not a crash."""
-    s, u, x, (set_real, do_step, get_real) = _host_calls(toy_fmu, tmp_path)
+    s, u, x, (set_real, do_step, get_real, *_) = _host_calls(toy_fmu, tmp_path)
     with pytest.raises(TypeError):
         do_step(0.0)
     u[0] = np.nan
