@@ -5,8 +5,11 @@ of :mod:`orchestrator.cosim.inprocess`), receives its log messages, and resolves
 references once: Real outputs are read by ``fmi2GetReal`` straight into the master's
 preallocated signal vector, Real inputs are gathered from it with one ``numpy.take`` into a
 preallocated ctypes buffer; Integer and Boolean signals likewise in int32 vectors, String
-signals in a list. Any failing FMI call becomes an :class:`~orchestrator.cosim.errors.FmuError`
-naming the FMU, the time, the call and the messages the FMU logged.
+signals in a list. The three per-step calls (``set_real``, ``do_step``, ``get_real``) are bound
+once: for an FMU of hexsim's runtime its own C functions (``hexsim_fmi2_host_calls``, which also
+gather the inputs), for any other through ctypes. Any failing FMI call becomes an
+:class:`~orchestrator.cosim.errors.FmuError` naming the FMU, the time, the call and the messages
+the FMU logged.
 """
 
 from __future__ import annotations

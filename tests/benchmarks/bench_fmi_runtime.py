@@ -15,8 +15,10 @@
    the FMI calls as the master makes them, the slave's Python do_step, and the model; overhead =
    FMI - model. Medians over the steps (means below them: they include the periodic costs and
    the preemptions of a busy machine), less a timer's own window (measured on an empty function
-   in the same run). Runs on an earlier tree too (a copy of this file there: its master's ctypes
-   calls, its mooring interpolator's ``__call__``).
+   in the same run); and every fourth phase untimed: the master's own time per FMU per step
+   (``FmuInstance.time_s``: its Python around the three calls too), mean, minus the model's.
+   Runs on an earlier tree too (a copy of this file there: its master's ctypes calls, its
+   mooring interpolator's ``__call__``).
 3. ``--ecos T [--before OLD.ssp]``: the same .ssp for T s in hexsim's master and in ecos's CLI
    (and an earlier build's .ssp in the same master), wall times of child processes.
 4. ``--before OLD.ssp``: baseline-0deg (waves, wind) for 600 s on the earlier build's FMUs and on
@@ -246,6 +248,8 @@ def bench_coupled(duration: float) -> None:
     # that no timer sits inside another (the first 50 steps untimed).
     levels: dict[str, list[list[tuple]]] = {}
     turn = [0]
+    untimed: dict[str, list[float]] = {}  # per component: [seconds, steps] of untimed phases
+    last: dict[str, float] = {}
 
     with tempfile.TemporaryDirectory() as w:
         desc = read_ssp(ssp, w)
@@ -264,10 +268,16 @@ def bench_coupled(duration: float) -> None:
                                               [(owner, fn, getattr(owner, fn))]]  # fmt: skip
                 for comp, lv in levels.items():
                     levels[comp] = [[(o, a, f, _Timer(f)) for o, a, f in level] for level in lv]
-            for lv in levels.values():
+            for inst in master.instances:  # the master's own time per FMU (set, step, get)
+                if turn[0] and (turn[0] - 1) % 4 == 3:
+                    acc = untimed.setdefault(inst.name, [0.0, 0])
+                    acc[0] += inst.time_s - last[inst.name]
+                    acc[1] += 50
+                last[inst.name] = inst.time_s
+            for lv in levels.values():  # 3 levels timed in turn, then a phase without timers
                 for k, level in enumerate(lv):
                     for owner, attr, original, timer in level:
-                        setattr(owner, attr, timer if k == turn[0] % len(lv) else original)
+                        setattr(owner, attr, timer if k == turn[0] % 4 else original)
             turn[0] += 1
 
         with master:
@@ -289,6 +299,10 @@ def bench_coupled(duration: float) -> None:
         (fm,), (pm,), (mm,) = ([sum(t.mean_us() - bias for *_, t in level)] for level in lv)
         print(f"  {'':8s}  means: FMI calls {fm:6.1f}, slave do_step {pm:6.1f}, model "
               f"{mm:6.1f}; overhead FMI - model {fm - mm:5.1f}")  # fmt: skip
+        if comp in untimed and untimed[comp][1]:
+            mt = 1e6 * untimed[comp][0] / untimed[comp][1]
+            print(f"  {'':8s}  master's time per step, no timer (mean): {mt:6.1f}; minus the "
+                  f"model (mean) {mt - mm:5.1f}")  # fmt: skip
 
 
 def _master_wall(ssp: Path, duration: float) -> float:
