@@ -15,8 +15,8 @@
    the FMI calls as the master makes them, the slave's Python do_step, and the model; overhead =
    FMI - model. Medians over the steps (means below them: they include the periodic costs and
    the preemptions of a busy machine), less a timer's own window (measured on an empty function
-   in the same run); and every fourth phase untimed: the master's own time per FMU per step
-   (``FmuInstance.time_s``: its Python around the three calls too), mean, minus the model's.
+   in the same run); and, as a fourth level, the master's own per-FMU methods (``_advance``:
+   set and step, ``_get``): its Python around the three calls too, minus the model.
    Runs on an earlier tree too (a copy of this file there: its master's ctypes calls, its
    mooring interpolator's ``__call__``).
 3. ``--ecos T [--before OLD.ssp]``: the same .ssp for T s in hexsim's master and in ecos's CLI
@@ -202,6 +202,19 @@ def _slaves() -> dict[str, object]:
     return found
 
 
+def _per_instance_timer(method, master, times: dict[str, list[float]]):
+    """``master.<method>(inst, ...)`` timed, the durations kept per instance name."""
+
+    def timed(inst, *a):
+        t0 = time.perf_counter()
+        try:
+            return method(master, inst, *a)
+        finally:
+            times.setdefault(inst.name, []).append(time.perf_counter() - t0)
+
+    return timed
+
+
 def _window_bias(n: int = 20000) -> float:
     """Median window of a _Timer around an empty function of two arguments, us: what each timed
     figure holds beyond the call it times (two clock reads and the call of the wrapped)."""
@@ -248,8 +261,7 @@ def bench_coupled(duration: float) -> None:
     # that no timer sits inside another (the first 50 steps untimed).
     levels: dict[str, list[list[tuple]]] = {}
     turn = [0]
-    untimed: dict[str, list[float]] = {}  # per component: [seconds, steps] of untimed phases
-    last: dict[str, float] = {}
+    per_inst: dict[str, dict[str, list[float]]] = {"_advance": {}, "_get": {}}  # 4th level
 
     with tempfile.TemporaryDirectory() as w:
         desc = read_ssp(ssp, w)
@@ -268,16 +280,16 @@ def bench_coupled(duration: float) -> None:
                                               [(owner, fn, getattr(owner, fn))]]  # fmt: skip
                 for comp, lv in levels.items():
                     levels[comp] = [[(o, a, f, _Timer(f)) for o, a, f in level] for level in lv]
-            for inst in master.instances:  # the master's own time per FMU (set, step, get)
-                if turn[0] and (turn[0] - 1) % 4 == 3:
-                    acc = untimed.setdefault(inst.name, [0.0, 0])
-                    acc[0] += inst.time_s - last[inst.name]
-                    acc[1] += 50
-                last[inst.name] = inst.time_s
-            for lv in levels.values():  # 3 levels timed in turn, then a phase without timers
+            for lv in levels.values():  # 3 levels timed in turn, then the master's methods
                 for k, level in enumerate(lv):
                     for owner, attr, original, timer in level:
                         setattr(owner, attr, timer if k == turn[0] % 4 else original)
+            for name, times in per_inst.items():  # the master's own per-FMU methods
+                if turn[0] % 4 == 3:
+                    setattr(master, name, _per_instance_timer(getattr(type(master), name),
+                                                              master, times))  # fmt: skip
+                else:
+                    master.__dict__.pop(name, None)
             turn[0] += 1
 
         with master:
@@ -299,10 +311,14 @@ def bench_coupled(duration: float) -> None:
         (fm,), (pm,), (mm,) = ([sum(t.mean_us() - bias for *_, t in level)] for level in lv)
         print(f"  {'':8s}  means: FMI calls {fm:6.1f}, slave do_step {pm:6.1f}, model "
               f"{mm:6.1f}; overhead FMI - model {fm - mm:5.1f}")  # fmt: skip
-        if comp in untimed and untimed[comp][1]:
-            mt = 1e6 * untimed[comp][0] / untimed[comp][1]
-            print(f"  {'':8s}  master's time per step, no timer (mean): {mt:6.1f}; minus the "
-                  f"model (mean) {mt - mm:5.1f}")  # fmt: skip
+        if comp in per_inst["_advance"]:
+            import statistics
+
+            adv, get = (1e6 * statistics.median(per_inst[k][comp]) - bias
+                        for k in ("_advance", "_get"))  # fmt: skip
+            print(f"  {'':8s}  the master's per-FMU methods (median): _advance {adv:6.1f} + _get "
+                  f"{get:4.1f} = {adv + get:6.1f}; minus the model {adv + get - m:5.1f}"
+                  )  # fmt: skip
 
 
 def _master_wall(ssp: Path, duration: float) -> float:
