@@ -13,9 +13,9 @@
  * into Python holds the GIL through PyGILState_Ensure/Release, from whatever thread it comes;
  * fmi2DoStep calls slave.do_step(t, h) by one vectorcall of an interned name. A Python host may
  * take the three per-step calls as Python C functions (hexsim_fmi2_host_calls, at the end): no
- * ctypes in between. Any failure gives fmi2Error and a message through the logger callback; fmi2Discard is not
- * used. Nothing runs at library unload or process exit (no static destructors, no
- * Py_Finalize): the interpreter simply ends with the process.
+ * ctypes in between. Any failure gives fmi2Error and a message through the logger callback;
+ * fmi2Discard is not used. Nothing runs at library unload or process exit (no static
+ * destructors, no Py_Finalize): the interpreter simply ends with the process.
  */
 
 #ifndef _WIN32
@@ -138,13 +138,15 @@ typedef struct {
     X(void, PyErr_Fetch, (PyObject **, PyObject **, PyObject **))                          \
     X(void, PyErr_NormalizeException, (PyObject **, PyObject **, PyObject **))             \
     X(void, PyErr_Clear, (void))                                                           \
+    X(void, PyErr_SetString, (PyObject *, const char *))                                   \
     X(PyObject *, PyCFunction_NewEx, (PyMethodDef *, PyObject *, PyObject *))              \
-    X(PyObject *, PyCapsule_New, (void *, const char *, void *))                           \
+    X(PyObject *, PyCapsule_New, (void *, const char *, void (*)(PyObject *)))             \
     X(void *, PyCapsule_GetPointer, (PyObject *, const char *))                            \
     X(int, PyArg_ParseTuple, (PyObject *, const char *, ...))
 
 #define PY_DECLARE(ret, name, args) static ret(*p_##name) args;
 PY_API(PY_DECLARE)
+static PyObject **p_PyExc_TypeError;
 
 static int py_ready;               /* function pointers resolved */
 static PyObject *py_loader;        /* the loader module (LOADER_SOURCE) */
@@ -277,6 +279,11 @@ static int resolve(lib_t h) {
         return 0;                                                                          \
     }
     PY_API(PY_RESOLVE)
+    p_PyExc_TypeError = (PyObject **)lib_sym(h, "PyExc_TypeError");
+    if (p_PyExc_TypeError == NULL) {
+        snprintf(py_problem, sizeof py_problem, "CPython variable PyExc_TypeError not found");
+        return 0;
+    }
     return 1;
 }
 
@@ -1145,8 +1152,7 @@ static PyObject *host_step(PyObject *self, PyObject *const *args, Py_ssize_t nar
     HostCalls *h = p_PyCapsule_GetPointer(self, HOST_CAPSULE);
     if (h == NULL) return NULL;
     if (nargs != 2) {
-        PyObject *t = p_PyTuple_New(0); /* raise TypeError through PyArg_ParseTuple */
-        if (t) p_PyArg_ParseTuple(t, "dd:step(t, h)", NULL, NULL), p_Py_DecRef(t);
+        p_PyErr_SetString(*p_PyExc_TypeError, "do_step(t, h) takes exactly 2 arguments");
         return NULL;
     }
     double t = p_PyFloat_AsDouble(args[0]), dt = p_PyFloat_AsDouble(args[1]);
@@ -1173,7 +1179,7 @@ HX_EXPORT PyObject *hexsim_fmi2_host_calls(fmi2Component c, const fmi2ValueRefer
     HostCalls *h = malloc(sizeof *h);
     if (h == NULL) return NULL;
     *h = (HostCalls){c, in_vr, out_vr, n_in, n_out, u, src, signals, y};
-    PyObject *cap = p_PyCapsule_New(h, HOST_CAPSULE, (void *)host_free);
+    PyObject *cap = p_PyCapsule_New(h, HOST_CAPSULE, host_free);
     if (cap == NULL) {
         free(h);
         return NULL;

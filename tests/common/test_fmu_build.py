@@ -163,7 +163,7 @@ def test_host_calls_report_failures_as_status(toy_fmu, tmp_path):
     """A bad input makes do_step return fmi2Error (3) and refuse later steps; a wrong call is a
     Python TypeError, not a crash."""
     s, u, x, (set_real, do_step, get_real, *_) = _host_calls(toy_fmu, tmp_path)
-    with pytest.raises(TypeError):
+    with pytest.raises(TypeError, match=r"do_step\(t, h\) takes exactly 2 arguments"):
         do_step(0.0)
     u[0] = np.nan
     assert set_real() == 0
