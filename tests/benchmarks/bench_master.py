@@ -39,17 +39,18 @@ def osc_system(tmp: Path) -> Path:
 
 
 def bare_loop(master: Master, n: int) -> float:
-    """The same FMI calls as a master step, without the master: seconds for n steps."""
+    """The same FMI calls as a master step (the instances' bound set_real, do_step, get_real),
+    without the master: seconds for n steps."""
     insts = master.instances
     t0 = time.perf_counter()
     for k in range(n):
         t = k * 0.01
         for i in insts:
             if i.n_in:
-                i.f_set(i.comp, i.in_vr, i.n_in, i.in_buf)
-            i.f_step(i.comp, t, 0.01, 1)
+                i.set_real()
+            i.do_step(t, 0.01)
             if i.n_out:
-                i.f_get(i.comp, i.out_vr, i.n_out, i.out_ptr)
+                i.get_real()
     return time.perf_counter() - t0
 
 
