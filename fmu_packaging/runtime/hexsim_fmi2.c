@@ -10,10 +10,12 @@
  * reference, locked against resizing); fmi2GetReal/fmi2SetReal copy between it and the caller's
  * array in C, with no Python call and no GIL. Integer/Boolean/String go to Python in one call per
  * fmi2 call, the vr and value arrays passed as memoryviews over the caller's memory. Every call
- * into Python holds the GIL through PyGILState_Ensure/Release, from whatever thread it comes.
- * Any failure gives fmi2Error and a message through the logger callback; fmi2Discard is not
- * used. Nothing runs at library unload or process exit (no static destructors, no
- * Py_Finalize): the interpreter simply ends with the process.
+ * into Python holds the GIL through PyGILState_Ensure/Release, from whatever thread it comes;
+ * fmi2DoStep calls slave.do_step(t, h) by one vectorcall of an interned name. A Python host may
+ * take the three per-step calls as Python C functions (hexsim_fmi2_host_calls, at the end): no
+ * ctypes in between. Any failure gives fmi2Error and a message through the logger callback;
+ * fmi2Discard is not used. Nothing runs at library unload or process exit (no static
+ * destructors, no Py_Finalize): the interpreter simply ends with the process.
  */
 
 #ifndef _WIN32
@@ -92,9 +94,12 @@ typedef struct {
     const char *ml_doc;
 } PyMethodDef;
 #define HX_METH_VARARGS 0x0001
+#define HX_METH_NOARGS 0x0004
+#define HX_METH_FASTCALL 0x0080
 #define HX_PyBUF_READ 0x100
 #define HX_PyBUF_WRITE 0x200
 #define HX_Py_file_input 257
+#define HX_PY_VECTORCALL_ARGUMENTS_OFFSET ((size_t)1 << (8 * sizeof(size_t) - 1))
 
 #define PY_API(X)                                                                          \
     X(int, Py_IsInitialized, (void))                                                       \
@@ -107,7 +112,11 @@ typedef struct {
     X(PyObject *, Py_CompileString, (const char *, const char *, int))                     \
     X(PyObject *, PyObject_GetAttrString, (PyObject *, const char *))                      \
     X(PyObject *, PyObject_CallFunctionObjArgs, (PyObject *, ...))                         \
+    X(PyObject *, PyObject_VectorcallMethod, (PyObject *, PyObject *const *, size_t,        \
+                                              PyObject *))                                 \
+    X(PyObject *, PyUnicode_InternFromString, (const char *))                              \
     X(PyObject *, PyFloat_FromDouble, (double))                                            \
+    X(double, PyFloat_AsDouble, (PyObject *))                                              \
     X(PyObject *, PyLong_FromLong, (long))                                                 \
     X(long, PyLong_AsLong, (PyObject *))                                                   \
     X(void *, PyLong_AsVoidPtr, (PyObject *))                                              \
@@ -129,16 +138,19 @@ typedef struct {
     X(void, PyErr_Fetch, (PyObject **, PyObject **, PyObject **))                          \
     X(void, PyErr_NormalizeException, (PyObject **, PyObject **, PyObject **))             \
     X(void, PyErr_Clear, (void))                                                           \
+    X(void, PyErr_SetString, (PyObject *, const char *))                                   \
     X(PyObject *, PyCFunction_NewEx, (PyMethodDef *, PyObject *, PyObject *))              \
-    X(PyObject *, PyCapsule_New, (void *, const char *, void *))                           \
+    X(PyObject *, PyCapsule_New, (void *, const char *, void (*)(PyObject *)))             \
     X(void *, PyCapsule_GetPointer, (PyObject *, const char *))                            \
     X(int, PyArg_ParseTuple, (PyObject *, const char *, ...))
 
 #define PY_DECLARE(ret, name, args) static ret(*p_##name) args;
 PY_API(PY_DECLARE)
+static PyObject **p_PyExc_TypeError;
 
 static int py_ready;               /* function pointers resolved */
 static PyObject *py_loader;        /* the loader module (LOADER_SOURCE) */
+static PyObject *py_do_step;       /* "do_step", interned: the per-step call's method name */
 static char py_problem[8192];      /* why Python could not be reached, for the log */
 
 /* ---- instances ------------------------------------------------------------------------- */
@@ -157,6 +169,8 @@ typedef struct {
     PyObject *capsule;     /* this instance for the logger function */
     PyObject *logger;      /* the Python-callable logger given to the slave */
     PyObject *strings;     /* values of the last fmi2GetString (keeps their UTF-8 alive) */
+    PyObject *step_size;   /* the last step size as a Python float (reused while it holds) */
+    double step_size_value;
     double *real;          /* the store's doubles, by value reference */
     size_t n_vars;
     char *kinds;           /* per value reference, see fmi_slave.py VR_KINDS */
@@ -265,6 +279,11 @@ static int resolve(lib_t h) {
         return 0;                                                                          \
     }
     PY_API(PY_RESOLVE)
+    p_PyExc_TypeError = (PyObject **)lib_sym(h, "PyExc_TypeError");
+    if (p_PyExc_TypeError == NULL) {
+        snprintf(py_problem, sizeof py_problem, "CPython variable PyExc_TypeError not found");
+        return 0;
+    }
     return 1;
 }
 
@@ -482,6 +501,8 @@ static int ensure_loader(Instance *in) {
     py_loader = p_PyImport_ExecCodeModule("_hexsim_fmi2_loader", code);
     p_Py_DecRef(code);
     if (py_loader == NULL) return fail_python(in, "fmi2Instantiate (runtime loader)"), 0;
+    py_do_step = p_PyUnicode_InternFromString("do_step"); /* kept for the process's life */
+    if (py_do_step == NULL) return fail_python(in, "fmi2Instantiate (runtime loader)"), 0;
     return 1;
 }
 
@@ -493,7 +514,8 @@ static void unbind(Instance *in) {
         if (m) p_Py_DecRef(m);
         p_PyErr_Clear();
     }
-    PyObject **refs[] = {&in->slave, &in->store, &in->logger, &in->capsule, &in->strings};
+    PyObject **refs[] = {&in->slave,   &in->store,   &in->logger,
+                         &in->capsule, &in->strings, &in->step_size};
     for (size_t i = 0; i < sizeof refs / sizeof *refs; i++) {
         if (*refs[i]) p_Py_DecRef(*refs[i]);
         *refs[i] = NULL;
@@ -885,12 +907,24 @@ HX_EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPo
             return fail(in, "fmi2DoStep: the FMU is in error after an earlier failure");
         return fail(in, "fmi2DoStep: call fmi2ExitInitializationMode first");
     }
+    /* slave.do_step(t, h) by one vectorcall of the interned name: no bound method, no argument
+     * tuple; an instance attribute do_step (a wrapper put there, e.g. a timer) is still found */
     PyGILState_STATE g = p_PyGILState_Ensure();
+    if (in->step_size == NULL || in->step_size_value != communicationStepSize) {
+        if (in->step_size) p_Py_DecRef(in->step_size);
+        in->step_size = p_PyFloat_FromDouble(communicationStepSize);
+        in->step_size_value = communicationStepSize;
+    }
     PyObject *t = p_PyFloat_FromDouble(currentCommunicationPoint);
-    PyObject *h = p_PyFloat_FromDouble(communicationStepSize);
-    fmi2Status st = call_bool(in, "fmi2DoStep", "do_step", t, h);
-    p_Py_DecRef(t);
-    p_Py_DecRef(h);
+    PyObject *args[4] = {NULL, in->slave, t, in->step_size}; /* args[0]: free for the callee */
+    PyObject *r = (t && in->step_size)
+                      ? p_PyObject_VectorcallMethod(py_do_step, args + 1,
+                                                    3 | HX_PY_VECTORCALL_ARGUMENTS_OFFSET, NULL)
+                      : NULL;
+    if (t) p_Py_DecRef(t);
+    int ok = r ? p_PyObject_IsTrue(r) : -1;
+    if (r) p_Py_DecRef(r);
+    fmi2Status st = ok > 0 ? fmi2OK : ok == 0 ? fmi2Error : fail_python(in, "fmi2DoStep");
     p_PyGILState_Release(g);
     if (st == fmi2OK) in->time = currentCommunicationPoint + communicationStepSize;
     else in->mode = MODE_ERROR;
@@ -1082,4 +1116,82 @@ HX_EXPORT fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2Val
     (void)vr, (void)nvr, (void)order, (void)value;
     GUARD("fmi2GetRealOutputDerivatives")
     return fail(in, "fmi2GetRealOutputDerivatives: not provided by this FMU");
+}
+
+/* ---- host calls: fmi2SetReal/fmi2DoStep/fmi2GetReal as Python callables ------------------ */
+/* Not part of FMI: for a Python host (hexsim's master) that would otherwise call these three
+ * through ctypes (~0.5-1 us per call in argument conversion and GIL hand-over). The callables
+ * run with the host's GIL held and call the FMI functions above, checks included; the host
+ * keeps the instance and the arrays alive while it uses them (see orchestrator/cosim). */
+typedef struct {
+    fmi2Component c;
+    const fmi2ValueReference *in_vr, *out_vr;
+    size_t n_in, n_out;
+    fmi2Real *u;              /* the inputs' values */
+    const ptrdiff_t *src;     /* if not NULL: u[i] = signals[src[i]] before each fmi2SetReal */
+    const fmi2Real *signals;
+    fmi2Real *y;              /* where the outputs go */
+} HostCalls;
+#define HOST_CAPSULE "hexsim_fmi2.host_calls"
+
+static PyObject *host_set(PyObject *self, PyObject *unused) {
+    (void)unused;
+    HostCalls *h = p_PyCapsule_GetPointer(self, HOST_CAPSULE);
+    if (h == NULL) return NULL;
+    if (h->src != NULL)
+        for (size_t i = 0; i < h->n_in; i++) h->u[i] = h->signals[h->src[i]];
+    return p_PyLong_FromLong(fmi2SetReal(h->c, h->in_vr, h->n_in, h->u));
+}
+static PyObject *host_get(PyObject *self, PyObject *unused) {
+    (void)unused;
+    HostCalls *h = p_PyCapsule_GetPointer(self, HOST_CAPSULE);
+    return h ? p_PyLong_FromLong(fmi2GetReal(h->c, h->out_vr, h->n_out, h->y)) : NULL;
+}
+/* step(t, h) -> fmi2DoStep(c, t, h, fmi2True) */
+static PyObject *host_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    HostCalls *h = p_PyCapsule_GetPointer(self, HOST_CAPSULE);
+    if (h == NULL) return NULL;
+    if (nargs != 2) {
+        p_PyErr_SetString(*p_PyExc_TypeError, "do_step(t, h) takes exactly 2 arguments");
+        return NULL;
+    }
+    double t = p_PyFloat_AsDouble(args[0]), dt = p_PyFloat_AsDouble(args[1]);
+    if ((t == -1.0 || dt == -1.0) && p_PyErr_Occurred()) return NULL;
+    return p_PyLong_FromLong(fmi2DoStep(h->c, t, dt, fmi2True));
+}
+static PyMethodDef host_defs[3] = {
+    {"fmi2SetReal", host_set, HX_METH_NOARGS, "set_real() -> fmi2SetReal(inputs) status"},
+    {"fmi2DoStep", (PyObject * (*)(PyObject *, PyObject *))(void (*)(void))host_step,
+     HX_METH_FASTCALL, "step(t, h) -> fmi2DoStep(t, h, fmi2True) status"},
+    {"fmi2GetReal", host_get, HX_METH_NOARGS, "get_real() -> fmi2GetReal(outputs) status"},
+};
+static void host_free(PyObject *capsule) { free(p_PyCapsule_GetPointer(capsule, HOST_CAPSULE)); }
+
+/* (set_real, step, get_real) bound to instance c and the host's arrays (src NULL: u holds the
+ * inputs; else set_real first gathers u[i] = signals[src[i]]); call with the GIL held
+ * (ctypes.PyDLL, restype py_object). NULL with a Python exception on failure. */
+HX_EXPORT PyObject *hexsim_fmi2_host_calls(fmi2Component c, const fmi2ValueReference *in_vr,
+                                           size_t n_in, fmi2Real *u, const ptrdiff_t *src,
+                                           const fmi2Real *signals,
+                                           const fmi2ValueReference *out_vr, size_t n_out,
+                                           fmi2Real *y) {
+    if (!py_ready || c == NULL) return NULL;
+    HostCalls *h = malloc(sizeof *h);
+    if (h == NULL) return NULL;
+    *h = (HostCalls){c, in_vr, out_vr, n_in, n_out, u, src, signals, y};
+    PyObject *cap = p_PyCapsule_New(h, HOST_CAPSULE, host_free);
+    if (cap == NULL) {
+        free(h);
+        return NULL;
+    }
+    PyObject *out = p_PyTuple_New(3);
+    for (int i = 0; out && i < 3; i++) {
+        PyObject *f = p_PyCFunction_NewEx(&host_defs[i], cap, NULL);
+        if (f == NULL || p_PyTuple_SetItem(out, i, f) != 0) {
+            p_Py_DecRef(out);
+            out = NULL;
+        }
+    }
+    p_Py_DecRef(cap); /* the functions hold it */
+    return out;
 }
