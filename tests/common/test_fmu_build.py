@@ -171,3 +171,22 @@ def test_host_calls_report_failures_as_status(toy_fmu, tmp_path):
     assert any("u: must be finite" in m for m in s.messages)
     assert do_step(0.5, 0.5) == 3  # in error after the failure
     s.freeInstance()
+
+
+def test_same_package_fmus_in_one_process_each_run_their_own_code(tmp_path):
+    """Two FMUs of one package (here: the toy, the second's lag with gain 2) simulated one after
+    the other in one process, each unpacked into a folder FMPy deletes after its run: each runs its
+    own code (the analytic lag of its gain), not the first one's modules left in sys.modules."""
+    import shutil
+
+    fmus = {}
+    for gain in (1.0, 2.0):
+        root = tmp_path / f"gain{gain:g}"
+        shutil.copytree(TOY, root)
+        lag = root / "toy_fmu" / "lag.py"
+        g = f"{gain!r} * u"
+        lag.write_text(lag.read_text().replace("u + (x - u)", f"{g} + (x - {g})"))
+        fmus[gain] = build_fmu("toy_fmu", "toy_slave", tmp_path / f"toy{gain:g}.fmu", root=root)
+    for gain in (1.0, 2.0, 1.0):
+        r = simulate_fmu(str(fmus[gain]), stop_time=4.0, output_interval=0.5, input=_inp(1.0))
+        np.testing.assert_allclose(r["x"], gain * (1 - np.exp(-r["time"] / 2.0)), atol=1e-12)
