@@ -11,7 +11,6 @@ K_p,opt of flap i for ``wave_period`` (0 = no damping).
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -39,14 +38,21 @@ class HexsimHydro(HexsimSlave):
         self._in = self.real_block(self._inputs)  # views of the value store (no copies)
         self._aero = self.real_block(names(AERO_LOAD))
         self._moor = self.real_block(names(MOOR_LOAD))
-        # the value references of HydroDynamics.output_values, group by group
+        self._load = np.zeros(6)  # aero + moor
+        # the outputs' block of the store, published from HydroDynamics.output_buffer with one
+        # take: the buffer's index of each variable, group by group of OUTPUT_LAYOUT
         published = []
         for group, n in HydroDynamics.OUTPUT_LAYOUT:
             if len(OUTPUT_GROUPS[group]) != n:
                 raise RuntimeError(f"output group {group!r}: {n} values, "
                                    f"{len(OUTPUT_GROUPS[group])} variables")  # fmt: skip
             published += names(OUTPUT_GROUPS[group])
-        self._write_out = self.real_writer(published)
+        at = dict(zip(published, HydroDynamics.OUTPUT_INDEX, strict=True))
+        outputs = names(OUTPUTS)
+        if set(at) != set(outputs):
+            raise RuntimeError("the output groups are not the outputs")
+        self._out_block = self.real_block(outputs)
+        self._out_index = np.array([at[n] for n in outputs], dtype=np.intp)
 
     # -- set-up ---------------------------------------------------------------------------------
     def _database_path(self) -> Path:
@@ -71,14 +77,16 @@ class HexsimHydro(HexsimSlave):
 
     # -- stepping -------------------------------------------------------------------------------
     def step(self, t: float, dt: float) -> None:
-        f = self._aero + self._moor
-        if not math.isfinite(np.add.reduce(f)):  # a non-finite input makes the sum non-finite
+        np.add(self._aero, self._moor, out=self._load)
+        try:
+            self._dyn.step(t, dt, self._load)
+        except HexsimInputError:  # a non-finite load: name the input
             check_finite_named(self._inputs, self._in.tolist())
-        self._dyn.step(t, dt, f)
-        self._publish()
+            raise
+        self._dyn.output_buffer.take(self._out_index, out=self._out_block)
 
     def _publish(self) -> None:
-        self._write_out(self._dyn.output_values())
+        self._dyn.output_buffer.take(self._out_index, out=self._out_block)
 
     def get_state(self):
         return {} if self._dyn is None else self._dyn.get_state()

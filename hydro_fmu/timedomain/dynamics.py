@@ -36,6 +36,7 @@ stages use Q(q_k) - C (q - q_k) (``Options.statics_update`` "step"; "stage": exa
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -65,17 +66,19 @@ from hydro_fmu.timedomain.waves import (
 
 Array = NDArray[np.float64]
 log = get_logger("hydro.dynamics")
-_NO_STOP = [0.0, 0.0, 0.0]  # the end-stop torques inside the stops
+_NO_STOP = (0.0, 0.0, 0.0)  # the end-stop torques inside the stops
+# the output buffer: X[:2N+3] (q, u, e), then from these offsets acc (N), PTO torques (3),
+# PTO powers (3), eta, end-stop torques (3)
+_OB_ACC, _OB_TAU, _OB_POW = 2 * N + 3, 3 * N + 3, 3 * N + 6
+_OB_ETA, _OB_STOP, _OB_N = 3 * N + 9, 3 * N + 10, 3 * N + 13
+_PACK_TAIL = struct.Struct("10d").pack_into  # tau, power, eta, stop into the buffer's tail
+_PACK_TAIL7 = struct.Struct("7d").pack_into  # power, eta, stop (held flaps: tau from the step)
 
 
-def _copied(pub: tuple) -> tuple:
-    """A copy of the published outputs (arrays and lists copied, scalars as they are)."""
-    return tuple(
-        v.copy() if isinstance(v, np.ndarray) else list(v) if isinstance(v, list) else v
-        for v in pub
-    )
-
-
+def _pair_view(v: Array, at: int) -> Array:
+    """The (2, N) view of the forcing at t and at t + h in a step's input vector whose forcing
+    block (N + 3 values: force, set angles) starts at ``at``."""
+    return np.lib.stride_tricks.as_strided(v[at:], (2, N), (8 * (N + 3), 8), writeable=True)
 
 
 @dataclass
@@ -235,9 +238,18 @@ class HydroDynamics:
         self._v = np.zeros(nx + 2 * (N + 3))
         self._v[nx + N : nx + N + 3] = self._theta_set_init(p)
         self._v[nx + 2 * N + 3 :] = self._theta_set_init(p)
+        self._v_pair = _pair_view(self._v, nx)
         # [s_slow | f0 | theta_set | f1 | theta_set] of the modal step (slow block size ns)
         self._mbuf = np.zeros(0)
         self._exc_cache = None
+        # the outputs, two buffers (the current one and the one the next step writes)
+        self._obs = [np.zeros(_OB_N), np.zeros(_OB_N)]
+        self._oi = 0
+        self._ob_mem = [memoryview(b) for b in self._obs]
+        self._ob_u = [b[N : 2 * N] for b in self._obs]
+        self._ob_thue = [b[6 : 2 * N + 3] for b in self._obs]  # theta, u, e
+        self._fexc: Array = np.zeros(N)
+        self._modal_bufs: tuple | None = None
         self.kp_lin, self.bp_lin, self.ki_lin = (
             kp[FLAPS, FLAPS].diagonal(),
             bp[FLAPS, FLAPS].diagonal(),
@@ -297,10 +309,12 @@ class HydroDynamics:
         m = self.model
         coeff = excitation_coefficients(waves, m.omega, m.headings, m.excitation)
         self.waves = waves
-        self.exc = ExcitationSeries(waves, coeff)
-        self._exc_cache = None
-        if self.morison is not None:
+        extra = None
+        if self.morison is not None:  # its wave velocities in the excitation's product
             self.morison.set_waves(waves.omega, waves.amplitude, waves.heading, waves.ramp)
+            extra = self.morison.wave_rows
+        self.exc = ExcitationSeries(waves, coeff, extra)
+        self._exc_cache = None
 
     # -- state ------------------------------------------------------------------------------------
     @property
@@ -336,8 +350,8 @@ class HydroDynamics:
 
     def get_state(self) -> dict:
         st = {"X": self.X.copy(), "t": self.t, "f_ext": self.f_ext.copy(), "out": dict(self.out)}
-        if self._pub is not None:  # the published state the next step's drag starts from
-            st["pub"] = _copied(self._pub)
+        # the published outputs (the next step's drag starts from their velocity)
+        st["pub"] = (self._obs[self._oi].copy(), self._fexc.copy())
         if self._s is not None:
             st["modal"] = (self._basis.serial, self._s.copy(), list(self._s_th))
         if self.conv is not None:
@@ -357,8 +371,13 @@ class HydroDynamics:
         self.t = float(st["t"])
         self.f_ext = np.array(st["f_ext"], dtype=float)
         self.out = dict(st["out"])
-        if st.get("pub") is not None:
-            self._pub = _copied(st["pub"])
+        pub = st.get("pub")
+        if pub is not None:
+            if len(pub) == 2:  # (output buffer, excitation)
+                self._obs[self._oi][:] = pub[0]
+                self._fexc = np.array(pub[1], dtype=float)
+            else:  # an earlier version's (X, acc, tau, power, eta, excitation, stop)
+                self._write_outputs(pub[0], pub[1], pub[2], pub[3], pub[4], pub[5], pub[6])
             self._out = dict(st["out"])
         if self.conv is not None:
             h, hist = st["conv"]
@@ -448,7 +467,7 @@ class HydroDynamics:
     def step(self, t: float, dt: float, f_ext: Array) -> None:
         """Advance from t to t + dt with the external load f_ext (6,) held over the step."""
         f_ext = np.asarray(f_ext, dtype=float)
-        if not math.isfinite(np.add.reduce(f_ext)):
+        if not math.isfinite(f_ext.dot(f_ext)):  # a non-finite load makes it non-finite
             check_finite_array("external load", f_ext)
         st = self._steps.get(dt) or self._step_setup(dt)
         if st[0] == 1 and st[2] is not None and self.conv is None:
@@ -498,47 +517,76 @@ class HydroDynamics:
         self._update_outputs(f_ext, fexc[-1], float(eta[-1]))
 
     def _forcing_into(
-        self, t: float, h: float, f_ext: Array, at_t: Array, at_t1: Array
+        self, t: float, h: float, f_ext: Array, at_t: Array, at_t1: Array, pair: Array
     ) -> tuple[Array, Array, float]:
         """Constant + excitation force at t into ``at_t`` and at t + h into ``at_t1`` (views of
-        the step's input vector); returns (``at_t1``, F_exc(t + h), eta(t + h))."""
+        the step's input vector, ``pair`` the (2, N) view of both); returns (``at_t1``,
+        F_exc(t + h), eta(t + h))."""
         fc = self._f_const
         np.add(self._f_base6, f_ext, out=self._f_const6)
-        ph = self.exc.phasor_at(t)  # exp(-i w t) of the excitation, if it is at t (the drag's)
+        exc = self.exc
+        ph = exc.phasor_at(t)  # exp(-i w t) of the excitation, if it is at t (the drag's)
+        wave = None if self.morison is None else exc.extra_at(t)  # the drag's V = P z at t
         (f0, f1), (_, e1) = self._excitation(t, h, 1)
         np.add(fc, f0, out=at_t)
         np.add(fc, f1, out=at_t1)
         if self.morison is not None:  # the drag at t, held over the sub-step
-            fd = self.morison.force(t, self._u_now(), ph)
-            at_t += fd
-            at_t1 += fd
+            np.add(pair, self.morison.force(t, self._ob_u[self._oi], ph, wave), out=pair)
         return at_t1, f1, e1
 
     def _u_now(self) -> Array:
-        """The generalised velocity at the current time (from the outputs when they hold it)."""
-        if self._pub is not None:
-            return self._pub[0][N : 2 * N]
-        return self.X[self.iu]
+        """The generalised velocity at the current time (that of the outputs)."""
+        return self._ob_u[self._oi]
+
+    def _modal_buffers(self, ms: ModalStep) -> tuple:
+        """Two buffers of [s; f1] (the current step's and the next's), their complex views of
+        s_diag, a complex scratch and the views of ``_mbuf`` the step writes (cached)."""
+        mb = self._modal_bufs
+        if mb is None or mb[0][0].shape[0] != ms.m.shape[0] or mb[5] is not self._mbuf:
+            ns, n_s, b = ms.basis.ns, ms.n_s, self._mbuf
+            bufs = [np.zeros(ms.m.shape[0]), np.zeros(ms.m.shape[0])]
+            cv = [x[ns:n_s].view(np.complex128) for x in bufs]
+            views = [x[:n_s] for x in bufs]
+            nf = N + 3
+            mb = self._modal_bufs = (
+                bufs,
+                cv,
+                views,
+                np.zeros(len(ms.mu), complex),
+                b[:ns],
+                b,
+                b[ns : ns + N],
+                b[ns + nf : ns + nf + N],
+                _pair_view(b, ns),
+            )
+        return mb
 
     def _step_modal1(self, t: float, dt: float, h: float, ms: ModalStep, f_ext: Array) -> None:
         """One exact sub-step without convolution in the modal coordinates s (see
         :class:`ModalStep`); the same forcing, end-stop fallback and outputs as
         :meth:`_step_exact1`."""
-        nf, ns = N + 3, ms.basis.ns
-        b = self._mbuf
-        f, f1, e1 = self._forcing_into(t, h, f_ext, b[ns : ns + N], b[ns + nf : ns + nf + N])
+        nf, ns, n_s = N + 3, ms.basis.ns, ms.n_s
+        bufs, cv, views, tmp, b_slow, b, at_t, at_t1, pair = self._modal_buffers(ms)
+        f, f1, e1 = self._forcing_into(t, h, f_ext, at_t, at_t1, pair)
         s0, X0 = self._s, None
         if s0 is None:
             X0 = self._X
             s0 = ms.basis.proj @ X0
             self._s_th = X0[6:9].tolist()
-        b[:ns] = s0[:ns]
-        n_s = ms.n_s
-        s1 = ms.m @ b
-        z1 = s1[ns:n_s].view(np.complex128)
-        z1 += ms.mu * s0[ns:n_s].view(np.complex128)
-        xo = ms.out @ s1
-        th = xo[6:9].tolist()
+        # the next buffer: never the one s0 is in
+        k = 1 if s0 is views[0] else 0
+        s1 = bufs[k]
+        b_slow[:] = s0[:ns]
+        np.dot(ms.m, b, out=s1)
+        z0 = cv[1 - k] if s0 is views[1 - k] else s0[ns:n_s].view(np.complex128)
+        np.multiply(ms.mu, z0, out=tmp)
+        np.add(cv[k], tmp, out=cv[k])
+        oi = 1 - self._oi
+        ob = self._obs[oi]
+        nout = ms.out.shape[0]
+        np.dot(ms.out, s1, out=ob[:nout])  # X[:2N+3], acc (and held flaps' torques)
+        v = self._ob_thue[oi].tolist()
+        th = v[:3]
         if self._has_stops:
             a0, a1, a2 = self._s_th
             if max(abs(th[0]), abs(th[1]), abs(th[2]), abs(a0), abs(a1), abs(a2)) >= (
@@ -558,20 +606,39 @@ class HydroDynamics:
                     f = f + self._nonlinear_force(X1)
                 self._finish_outputs(X1, f, th, f1, float(e1))
                 return
-        if not math.isfinite(np.add.reduce(s1)) and not np.isfinite(s1).all():
+        if not math.isfinite(s1.dot(s1)) and not np.isfinite(s1).all():
             raise FloatingPointError(f"the state diverged at t = {t + dt:.4g} s")
-        self._s, self._s_th, self._X = s1[:n_s], th, None
+        self._s, self._s_th, self._X = views[k], th, None
         self.t = t + dt
         self.f_ext = f_ext
-        tau = xo[3 * N + 3 :].tolist() if self._held else None
-        self._finish_outputs(xo, f, th, f1, float(e1), xo[2 * N + 3 : 3 * N + 3], tau)
+        # the outputs' tail: PTO torques and powers, eta, end-stop torques
+        w0, w1, w2 = v[9:12]
+        stop = _NO_STOP
+        if self._has_stops:
+            ts = self._theta_stop
+            if abs(th[0]) > ts or abs(th[1]) > ts or abs(th[2]) > ts:
+                stop = stop_torque(th, [w0, w1, w2], self.pto).tolist()
+        if self._held:
+            t0, t1, t2 = ob[_OB_TAU:_OB_POW].tolist()
+            _PACK_TAIL7(self._ob_mem[oi], 8 * _OB_POW, -t0 * w0, -t1 * w1, -t2 * w2,
+                        float(e1), *stop)  # fmt: skip
+        else:
+            (sp0, sp1, sp2), (kp0, kp1, kp2), (bp0, bp1, bp2), (ki0, ki1, ki2) = self._pto_lin
+            t0 = sp0 - kp0 * th[0] - bp0 * w0 - ki0 * v[12]
+            t1 = sp1 - kp1 * th[1] - bp1 * w1 - ki1 * v[13]
+            t2 = sp2 - kp2 * th[2] - bp2 * w2 - ki2 * v[14]
+            _PACK_TAIL(self._ob_mem[oi], 8 * _OB_TAU, t0, t1, t2, -t0 * w0, -t1 * w1, -t2 * w2,
+                       float(e1), *stop)  # fmt: skip
+        self._oi, self._fexc, self._out = oi, f1, None
 
     def _step_exact1(self, t: float, dt: float, h: float, P: Array, f_ext: Array) -> None:
         """One exact sub-step without convolution: the same operations as the general loop of
         :meth:`step` and :meth:`_update_outputs` (same values to the bit), fewer numpy calls."""
         nx, nf = self.nx, N + 3
         v = self._v
-        f, f1, e1 = self._forcing_into(t, h, f_ext, v[nx : nx + N], v[nx + nf : nx + nf + N])
+        f, f1, e1 = self._forcing_into(
+            t, h, f_ext, v[nx : nx + N], v[nx + nf : nx + nf + N], self._v_pair
+        )
         X0 = self.X
         v[:nx] = X0
         X1 = P @ v
@@ -595,58 +662,58 @@ class HydroDynamics:
                 f = f + self._nonlinear_force(X1)
         self._finish_outputs(X1, f, th, f1, float(e1))
 
-    def _finish_outputs(
-        self,
-        X: Array,
-        f: Array,
-        th: list,
-        fexc: Array,
-        eta: float,
-        acc: Array | None = None,
-        tau: list | None = None,
-    ) -> None:
-        """Outputs from X (at least q, u, e; all of it for held flaps unless ``tau``) and the
-        generalised force f (``acc`` = A[u] X + M^-1 f, ``tau`` the PTO torques, if known)."""
-        if acc is None:
-            acc = self._a_u @ X + self.minv @ f
+    def _finish_outputs(self, X: Array, f: Array, th: list, fexc: Array, eta: float) -> None:
+        """The outputs from the state X and the generalised force f."""
+        acc = self._a_u @ X + self.minv @ f
         w = X[N + 6 : N + 9].tolist()
-        if tau is None:
-            if self._held:  # the reaction torque of the lock
-                tau = (self._r_x @ X + self._r_f @ f).tolist()
-            else:
-                e = X[self.ie].tolist()
-                sp, kp, bp, ki = self._pto_lin
-                tau = [sp[i] - kp[i] * th[i] - bp[i] * w[i] - ki[i] * e[i] for i in range(3)]
+        if self._held:  # the reaction torque of the lock
+            tau = (self._r_x @ X + self._r_f @ f).tolist()
+        else:
+            e = X[self.ie].tolist()
+            sp, kp, bp, ki = self._pto_lin
+            tau = [sp[i] - kp[i] * th[i] - bp[i] * w[i] - ki[i] * e[i] for i in range(3)]
         stop = _NO_STOP
         if self._has_stops:
             ts = self._theta_stop
             if abs(th[0]) > ts or abs(th[1]) > ts or abs(th[2]) > ts:
                 stop = stop_torque(th, w, self.pto).tolist()
-        self._pub = (X, acc, tau, [-tau[i] * w[i] for i in range(3)], eta, fexc, stop)
-        self._out = None
+        self._write_outputs(X, acc, tau, [-tau[i] * w[i] for i in range(3)], eta, fexc, stop)
+
+    def _write_outputs(self, X, acc, tau, power, eta, fexc, stop) -> None:
+        """Publish the outputs into the next output buffer, which becomes the current one."""
+        oi = 1 - self._oi
+        ob = self._obs[oi]
+        ob[:_OB_ACC] = X[:_OB_ACC]
+        ob[_OB_ACC:_OB_TAU] = acc[:N]
+        ob[_OB_TAU:] = [*tau, *power, float(eta), *stop]
+        self._oi, self._fexc, self._out = oi, np.asarray(fexc, dtype=float), None
 
     @property
     def out(self) -> dict:
         """The outputs of the current state: q, u, acc, pto_torque, pto_power,
-        wave_elevation, excitation."""
+        wave_elevation, excitation, stop_torque."""
         if self._out is None:
-            X, acc, tau, power, eta, fexc, stop = self._pub
+            ob = self._obs[self._oi]
             self._out = {
-                "q": X[:N].copy(),
-                "u": X[N : 2 * N].copy(),
-                "acc": acc,
-                "pto_torque": np.array(tau),
-                "pto_power": np.array(power),
-                "wave_elevation": eta,
-                "excitation": fexc,
-                "stop_torque": np.array(stop),
+                "q": ob[:N].copy(),
+                "u": ob[N : 2 * N].copy(),
+                "acc": ob[_OB_ACC:_OB_TAU].copy(),
+                "pto_torque": ob[_OB_TAU:_OB_POW].copy(),
+                "pto_power": ob[_OB_POW:_OB_ETA].copy(),
+                "wave_elevation": float(ob[_OB_ETA]),
+                "excitation": self._fexc,
+                "stop_torque": ob[_OB_STOP:].copy(),
             }
         return self._out
 
     @out.setter
     def out(self, value: dict) -> None:
+        X = np.zeros(_OB_ACC)
+        X[:N], X[N : 2 * N] = value["q"], value["u"]
+        self._write_outputs(X, np.asarray(value["acc"]), value["pto_torque"],
+                            value["pto_power"], value["wave_elevation"], value["excitation"],
+                            value.get("stop_torque", _NO_STOP))  # fmt: skip
         self._out = value
-        self._pub = None
 
     # the groups of output_values, in order, and their lengths (an FMU maps each to its
     # variables by the group's name, e.g. hydro_fmu.parameters.OUTPUT_GROUPS)
@@ -655,19 +722,25 @@ class HydroDynamics:
         ("wave_elevation", 1), ("stop_torque", 3),
     )  # fmt: skip
 
+    # where the values of OUTPUT_LAYOUT are in :attr:`output_buffer`, in that order
+    OUTPUT_INDEX: tuple[int, ...] = (
+        *range(2 * N),
+        *range(_OB_ACC, _OB_ACC + 6),
+        *range(_OB_TAU, _OB_N),
+    )
+
+    @property
+    def output_buffer(self) -> Array:
+        """The current outputs (one of two buffers the steps write in turn; read-only for the
+        caller): at :attr:`OUTPUT_INDEX` the values of :attr:`OUTPUT_LAYOUT` (an FMU publishes
+        them with one ``take``)."""
+        return self._obs[self._oi]
+
     def output_values(self) -> list[float]:
         """The outputs as floats, group after group of :attr:`OUTPUT_LAYOUT`: q (9), u (9),
         acc[:6], PTO torques (3), PTO powers (3), wave elevation, end-stop torques (3) — without
         building :attr:`out`."""
-        if self._pub is None:
-            o = self._out
-            return (
-                o["q"].tolist() + o["u"].tolist() + o["acc"][:6].tolist()
-                + o["pto_torque"].tolist() + o["pto_power"].tolist() + [float(o["wave_elevation"])]
-                + o.get("stop_torque", np.zeros(3)).tolist()
-            )  # fmt: skip
-        X, acc, tau, power, eta, _, stop = self._pub
-        return X[: 2 * N].tolist() + acc[:6].tolist() + tau + power + [eta] + stop
+        return self._obs[self._oi].take(self.OUTPUT_INDEX).tolist()
 
     def _substeps(self, dt: float) -> tuple[int, float]:
         """(n, dt / n): the fewest equal sub-steps no longer than the internal step (a ratio a

@@ -199,7 +199,10 @@ class StripDrag:
         self.GT = np.ascontiguousarray(self.G.T)
         self._negG = -self.G  # s = -(G u) in one product (negation is exact)
         self.c = strips.coeff.copy()
-        self.np2 = 2 * strips.n_pairs
+        self.np2 = n2 = 2 * strips.n_pairs
+        # |s_perp|^2 of each pair on both its rows in one product: the pair's two squares
+        # summed exactly as s1^2 + s2^2 (the other terms are exact zeros)
+        self._pair_sum = np.kron(np.eye(n2 // 2), np.ones((2, 2)))
         self.rho, self.ca = float(rho), float(ca)
         self.set_waves(np.zeros(0), np.zeros(0, complex), 0.0)
 
@@ -214,8 +217,8 @@ class StripDrag:
         # per distinct strip point one complex product: V = P z, whose real part is the
         # horizontal velocity along the heading and imaginary part the vertical one (W's rows
         # are (d_h - i d_z) times the point's row)
-        pts, self._at = np.unique(self.strips.point, axis=0, return_inverse=True)
-        self._at = self._at.ravel()
+        pts, at = np.unique(self.strips.point, axis=0, return_inverse=True)
+        at = at.ravel()
         one = DragStrips(
             np.zeros(len(pts), dtype=np.int64), pts, np.tile([math.cos(heading),
             math.sin(heading), 0.0], (len(pts), 1)), np.zeros(len(pts)), np.zeros(len(pts)),
@@ -225,11 +228,12 @@ class StripDrag:
         # points with the same row (e.g. mirror images across the heading) share one product
         if self.omega.size:
             P, same = np.unique(P, axis=0, return_inverse=True)
-            self._at = same.ravel()[self._at]
+            at = same.ravel()[at]
         self._P = np.ascontiguousarray(P)
         eb = np.array([math.cos(heading), math.sin(heading)])
-        self._dh = self.strips.direction[:, :2] @ eb
-        self._dz = self.strips.direction[:, 2].copy()
+        # per entry (Re, Im) of its point's V gathered from V's floats, times (d_h, d_z)
+        self._at2 = np.stack([2 * at, 2 * at + 1], axis=1).ravel()
+        self._dhz = np.stack([self.strips.direction[:, :2] @ eb, self.strips.direction[:, 2]], 1)
         # inertia correction: rho Ca V d . a_wave, a_wave = Re(-i w W e^{-i w t})
         self._Wa = None
         if self.ca and self.omega.size:
@@ -237,32 +241,46 @@ class StripDrag:
                 self.W * self._miw[None, :]
             )
 
-    def relative_velocity(self, t: float, u: Array, phasor: CArray | None = None) -> Array:
-        """s (m,): the water's velocity relative to each strip along its direction."""
+    @property
+    def wave_rows(self) -> CArray:
+        """P (points, N): the products V = P exp(-i w t) that :meth:`force` takes as ``wave``."""
+        return self._P
+
+    def relative_velocity(
+        self, t: float, u: Array, phasor: CArray | None = None, wave: CArray | None = None
+    ) -> Array:
+        """s (m,): the water's velocity relative to each strip along its direction (``phasor``:
+        exp(-i w t); ``wave``: :attr:`wave_rows` times it, if known)."""
         s = self._negG @ u
         if self.omega.size:
-            z = np.exp(self._miw * t) if phasor is None else phasor
+            if wave is None:
+                wave = self._P @ (np.exp(self._miw * t) if phasor is None else phasor)
+            g = wave.view(np.float64).take(self._at2).reshape(-1, 2)
+            g *= self._dhz
+            w = g[:, 0] + g[:, 1]  # d_h Re(V) + d_z Im(V) at each entry's point
             r = 1.0 if self.ramp is None else self.ramp(t)
-            v = (self._P @ z)[self._at]
-            w = self._dh * v.real
-            w += self._dz * v.imag
             if r != 1.0:
                 w *= r
             s += w
         return s
 
-    def force(self, t: float, u: Array, phasor: CArray | None = None) -> Array:
-        """Generalised drag force Q (n,) at time t and velocity u (``phasor``: exp(-i w t))."""
-        return self.GT @ self.strip_forces(t, u, phasor)
+    def force(
+        self, t: float, u: Array, phasor: CArray | None = None, wave: CArray | None = None
+    ) -> Array:
+        """Generalised drag force Q (n,) at time t and velocity u (``phasor``: exp(-i w t);
+        ``wave``: :attr:`wave_rows` times it, if known)."""
+        return self.GT @ self.strip_forces(t, u, phasor, wave)
 
-    def strip_forces(self, t: float, u: Array, phasor: CArray | None = None) -> Array:
+    def strip_forces(
+        self, t: float, u: Array, phasor: CArray | None = None, wave: CArray | None = None
+    ) -> Array:
         """The force (m,) of each entry along its direction at time t and velocity u."""
-        s = self.relative_velocity(t, u, phasor)
+        s = self.relative_velocity(t, u, phasor, wave)
         f = np.abs(s)
         n2 = self.np2
         if n2:  # |s_perp| of each pair, on both its rows
-            sq = (s[:n2] * s[:n2]).reshape(-1, 2)
-            f[:n2].reshape(-1, 2)[...] = np.sqrt(sq[:, 0] + sq[:, 1])[:, None]
+            sq = s[:n2] * s[:n2]
+            np.sqrt(self._pair_sum @ sq, out=f[:n2])
         f *= self.c
         f *= s
         if self._Wa is not None:

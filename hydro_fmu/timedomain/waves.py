@@ -364,7 +364,7 @@ class ExcitationSeries:
 
     RESYNC = 32
 
-    def __init__(self, waves: WaveField, coeff: CArray):
+    def __init__(self, waves: WaveField, coeff: CArray, extra_rows: CArray | None = None):
         self.waves = waves
         self.omega = np.asarray(waves.omega, dtype=float)
         self.coeff = np.ascontiguousarray(coeff)  # (ndof, N)
@@ -377,9 +377,21 @@ class ExcitationSeries:
         self._phasor: tuple[float, NDArray[np.complex128], int] | None = None  # (t, z, age)
         self.serial = content_serial(self.omega, self._rows)  # tells a saved state's series
         self._rot: tuple[float, NDArray[np.complex128]] | None = None  # (h, exp(-i w h))
+        # more rows (e.g. the Morison drag's wave velocities) taken in the same product: after
+        # the force and elevation rows, their products kept with the phasors' time
+        self._all = self._rows
+        self._extra: tuple[float, NDArray[np.complex128]] | None = None
+        self._n_extra = 0 if extra_rows is None else len(extra_rows)
+        if self._n_extra and not self.empty:
+            self._all = np.ascontiguousarray(np.vstack([self._rows, extra_rows]))
 
     def _values(self, t: float, z: NDArray[np.complex128]) -> tuple[Array, float]:
-        y = (self._rows @ z).real
+        if self._n_extra:
+            p = self._all @ z
+            self._extra = (t, p[self.ndof + 1 :])
+            y = p.real
+        else:
+            y = (self._rows @ z).real
         r = self.waves.ramp(t)
         if r == 1.0:  # after the ramp (the same values)
             return y[: self.ndof], float(y[self.ndof])
@@ -398,6 +410,19 @@ class ExcitationSeries:
         ph = self._phasor
         return ph[1] if ph is not None and ph[0] == t else None
 
+    def extra_at(self, t: float) -> NDArray[np.complex128] | None:
+        """The extra rows' products with exp(-i w t) (see ``extra_rows``) if the last
+        :meth:`at` / :meth:`at_next` was at t (computed now, in the same product as then, if
+        it was not kept), else None."""
+        ex = self._extra
+        if ex is not None and ex[0] == t:
+            return ex[1]
+        ph = self._phasor
+        if not self._n_extra or ph is None or ph[0] != t:
+            return None
+        self._extra = (t, (self._all @ ph[1])[self.ndof + 1 :])
+        return self._extra[1]
+
     def get_state(self) -> tuple:
         """(serial, phasors :meth:`at_next` would rotate, with their time and age)."""
         return (self.serial, self._phasor)
@@ -406,7 +431,7 @@ class ExcitationSeries:
         """Restore :meth:`get_state` of this series (False and nothing done for another's)."""
         if state[0] != self.serial:
             return False
-        self._phasor = state[1]
+        self._phasor, self._extra = state[1], None
         return True
 
     def at_next(self, t: float, h: float) -> tuple[Array, float]:
