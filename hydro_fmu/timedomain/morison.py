@@ -217,8 +217,8 @@ class StripDrag:
         # per distinct strip point one complex product: V = P z, whose real part is the
         # horizontal velocity along the heading and imaginary part the vertical one (W's rows
         # are (d_h - i d_z) times the point's row)
-        pts, at = np.unique(self.strips.point, axis=0, return_inverse=True)
-        at = at.ravel()
+        pts, self._at = np.unique(self.strips.point, axis=0, return_inverse=True)
+        self._at = self._at.ravel()
         one = DragStrips(
             np.zeros(len(pts), dtype=np.int64), pts, np.tile([math.cos(heading),
             math.sin(heading), 0.0], (len(pts), 1)), np.zeros(len(pts)), np.zeros(len(pts)),
@@ -228,12 +228,11 @@ class StripDrag:
         # points with the same row (e.g. mirror images across the heading) share one product
         if self.omega.size:
             P, same = np.unique(P, axis=0, return_inverse=True)
-            at = same.ravel()[at]
+            self._at = same.ravel()[self._at]
         self._P = np.ascontiguousarray(P)
         eb = np.array([math.cos(heading), math.sin(heading)])
-        # per entry (Re, Im) of its point's V gathered from V's floats, times (d_h, d_z)
-        self._at2 = np.stack([2 * at, 2 * at + 1], axis=1).ravel()
-        self._dhz = np.stack([self.strips.direction[:, :2] @ eb, self.strips.direction[:, 2]], 1)
+        self._dh = self.strips.direction[:, :2] @ eb
+        self._dz = self.strips.direction[:, 2].copy()
         # inertia correction: rho Ca V d . a_wave, a_wave = Re(-i w W e^{-i w t})
         self._Wa = None
         if self.ca and self.omega.size:
@@ -255,9 +254,9 @@ class StripDrag:
         if self.omega.size:
             if wave is None:
                 wave = self._P @ (np.exp(self._miw * t) if phasor is None else phasor)
-            g = wave.view(np.float64).take(self._at2).reshape(-1, 2)
-            g *= self._dhz
-            w = g[:, 0] + g[:, 1]  # d_h Re(V) + d_z Im(V) at each entry's point
+            v = wave[self._at]  # V at each entry's point
+            w = self._dh * v.real
+            w += self._dz * v.imag
             r = 1.0 if self.ramp is None else self.ramp(t)
             if r != 1.0:
                 w *= r
