@@ -239,8 +239,6 @@ class HydroDynamics:
         self._v[nx + N : nx + N + 3] = self._theta_set_init(p)
         self._v[nx + 2 * N + 3 :] = self._theta_set_init(p)
         self._v_pair = _pair_view(self._v, nx)
-        # [s_slow | f0 | theta_set | f1 | theta_set] of the modal step (slow block size ns)
-        self._mbuf = np.zeros(0)
         self._exc_cache = None
         # the outputs, two buffers (the current one and the one the next step writes)
         self._obs = [np.zeros(_OB_N), np.zeros(_OB_N)]
@@ -249,7 +247,6 @@ class HydroDynamics:
         self._ob_u = [b[N : 2 * N] for b in self._obs]
         self._ob_thue = [b[6 : 2 * N + 3] for b in self._obs]  # theta, u, e
         self._fexc: Array = np.zeros(N)
-        self._modal_bufs: tuple | None = None
         self.kp_lin, self.bp_lin, self.ki_lin = (
             kp[FLAPS, FLAPS].diagonal(),
             bp[FLAPS, FLAPS].diagonal(),
@@ -445,7 +442,8 @@ class HydroDynamics:
         return fg, eg
 
     def _step_setup(self, dt: float) -> tuple:
-        """(n, h, [Phi | G0 | G1] or None) of a communication step dt (cached per dt)."""
+        """(n, h, [Phi | G0 | G1] or None, its ModalStep or None, that one's buffers) of a
+        communication step dt (cached per dt)."""
         n, h = self._substeps(dt)
         exact = self.opt.integrator == "auto" and not self._nonlinear
         P = self._discrete(h) if exact else None
@@ -456,12 +454,7 @@ class HydroDynamics:
             if self._basis is not None:
                 extra = None if self._r_x is None else (self._r_x, self._r_f)
                 ms = modal_step(self._basis, P, h, self._a_u, self.minv, extra=extra)
-            if ms is not None:
-                ns, nf = ms.basis.ns, N + 3
-                self._mbuf = np.zeros(ns + 2 * nf)
-                self._mbuf[ns + N : ns + nf] = self._theta_set_init(self.pto)
-                self._mbuf[ns + nf + N :] = self._theta_set_init(self.pto)
-        st = self._steps[dt] = (n, h, P, ms)
+        st = self._steps[dt] = (n, h, P, ms, None if ms is None else self._modal_buffers(ms))
         return st
 
     def step(self, t: float, dt: float, f_ext: Array) -> None:
@@ -472,7 +465,7 @@ class HydroDynamics:
         st = self._steps.get(dt) or self._step_setup(dt)
         if st[0] == 1 and st[2] is not None and self.conv is None:
             if st[3] is not None:
-                self._step_modal1(t, dt, st[1], st[3], f_ext)
+                self._step_modal1(t, dt, st[1], st[3], st[4], f_ext)
             else:
                 self._step_exact1(t, dt, st[1], st[2], f_ext)
             return
@@ -539,34 +532,27 @@ class HydroDynamics:
         return self._ob_u[self._oi]
 
     def _modal_buffers(self, ms: ModalStep) -> tuple:
-        """Two buffers of [s; f1] (the current step's and the next's), their complex views of
-        s_diag, a complex scratch and the views of ``_mbuf`` the step writes (cached)."""
-        mb = self._modal_bufs
-        if mb is None or mb[0][0].shape[0] != ms.m.shape[0] or mb[5] is not self._mbuf:
-            ns, n_s, b = ms.basis.ns, ms.n_s, self._mbuf
-            bufs = [np.zeros(ms.m.shape[0]), np.zeros(ms.m.shape[0])]
-            cv = [x[ns:n_s].view(np.complex128) for x in bufs]
-            views = [x[:n_s] for x in bufs]
-            nf = N + 3
-            mb = self._modal_bufs = (
-                bufs,
-                cv,
-                views,
-                np.zeros(len(ms.mu), complex),
-                b[:ns],
-                b,
-                b[ns : ns + N],
-                b[ns + nf : ns + nf + N],
-                _pair_view(b, ns),
-            )
-        return mb
+        """The buffers of a modal step: two of [s; f1] (the current step's and the next's), their
+        complex views of s_diag and views of s, a complex scratch, the step's input vector b =
+        [s_slow | f0 | theta_set | f1 | theta_set] and its views (s_slow, f0, f1, both)."""
+        ns, n_s, nf = ms.basis.ns, ms.n_s, N + 3
+        b = np.zeros(ns + 2 * nf)
+        b[ns + N : ns + nf] = b[ns + nf + N :] = self._theta_set_init(self.pto)
+        bufs = [np.zeros(ms.m.shape[0]), np.zeros(ms.m.shape[0])]
+        cv = [x[ns:n_s].view(np.complex128) for x in bufs]
+        views = [x[:n_s] for x in bufs]
+        tmp = np.zeros(len(ms.mu), complex)
+        return (bufs, cv, views, tmp, b[:ns], b, b[ns : ns + N], b[ns + nf : ns + nf + N],
+                _pair_view(b, ns))  # fmt: skip
 
-    def _step_modal1(self, t: float, dt: float, h: float, ms: ModalStep, f_ext: Array) -> None:
+    def _step_modal1(
+        self, t: float, dt: float, h: float, ms: ModalStep, mb: tuple, f_ext: Array
+    ) -> None:
         """One exact sub-step without convolution in the modal coordinates s (see
-        :class:`ModalStep`); the same forcing, end-stop fallback and outputs as
-        :meth:`_step_exact1`."""
+        :class:`ModalStep`, ``mb`` its :meth:`_modal_buffers`); the same forcing, end-stop
+        fallback and outputs as :meth:`_step_exact1`."""
         nf, ns, n_s = N + 3, ms.basis.ns, ms.n_s
-        bufs, cv, views, tmp, b_slow, b, at_t, at_t1, pair = self._modal_buffers(ms)
+        bufs, cv, views, tmp, b_slow, b, at_t, at_t1, pair = mb
         f, f1, e1 = self._forcing_into(t, h, f_ext, at_t, at_t1, pair)
         s0, X0 = self._s, None
         if s0 is None:

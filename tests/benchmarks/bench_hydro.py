@@ -112,6 +112,42 @@ def bench_dyn_step(
     return best / n_steps * 1e6
 
 
+def step_parts(dyn, n: int = 500, repeat: int = 30) -> dict[str, float]:
+    """Where one modal step with the Morison drag goes [us, min over ``repeat`` means of ``n``
+    calls]: the whole step and the output take an FMU makes, the wave product (excitation and
+    drag wave rows in one complex product, with the phasors' rotation), the drag force, and the
+    rest (forcing sums, the modal products, outputs)."""
+    import timeit
+
+    from hydro_fmu.timedomain.dynamics import HydroDynamics
+
+    d = HydroDynamics(dyn.model, dyn.waves, dyn.pto, dyn.opt, radiation_model=dyn.rad,
+                      morison=dyn.morison)  # fmt: skip
+    f, index = np.zeros(6), np.array(HydroDynamics.OUTPUT_INDEX)
+    for _ in range(3000):  # past the ramp
+        d.step(d.t, 0.02, f)
+
+    def step():
+        d.step(d.t, 0.02, f)
+        d.output_buffer.take(index)
+
+    def best(fn) -> float:
+        return min(timeit.repeat(fn, number=n, repeat=repeat)) / n * 1e6
+
+    t, exc, st = d.t, d.exc, d.exc.get_state()
+
+    def wave():
+        exc.set_state(st)
+        exc.at_next(t, 0.02)
+
+    ph, u, rows = exc.phasor_at(t), d.output_buffer[9:18].copy(), exc.extra_at(t)
+    out = {"step + output take": best(step),
+           "wave product": best(wave) - best(lambda: exc.set_state(st)),
+           "drag force": best(lambda: d.morison.force(t, u, ph, rows))}  # fmt: skip
+    out["rest"] = out["step + output take"] - out["wave product"] - out["drag force"]
+    return out
+
+
 def main() -> None:
     from hydro_fmu.build import build_hydro_fmu
     from hydro_fmu.timedomain.assemble import build_dynamics
@@ -143,6 +179,10 @@ def main() -> None:
                 f"without drag, {us1:.1f} us with the Morison drag ({n_drag} strip directions, "
                 f"{dyn.waves.omega.size} wave components): x{us1 / us0:.2f}"
             )
+        if dyn.morison is not None:
+            parts = step_parts(dyn)
+            print("modal step with drag, parts (us): "
+                  + ", ".join(f"{k} {v:.1f}" for k, v in parts.items()))  # fmt: skip
         fmu = build_hydro_fmu(tmp / "hydro.fmu", database=db)
         times = bench_fmi(fmu)
         print(
