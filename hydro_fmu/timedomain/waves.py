@@ -360,6 +360,9 @@ class ExcitationSeries:
     :meth:`at` evaluates the phasors exp(-i w t) exactly; :meth:`at_next` steps them from the
     previous call's time by one rotation exp(-i w h), and re-evaluates them exactly every
     ``RESYNC`` steps (so the phase carries at most RESYNC rotations' round-off, ~1e-15).
+    ``extra_rows`` (k, N): more rows multiplied with the phasors in the same product (one
+    complex matrix-vector product per step for both, e.g. the Morison drag's wave velocities),
+    their products at the phasors' time by :meth:`extra_at`.
     """
 
     RESYNC = 32
