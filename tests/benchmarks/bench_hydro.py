@@ -1,12 +1,16 @@
 """Benchmark of the hydro FMU: FMI step cost, standalone 600-s irregular run, the model's step
 (modal and dense exact step), nonlinear statics.
 
-    OPENBLAS_NUM_THREADS=1 python tests/benchmarks/bench_hydro.py [database.h5]
+    OPENBLAS_NUM_THREADS=1 python tests/benchmarks/bench_hydro.py [database.h5] [--before OLD.fmu]
 
 (one BLAS thread: the step's matrices are small, and BLAS threads only contend on a shared
 machine — compare with and without.) Without an argument it uses the shipped baseline
 database if present, else the small capytaine test system of
-tests/hydro/test_dyn_database.py. Prints the figures; asserts nothing.
+tests/hydro/test_dyn_database.py. ``--before OLD.fmu`` (an earlier build's hydro FMU, e.g. from
+``hexsim build-fmus`` on the branch point): its slave and this tree's, both from their FMUs'
+resources in this process, stepped in turn (same load on both: a shared machine's noise hits
+them alike): per step the slave's do_step, the model's step and the slave code around it.
+Prints the figures; asserts nothing.
 """
 
 from __future__ import annotations
@@ -148,10 +152,76 @@ def step_parts(dyn, n: int = 500, repeat: int = 30) -> dict[str, float]:
     return out
 
 
+def _fmu_slave(fmu: Path, where: Path, package: str):
+    """The hydro slave of ``fmu`` from its resources, imported as ``package`` (an earlier
+    build's copy renamed, so that two builds live in one process), initialised for the
+    benchmark's sea (JONSWAP Hm0 2.85 m, Te 10.04 s)."""
+    import importlib
+    import zipfile
+
+    zipfile.ZipFile(fmu).extractall(where)
+    res = where / "resources"
+    old = next(p.name for p in res.iterdir() if p.name.startswith("_hexsim_") and p.is_dir())
+    module = (res / "slavemodule.txt").read_text().strip()
+    for f in [*res.rglob("*.py")]:
+        f.write_text(f.read_text().replace(old, package))
+    (res / old).rename(res / package)
+    (res / f"{module}.py").rename(res / f"{package}_slave.py")
+    sys.path.insert(0, str(res))
+    cls = importlib.import_module(f"{package}_slave").HexsimHydro
+    slave = cls(instance_name=package, resources=str(res), visible=False, logger=None)
+    for k, v in {"wave_kind": 2, "wave_height": 2.85, "wave_period": 10.04,
+                 "wave_period_is_te": True}.items():  # fmt: skip
+        setattr(slave, k, v)
+    slave._fmi_bind(None)
+    if not slave.exit_initialization_mode():
+        raise RuntimeError(f"{fmu}: {slave.last_error}")
+    return slave
+
+
+def bench_before_after(before: Path, now: Path, tmp: Path, n_steps: int = 5000) -> None:
+    """The slaves of two builds stepped in turn (order alternating): medians per step [us]."""
+    slaves = {"before": _fmu_slave(before, tmp / "before", "_hexsim_before"),
+              "now": _fmu_slave(now, tmp / "now", "_hexsim_now")}  # fmt: skip
+    times = {k: ([], []) for k in slaves}  # do_step, model step
+    for label, sl in slaves.items():
+        inner, model = sl._dyn.step, times[label][1]
+
+        def timed(*a, inner=inner, model=model):
+            t0 = time.perf_counter_ns()
+            inner(*a)
+            model.append(time.perf_counter_ns() - t0)
+
+        sl._dyn.step = timed
+    order, t = list(slaves.items()), 0.0
+    for k in range(n_steps):
+        for label, sl in order if k % 2 else order[::-1]:
+            t0 = time.perf_counter_ns()
+            if not sl.do_step(t, 0.02):
+                raise RuntimeError(sl.last_error)
+            times[label][0].append(time.perf_counter_ns() - t0)
+        t += 0.02
+    print(f"== hydro slave per step, {n_steps} steps of 0.02 s, the two builds in turn "
+          f"(medians, us; each timer adds ~0.2 us):")  # fmt: skip
+    res = {}
+    for label, (step, model) in times.items():
+        step, model = np.array(step[500:]) / 1e3, np.array(model[500:]) / 1e3
+        res[label] = r = (np.median(step), np.median(model), np.median(step - model))
+        print(f"  {label:6s}: do_step {r[0]:6.1f} = model {r[1]:6.1f} + slave code {r[2]:5.1f}")
+    b, a = res["before"], res["now"]
+    print(f"  now / before: do_step {a[0] / b[0]:.2f}, model {a[1] / b[1]:.2f}, slave code "
+          f"{a[2] / b[2]:.2f}")  # fmt: skip
+
+
 def main() -> None:
     from hydro_fmu.build import build_hydro_fmu
     from hydro_fmu.timedomain.assemble import build_dynamics
 
+    before = None
+    if "--before" in sys.argv:
+        i = sys.argv.index("--before")
+        before = Path(sys.argv[i + 1]).resolve()
+        del sys.argv[i : i + 2]
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         db, label = database_file(tmp)
@@ -184,6 +254,8 @@ def main() -> None:
             print("modal step with drag, parts (us): "
                   + ", ".join(f"{k} {v:.1f}" for k, v in parts.items()))  # fmt: skip
         fmu = build_hydro_fmu(tmp / "hydro.fmu", database=db)
+        if before is not None:
+            bench_before_after(before, fmu, tmp)
         times = bench_fmi(fmu)
         print(
             f"FMI step (set 12 inputs, doStep 0.02 s, get 18 outputs), {len(times)} steps: "
