@@ -519,7 +519,12 @@ class HydroDynamics:
         np.add(self._f_base6, f_ext, out=self._f_const6)
         exc = self.exc
         ph = exc.phasor_at(t)  # exp(-i w t) of the excitation, if it is at t (the drag's)
-        wave = None if self.morison is None else exc.extra_at(t)  # the drag's V = P z at t
+        wave = None
+        if self.morison is not None:
+            if ph is None and not exc.empty:  # the excitation at t now: the drag's phasors too
+                f0, e0 = exc.at(t)
+                self._exc_cache, ph = (t, f0, e0), exc.phasor_at(t)
+            wave = exc.extra_at(t)  # the drag's V = P z at t
         (f0, f1), (_, e1) = self._excitation(t, h, 1)
         np.add(fc, f0, out=at_t)
         np.add(fc, f1, out=at_t1)
