@@ -75,12 +75,6 @@ _PACK_TAIL = struct.Struct("10d").pack_into  # tau, power, eta, stop into the bu
 _PACK_TAIL7 = struct.Struct("7d").pack_into  # power, eta, stop (held flaps: tau from the step)
 
 
-def _pair_view(v: Array, at: int) -> Array:
-    """The (2, N) view of the forcing at t and at t + h in a step's input vector whose forcing
-    block (N + 3 values: force, set angles) starts at ``at``."""
-    return np.lib.stride_tricks.as_strided(v[at:], (2, N), (8 * (N + 3), 8), writeable=True)
-
-
 @dataclass
 class Options:
     """Options of the time-domain model."""
@@ -238,7 +232,6 @@ class HydroDynamics:
         self._v = np.zeros(nx + 2 * (N + 3))
         self._v[nx + N : nx + N + 3] = self._theta_set_init(p)
         self._v[nx + 2 * N + 3 :] = self._theta_set_init(p)
-        self._v_pair = _pair_view(self._v, nx)
         self._exc_cache = None
         # the outputs, two buffers (the current one and the one the next step writes)
         self._obs = [np.zeros(_OB_N), np.zeros(_OB_N)]
@@ -510,11 +503,10 @@ class HydroDynamics:
         self._update_outputs(f_ext, fexc[-1], float(eta[-1]))
 
     def _forcing_into(
-        self, t: float, h: float, f_ext: Array, at_t: Array, at_t1: Array, pair: Array
+        self, t: float, h: float, f_ext: Array, at_t: Array, at_t1: Array
     ) -> tuple[Array, Array, float]:
         """Constant + excitation force at t into ``at_t`` and at t + h into ``at_t1`` (views of
-        the step's input vector, ``pair`` the (2, N) view of both); returns (``at_t1``,
-        F_exc(t + h), eta(t + h))."""
+        the step's input vector); returns (``at_t1``, F_exc(t + h), eta(t + h))."""
         fc = self._f_const
         np.add(self._f_base6, f_ext, out=self._f_const6)
         exc = self.exc
@@ -529,7 +521,9 @@ class HydroDynamics:
         np.add(fc, f0, out=at_t)
         np.add(fc, f1, out=at_t1)
         if self.morison is not None:  # the drag at t, held over the sub-step
-            np.add(pair, self.morison.force(t, self._ob_u[self._oi], ph, wave), out=pair)
+            fd = self.morison.force(t, self._ob_u[self._oi], ph, wave)
+            np.add(at_t, fd, out=at_t)
+            np.add(at_t1, fd, out=at_t1)
         return at_t1, f1, e1
 
     def _u_now(self) -> Array:
@@ -539,7 +533,7 @@ class HydroDynamics:
     def _modal_buffers(self, ms: ModalStep) -> tuple:
         """The buffers of a modal step: two of [s; f1] (the current step's and the next's), their
         complex views of s_diag and views of s, a complex scratch, the step's input vector b =
-        [s_slow | f0 | theta_set | f1 | theta_set] and its views (s_slow, f0, f1, both)."""
+        [s_slow | f0 | theta_set | f1 | theta_set] and its views (s_slow, f0, f1)."""
         ns, n_s, nf = ms.basis.ns, ms.n_s, N + 3
         b = np.zeros(ns + 2 * nf)
         b[ns + N : ns + nf] = b[ns + nf + N :] = self._theta_set_init(self.pto)
@@ -547,8 +541,7 @@ class HydroDynamics:
         cv = [x[ns:n_s].view(np.complex128) for x in bufs]
         views = [x[:n_s] for x in bufs]
         tmp = np.zeros(len(ms.mu), complex)
-        return (bufs, cv, views, tmp, b[:ns], b, b[ns : ns + N], b[ns + nf : ns + nf + N],
-                _pair_view(b, ns))  # fmt: skip
+        return bufs, cv, views, tmp, b[:ns], b, b[ns : ns + N], b[ns + nf : ns + nf + N]
 
     def _step_modal1(
         self, t: float, dt: float, h: float, ms: ModalStep, mb: tuple, f_ext: Array
@@ -557,8 +550,8 @@ class HydroDynamics:
         :class:`ModalStep`, ``mb`` its :meth:`_modal_buffers`); the same forcing, end-stop
         fallback and outputs as :meth:`_step_exact1`."""
         nf, ns, n_s = N + 3, ms.basis.ns, ms.n_s
-        bufs, cv, views, tmp, b_slow, b, at_t, at_t1, pair = mb
-        f, f1, e1 = self._forcing_into(t, h, f_ext, at_t, at_t1, pair)
+        bufs, cv, views, tmp, b_slow, b, at_t, at_t1 = mb
+        f, f1, e1 = self._forcing_into(t, h, f_ext, at_t, at_t1)
         s0, X0 = self._s, None
         if s0 is None:
             X0 = self._X
@@ -627,9 +620,7 @@ class HydroDynamics:
         :meth:`step` and :meth:`_update_outputs` (same values to the bit), fewer numpy calls."""
         nx, nf = self.nx, N + 3
         v = self._v
-        f, f1, e1 = self._forcing_into(
-            t, h, f_ext, v[nx : nx + N], v[nx + nf : nx + nf + N], self._v_pair
-        )
+        f, f1, e1 = self._forcing_into(t, h, f_ext, v[nx : nx + N], v[nx + nf : nx + nf + N])
         X0 = self.X
         v[:nx] = X0
         X1 = P @ v
