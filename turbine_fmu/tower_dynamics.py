@@ -225,6 +225,7 @@ class TowerDynamics:
         self._steps: dict[float, tuple[tuple, tuple]] = {}
         self._shapes: dict[tuple[int, float], tuple[float, ...]] = {}  # (direction, s) -> phi_k(s)
         self._levers: dict[tuple[int, float], tuple[float, ...]] = {}  # 1 + z_hub phi_k'(L)
+        self._fused: dict[tuple[float, float, float], tuple] = {}  # (h, s, z_hub) -> step_loads'
         # per direction (0 fore-aft, 1 side-side): q, q', forcing per unit modal mass
         self.q = [[0.0] * n, [0.0] * n]
         self.v = [[0.0] * n, [0.0] * n]
@@ -297,6 +298,58 @@ class TowerDynamics:
                 m += h * (fk - c2 * vk - w2 * qk) - e_z * l0 * qk
             out.append(m)
         return out[0], -out[1]
+
+    def step_loads(self, h: float, fa: tuple[float, ...], ss: tuple[float, ...],
+                   e_z: float) -> tuple[float, float]:  # fmt: skip
+        """``advance(forces(0, *fa), forces(1, *ss), h)`` then ``base_moments(e_z)``, the same
+        arithmetic in one pass over the modes (the turbine's step); ``fa`` = (e_b, e_1, f_top,
+        m_top, f_s, s, c_hub, z_hub), ``ss`` = (e_b, e_1, f_top, m_top, f_s) at the same s."""
+        if h <= 0.0:
+            self.advance(self.forces(0, *fa), self.forces(1, *ss, fa[5]), h)
+            return self.base_moments(e_z)
+        e_b, e_1, f_top, m_top, f_s, s, c_hub, z_hub = fa
+        per_mode = self._fused.get((h, s, z_hub))
+        if per_mode is None:
+            per_mode = self._fused[h, s, z_hub] = self._fused_constants(h, s, z_hub)
+        out = []
+        for d, (modes, lever) in enumerate(per_mode):
+            q, v, f = self.q[d], self.v[d], self.f[d]
+            f_all = f_top
+            if c_hub != 0.0 and d == 0:
+                damp = 0  # as sum(): the same additions from the int 0
+                for vk, c in zip(v, lever):
+                    damp += vk * c
+                f_all -= c_hub * damp
+                m_top = m_top + z_hub * (f_all - f_top)
+            qn, vn, fn = [], [], []
+            m = 0.0
+            for (l0, hk, sl, mk, c2, w2, p, a, b, c, e, g, i, j, l_), qk, vk, f0k in zip(
+                modes, q, v, f
+            ):
+                fk = (-(l0 * e_b + hk * e_1) + f_all + sl * m_top + p * f_s) / mk
+                q1 = a * qk + b * vk + c * f0k + e * fk
+                v1 = g * qk + i * vk + j * f0k + l_ * fk
+                m += hk * (fk - c2 * v1 - w2 * q1) - e_z * l0 * q1
+                qn.append(q1)
+                vn.append(v1)
+                fn.append(fk)
+            self.q[d], self.v[d], self.f[d] = qn, vn, fn
+            out.append(m)
+            if d == 0:
+                e_b, e_1, f_top, m_top, f_s = ss
+        self.started = True
+        return out[0], -out[1]
+
+    def _fused_constants(self, h: float, s: float, z_hub: float) -> tuple:
+        """Per direction: (per mode: L0, H, phi'(L), modal mass, 2 zeta w, w^2, phi(s), the
+        8 step coefficients of :func:`foh_step`), the hub levers 1 + z_hub phi'(L)."""
+        out = []
+        for d, md in enumerate(self.modes):
+            steps = [foh_step(wk, self.zeta, h) for wk in md.omega]
+            phi = [md.shape(k, s) for k in range(len(md.omega))]
+            modes = tuple((*c, p, *st) for c, p, st in zip(self._modal[d], phi, steps, strict=True))
+            out.append((modes, tuple(1.0 + z_hub * sl for sl in md.slope_top)))
+        return tuple(out)
 
     def tip_deflection(self) -> tuple[float, float]:
         """Tower-top deflection fore-aft, side-side [m] (platform frame)."""

@@ -203,6 +203,8 @@ class Turbine:
         """Per-step constants from the spec (the same expressions as written out in the step)."""
         s = self.spec
         self._rho_a = 0.5 * s.rho_air * self.area
+        self._radius = s.rotor_radius
+        self._efficiency = s.generator_efficiency
         self._blade_d = tuple(rr * s.rotor_radius for rr in _BLADE_R)
         den = 0.0
         for _ in range(3):
@@ -217,13 +219,16 @@ class Turbine:
                                     s.tower_top - s.tower_base)  # fmt: skip
         self._tower_cda = 0.5 * s.rho_air * s.tower_drag_coefficient * area  # x U^2 = drag
         self._tower_cp = zcp  # above the tower base
+        self._drag_z = s.tower_base + zcp  # the centre of pressure on the body z axis
+        hb2 = self.hub_b[2]
+        self._hub_over_base = hb2 - s.tower_base  # the hub above the tower base, tower top
+        self._hub_over_top = hb2 - s.tower_top
         self._max_pitch_bem = float(self.tables.grid_pitch[-1])
         self._min_tsr_bem = float(self.tables.grid_tsr[0])
 
     def evaluate(self) -> None:
         """Wind, aerodynamics and loads for the current state and inputs."""
-        s = self.spec
-        x, y, z, roll, pitch, yaw, vx, vy, vz, wx, wy, wz = self.u[:12]
+        x, y, z, roll, pitch, yaw, vx, vy, vz, wx, wy, wz, *_ = self.u
         cr, sr = math.cos(roll), math.sin(roll)
         cp_, sp = math.cos(pitch), math.sin(pitch)
         cy, sy = math.cos(yaw), math.sin(yaw)
@@ -231,7 +236,7 @@ class Turbine:
         r00, r01, r02 = cy * cp_, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
         r10, r11, r12 = sy * cp_, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
         r20, r21, r22 = -sp, cp_ * sr, cp_ * cr
-        self.R = (r00, r01, r02, r10, r11, r12, r20, r21, r22)
+        self.R = R = (r00, r01, r02, r10, r11, r12, r20, r21, r22)
         hb0, hb1, hb2 = self.hub_b
         hx = r00 * hb0 + r01 * hb1 + r02 * hb2
         hy = r10 * hb0 + r11 * hb1 + r12 * hb2
@@ -269,7 +274,7 @@ class Turbine:
             psi = az + _FOUR_PI_3
             c, sn = math.cos(psi), math.sin(psi)
             l2, z2 = c * lat_up + sn * lat_side, c * uz + sn * r21
-            us = f.sample_points(
+            u0, u1, u2, u3, u4, u5, u6, u7, u8, u9 = f.sample_points(
                 fa, fb, a,
                 (lat_h, lat_h + d1 * l0, lat_h + d2 * l0, lat_h + d3 * l0, lat_h + d1 * l1,
                  lat_h + d2 * l1, lat_h + d3 * l1, lat_h + d1 * l2, lat_h + d2 * l2,
@@ -277,37 +282,34 @@ class Turbine:
                 (pz, pz + d1 * z0, pz + d2 * z0, pz + d3 * z0, pz + d1 * z1, pz + d2 * z1,
                  pz + d3 * z1, pz + d1 * z2, pz + d2 * z2, pz + d3 * z2),
             )  # fmt: skip
-            self.wind_hub = us[0]
-            r1, r2, r3 = _BLADE_R
-            num = 0.0
-            for k in (1, 4, 7):
-                uu = us[k]
-                num += r1 * uu * uu * uu
-                uu = us[k + 1]
-                num += r2 * uu * uu * uu
-                uu = us[k + 2]
-                num += r3 * uu * uu * uu
+            self.wind_hub = wind_hub = u0
+            r1, r2, r3 = _BLADE_R  # the rotor-effective wind: the mean of r u^3, blade by blade
+            num = 0.0 + r1 * u1 * u1 * u1
+            num = num + r2 * u2 * u2 * u2 + r3 * u3 * u3 * u3
+            num = num + r1 * u4 * u4 * u4 + r2 * u5 * u5 * u5 + r3 * u6 * u6 * u6
+            num = num + r1 * u7 * u7 * u7 + r2 * u8 * u8 * u8 + r3 * u9 * u9 * u9
             m = num / self._blade_den
             u_eff = m ** (1 / 3) if m > 0 else 0.0
         else:
             u0 = step_value(w.steps, self.t) if w.kind == 3 else w.speed
             if w.shear != 0.0 and pz > 0:
                 u0 *= (pz / w.ref_height) ** w.shear
-            self.wind_hub = u_eff = u0
+            self.wind_hub = wind_hub = u_eff = u0
         # apparent wind normal to the rotor
         vn = (u_eff * dcx - hvx) * nx + (u_eff * dcy - hvy) * ny + (-hvz) * nz
         self.wind_eff = vn
         om = self.rotor_speed
         rho_a = self._rho_a
+        blade_pitch = self.pitch
         if vn > 0.1:
-            tsr = om * s.rotor_radius / vn
-            if self.pitch <= self._max_pitch_bem and tsr >= self._min_tsr_bem:
-                cpv, ctv = self.tables.lookup(tsr, self.pitch)
+            tsr = om * self._radius / vn
+            if blade_pitch <= self._max_pitch_bem and tsr >= self._min_tsr_bem:
+                cpv, ctv = self.tables.lookup(tsr, blade_pitch)
                 q = rho_a * vn * vn * vn * cpv / om if om > 1e-3 else 0.0
             else:  # parked / idling rotor (no induction)
-                cqv, ctv = self.parked.lookup(tsr, self.pitch)
+                cqv, ctv = self.parked.lookup(tsr, blade_pitch)
                 cpv = cqv * tsr
-                q = rho_a * vn * vn * s.rotor_radius * cqv
+                q = rho_a * vn * vn * self._radius * cqv
             thrust = rho_a * vn * vn * ctv
         else:
             tsr = cpv = ctv = 0.0
@@ -317,17 +319,17 @@ class Turbine:
         self.power_aero = q * om
         ng = self.ng
         gt = self.gen_torque
-        self.power_elec = s.generator_efficiency * gt * (om * ng)
+        self.power_elec = self._efficiency * gt * (om * ng)
         # platform pitch rate in the body frame (R^T w)_y; the hub's fore-aft velocity along the
         # shaft (the floating feedback's input: MOST's tower-top velocity, ROSCO Fl_Mode 1)
         self.pitch_rate = r01 * wx + r11 * wy + r21 * wz
         self.hub_fa_velocity = hvx * nx + hvy * ny + hvz * nz
         # tower drag: the wind at hub height relative to the platform's velocity (uniform along
         # the tower), horizontal, at the centre of pressure on the tower axis
-        zc = s.tower_base + self._tower_cp
+        zc = self._drag_z
         cx, cy, cz = r02 * zc, r12 * zc, r22 * zc
-        ux = self.wind_hub * dcx - (vx + wy * cz - wz * cy)
-        uy = self.wind_hub * dcy - (vy + wz * cx - wx * cz)
+        ux = wind_hub * dcx - (vx + wy * cz - wz * cy)
+        uy = wind_hub * dcy - (vy + wz * cx - wx * cz)
         k = self._tower_cda * math.hypot(ux, uy)
         dx, dy = k * ux, k * uy
         self.tower_drag = (dx, dy)
@@ -342,11 +344,14 @@ class Turbine:
             hz * fx - hx * fz + q_shaft * ny + cz * dx,
             hx * fy - hy * fx + q_shaft * nz + cx * dy - cy * dx,
         )
-        self._tower_base(thrust, q_shaft)
+        self._tower_base(thrust, q_shaft, R, dx, dy, vn)
 
-    def _tower_base(self, thrust: float, q_shaft: float) -> None:
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = self.R
-        wx, wy, wz, ax, ay, az, alx, aly, alz = self.u[9:18]
+    def _tower_base(self, thrust: float, q_shaft: float, R: tuple[float, ...], gdx: float,
+                    gdy: float, vn: float) -> None:  # fmt: skip
+        """Tower-base loads and stress; R, the tower drag (global) and the rotor-normal wind as
+        :meth:`evaluate` found them."""
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
+        *_, wx, wy, wz, ax, ay, az, alx, aly, alz = self.u
         # to the body frame: R^T v
         gx, gy, gz = -G * r20, -G * r21, -G * r22
         abx = r00 * ax + r10 * ay + r20 * az
@@ -375,9 +380,9 @@ class Turbine:
         mz = 0.0
         # minus the aero loads on the RNA (body frame)
         sb0, sb1, sb2 = self.shaft_b
-        hb0, hb1, hb2 = self.hub_b
+        hb0, hb1, _ = self.hub_b
         tx, ty, tz = thrust * sb0, thrust * sb1, thrust * sb2
-        rx, ry, rz = hb0, hb1, hb2 - self.spec.tower_base
+        rx, ry, rz = hb0, hb1, self._hub_over_base
         fx -= tx
         fy -= ty
         fz -= tz
@@ -385,7 +390,6 @@ class Turbine:
         my -= rz * tx - rx * tz + q_shaft * sb1
         mz -= rx * ty - ry * tx + q_shaft * sb2
         # minus the tower drag (global -> body), arm from the base to the centre of pressure
-        gdx, gdy = self.tower_drag
         bdx, bdy, bdz = r00 * gdx + r10 * gdy, r01 * gdx + r11 * gdy, r02 * gdx + r12 * gdy
         a = self._tower_cp
         fx -= bdx
@@ -395,18 +399,16 @@ class Turbine:
         my -= a * bdx
         td = self.tower_dyn
         if td is not None:  # the flexible tower: its modes' inertia and P-delta
-            zb, ztop = self.spec.tower_base, self.spec.tower_top
+            zb = self.spec.tower_base
             e1x, e1y = lby + obx * obz, -lbx + oby * obz  # e(z) = e0 + e1 z along the tower
             ebx, eby = ex1 / m1 - e1x * zc1 + e1x * zb, ey1 / m1 - e1y * zc1 + e1y * zb
-            rzt = hb2 - ztop
+            rzt = self._hub_over_top
             mfa = rzt * tx - rx * tz + q_shaft * sb1  # aero moment on the RNA about the top
             mss = ry * tz - rzt * ty + q_shaft * sb0
-            vn = self.wind_eff
             c_aero = 2.0 * thrust / vn if vn > 0.1 and thrust > 0.0 else 0.0  # dT/dV at fixed Ct
-            td.advance(td.forces(0, ebx, e1x, tx, mfa, bdx, a, c_aero * sb0 * sb0, rzt),
-                       td.forces(1, eby, e1y, ty, -mss, bdy, a), self._tower_h)  # fmt: skip
+            dmy, dmx = td.step_loads(self._tower_h, (ebx, e1x, tx, mfa, bdx, a, c_aero * sb0 * sb0,
+                                     rzt), (eby, e1y, ty, -mss, bdy), ez1 / m1)  # fmt: skip
             self._tower_h = 0.0
-            dmy, dmx = td.base_moments(ez1 / m1)
             my += dmy
             mx += dmx
         bend = math.hypot(mx, my)

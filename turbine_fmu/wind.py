@@ -53,6 +53,9 @@ class WindField:
         # first use (a run visits the frames of its own duration only; no up-front copy of all)
         self._rows = np.ascontiguousarray(self.u, dtype=float).reshape(self.nt, -1)
         self._frames: list[list[float] | None] = [None] * self.nt
+        ny, nz = self.ny - 1, self.nz - 1  # the last cell's index + 1, in y and z
+        self._grid = (float(self.y0), float(self.dy), float(self.z0), float(self.dz), self.nz,
+                      float(ny), float(nz), ny, nz, ny - 1, nz - 1)  # sample_points' constants
 
     @property
     def duration(self) -> float:
@@ -86,29 +89,37 @@ class WindField:
 
     def sample_points(self, fa, fb, w: float, ys, zs) -> list[float]:
         """:meth:`sample` at the points (ys[i], zs[i]), in one call (the same arithmetic)."""
-        y0, dy, z0, dz, nzs = self.y0, self.dy, self.z0, self.dz, self.nz
-        ny, nz = self.ny - 1, nzs - 1
-        fny, fnz = float(ny), float(nz)
-        ny1, nz1 = ny - 1, nz - 1
+        y0, dy, z0, dz, nzs, fny, fnz, ny, nz, ny1, nz1 = self._grid
         out = []
+        put = out.append
         for y, z in zip(ys, zs, strict=True):
             gy = (y - y0) / dy
             gz = (z - z0) / dz
-            gy = 0.0 if gy < 0.0 else (fny if gy > ny else gy)
-            gz = 0.0 if gz < 0.0 else (fnz if gz > nz else gz)
+            if gy < 0.0:
+                gy = 0.0
+            elif gy > ny:
+                gy = fny
+            if gz < 0.0:
+                gz = 0.0
+            elif gz > nz:
+                gz = fnz
             iy = int(gy)
             if iy > ny1:
                 iy = ny1
             iz = int(gz)
             if iz > nz1:
                 iz = nz1
-            fy, fz = gy - iy, gz - iz
-            ey, ez = 1 - fy, 1 - fz
+            fy = gy - iy
+            fz = gz - iz
+            ey = 1 - fy
+            ez = 1 - fz
             i00 = iy * nzs + iz
+            i01 = i00 + 1
             i10 = i00 + nzs
-            a = (fa[i00] * ez + fa[i00 + 1] * fz) * ey + (fa[i10] * ez + fa[i10 + 1] * fz) * fy
-            b = (fb[i00] * ez + fb[i00 + 1] * fz) * ey + (fb[i10] * ez + fb[i10 + 1] * fz) * fy
-            out.append(a + (b - a) * w)
+            i11 = i10 + 1
+            a = (fa[i00] * ez + fa[i01] * fz) * ey + (fa[i10] * ez + fa[i11] * fz) * fy
+            b = (fb[i00] * ez + fb[i01] * fz) * ey + (fb[i10] * ez + fb[i11] * fz) * fy
+            put(a + (b - a) * w)
         return out
 
     def sample(self, fa: list[float], fb: list[float], w: float, y: float, z: float) -> float:
