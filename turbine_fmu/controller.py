@@ -320,8 +320,8 @@ class BuiltinController:
 
     def _set_dt(self, dt: float) -> None:
         """Filter factors and rate limits for the step ``dt`` (the parameters are fixed once the
-        controller is built: its tuning is derived from them)."""
-        p = self.p
+        controller is built: its tuning is derived from them), and :meth:`step`'s constants."""
+        p, t = self.p, self.tuning
         self._dt = dt
         self._a_lpf = 1.0 - math.exp(-p.lpf_corner * dt)
         self._a_we = 1.0 - math.exp(-p.we_corner * dt)
@@ -329,55 +329,73 @@ class BuiltinController:
         self._a_ss = 1.0 - math.exp(-p.ss_corner * dt)
         self._dtq_max = p.max_torque_rate * dt
         self._dpitch_max = p.max_pitch_rate * dt
+        self._step_constants = (
+            self._a_lpf, self._a_we, self._a_fl, self._a_ss, self._dtq_max, self._dpitch_max,
+            p.ss_vs_gain, p.ss_pc_gain, p.min_gen_speed, p.cut_in_gen_speed, self._w2,
+            self._slope15, t.k_omega2, p.max_torque, self.p_mech, t.ki_vs, t.kp_vs, p.max_pitch,
+            p.kp_float, self.tq_rated, self.gen_rated,
+        )  # fmt: skip
 
     def step(
         self, dt: float, gen_speed: float, wind_meas: float, fa_velocity: float
     ) -> tuple[float, float]:
         """Advance by dt with the measured generator speed [rad/s], rotor-effective wind [m/s]
         and hub fore-aft velocity [m/s]; return (generator torque [N m], pitch command [rad])."""
-        p = self.p
         if dt != self._dt:
             self._set_dt(dt)
-        self.gen_speed_f += self._a_lpf * (gen_speed - self.gen_speed_f)
+        (a_lpf, a_we, a_fl, a_ss, dtq_max, dpitch_max, ss_vs_gain, ss_pc_gain, min_gen_speed,
+         w1, w2, slope15, k_omega2, max_tq, p_mech, ki_vs, kp_vs, max_pitch, kp_float, tq_rated,
+         gen_rated) = self._step_constants  # fmt: skip
         wgf = self.gen_speed_f
-        self.wind_f += self._a_we * (wind_meas - self.wind_f)
-        self.q_f += self._a_fl * (fa_velocity - self.q_f)
-        min_pitch = self._minpitch(self.wind_f)
+        wgf = self.gen_speed_f = wgf + a_lpf * (gen_speed - wgf)
+        wind_f = self.wind_f
+        wind_f = self.wind_f = wind_f + a_we * (wind_meas - wind_f)
+        q_f = self.q_f
+        q_f = self.q_f = q_f + a_fl * (fa_velocity - q_f)
+        # min_pitch = self._minpitch(wind_f), written out
+        mp = self._minpitch
+        g = (wind_f - mp.x0) / mp.dx
+        if g <= 0.0:
+            min_pitch = mp.y[0]
+        elif g >= mp.n - 1:
+            min_pitch = mp.y[-1]
+        else:
+            i = int(g)
+            f = g - i
+            min_pitch = mp.y[i] * (1 - f) + mp.y[i + 1] * f
         # set-point smoothing (ROSCO)
-        pitch, torque, tq_rated, gen_rated = self.pitch, self.torque, self.tq_rated, self.gen_rated
+        pitch, torque = self.pitch, self.torque
         dw = (
-            (pitch - min_pitch) / 0.524 * p.ss_vs_gain
-            - (tq_rated - torque) / tq_rated * p.ss_pc_gain
+            (pitch - min_pitch) / 0.524 * ss_vs_gain
+            - (tq_rated - torque) / tq_rated * ss_pc_gain
         ) * gen_rated
-        ss_f = self.ss_f = self.ss_f + self._a_ss * (dw - self.ss_f)
+        ss_f = self.ss_f
+        ss_f = self.ss_f = ss_f + a_ss * (dw - ss_f)
         # torque: PI between k w^2 and constant power
         ref_vs = gen_rated - (ss_f if ss_f > 0 else 0.0)
-        if ref_vs < p.min_gen_speed:
-            ref_vs = p.min_gen_speed
+        if ref_vs < min_gen_speed:
+            ref_vs = min_gen_speed
         e = wgf - ref_vs
-        t = self.tuning
         # regions 1, 1 1/2, 2 (torque_law, written out)
-        if wgf <= p.cut_in_gen_speed:
+        if wgf <= w1:
             lo = 0.0
-        elif wgf < self._w2:
-            lo = self._slope15 * (wgf - p.cut_in_gen_speed)
+        elif wgf < w2:
+            lo = slope15 * (wgf - w1)
         else:
-            lo = t.k_omega2 * wgf * wgf
-        max_tq = p.max_torque
-        hi = self.p_mech / wgf if wgf > 1e-3 else max_tq
+            lo = k_omega2 * wgf * wgf
+        hi = p_mech / wgf if wgf > 1e-3 else max_tq
         if hi > max_tq:
             hi = max_tq
         if lo > hi:
             lo = hi
-        i_vs = self.i_vs + t.ki_vs * e * dt
+        i_vs = self.i_vs + ki_vs * e * dt
         i_vs = self.i_vs = lo if i_vs < lo else (hi if i_vs > hi else i_vs)
-        tq = t.kp_vs * e + i_vs
+        tq = kp_vs * e + i_vs
         tq = lo if tq < lo else (hi if tq > hi else tq)
-        dmax = self._dtq_max
-        if tq > torque + dmax:
-            tq = torque + dmax
-        elif tq < torque - dmax:
-            tq = torque - dmax
+        if tq > torque + dtq_max:
+            tq = torque + dtq_max
+        elif tq < torque - dtq_max:
+            tq = torque - dtq_max
         self.torque = tq
         # pitch: gain-scheduled PI, then floating feedback, saturation, rate limit
         ref_pc = gen_rated - (ss_f if ss_f < 0 else 0.0)
@@ -396,15 +414,14 @@ class BuiltinController:
             kp = kpy[i] * f1 + kpy[i + 1] * f
             ki = kiy[i] * f1 + kiy[i + 1] * f
         i_pc = self.i_pc + ki * e * dt
-        hi = p.max_pitch
-        i_pc = self.i_pc = min_pitch if i_pc < min_pitch else (hi if i_pc > hi else i_pc)
-        b = kp * e + i_pc + p.kp_float * self.q_f
-        b = min_pitch if b < min_pitch else (hi if b > hi else b)
-        dmax = self._dpitch_max
-        if b > pitch + dmax:
-            b = pitch + dmax
-        elif b < pitch - dmax:
-            b = pitch - dmax
+        i_pc = self.i_pc = min_pitch if i_pc < min_pitch else (max_pitch if i_pc > max_pitch
+                                                               else i_pc)  # fmt: skip
+        b = kp * e + i_pc + kp_float * q_f
+        b = min_pitch if b < min_pitch else (max_pitch if b > max_pitch else b)
+        if b > pitch + dpitch_max:
+            b = pitch + dpitch_max
+        elif b < pitch - dpitch_max:
+            b = pitch - dpitch_max
         self.pitch = b
         return tq, b
 
