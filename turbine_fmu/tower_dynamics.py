@@ -317,14 +317,14 @@ class TowerDynamics:
             f_all = f_top
             if c_hub != 0.0 and d == 0:
                 damp = 0  # as sum(): the same additions from the int 0
-                for vk, c in zip(v, lever):
+                for vk, c in zip(v, lever, strict=True):
                     damp += vk * c
                 f_all -= c_hub * damp
                 m_top = m_top + z_hub * (f_all - f_top)
             qn, vn, fn = [], [], []
             m = 0.0
             for (l0, hk, sl, mk, c2, w2, p, a, b, c, e, g, i, j, l_), qk, vk, f0k in zip(
-                modes, q, v, f
+                modes, q, v, f, strict=True
             ):
                 fk = (-(l0 * e_b + hk * e_1) + f_all + sl * m_top + p * f_s) / mk
                 q1 = a * qk + b * vk + c * f0k + e * fk

@@ -6,7 +6,6 @@ paragraph "turbine.fmu" for use on its own.
 
 from __future__ import annotations
 
-import math
 from operator import attrgetter
 
 from pythonfmu.enums import Fmi2Status
@@ -53,23 +52,27 @@ class HexsimTurbine(HexsimSlave):
 
     def _publish(self) -> None:
         m = self.model
-        sup = m.supervisor
         self._write_out(m.loads + self._values(m))  # two tuples
-        if len(sup.events) != self._n_events:
-            for t, state, reason in sup.events[self._n_events :]:
-                self.log(
-                    f"turbine_state {state} ({STATE_NAMES[state]}) at t = {t:.2f} s: {reason}",
-                    Fmi2Status.ok if state == PRODUCING else Fmi2Status.warning,
-                )
-            self._n_events = len(sup.events)
+        if len(m.supervisor.events) != self._n_events:
+            self._log_events()
+
+    def _log_events(self) -> None:
+        events = self.model.supervisor.events
+        for t, state, reason in events[self._n_events :]:
+            self.log(
+                f"turbine_state {state} ({STATE_NAMES[state]}) at t = {t:.2f} s: {reason}",
+                Fmi2Status.ok if state == PRODUCING else Fmi2Status.warning,
+            )
+        self._n_events = len(events)
 
     # -- stepping -------------------------------------------------------------------------------
     def step(self, t: float, dt: float) -> None:
         m = self.model
         m.set_inputs(self._in.tolist())
         m.step(dt)
-        if not math.isfinite(m.rotor_speed) or m.rotor_speed > 10.0:
-            raise RuntimeError(f"rotor_speed runaway or non-finite: {m.rotor_speed} rad/s")
+        om = m.rotor_speed
+        if not om <= 10.0:  # NaN or a runaway (the model keeps it >= 0)
+            raise RuntimeError(f"rotor_speed runaway or non-finite: {om} rad/s")
         self._publish()
 
     def get_state(self):
