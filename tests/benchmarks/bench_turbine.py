@@ -3,11 +3,19 @@
     python tests/benchmarks/bench_turbine.py            # steady + turbulent, built-in and DISCON
     python tests/benchmarks/bench_turbine.py --n 20000  # more steps
     OPENBLAS_NUM_THREADS=1 python tests/benchmarks/bench_turbine.py --init-repeat 5
+    python tests/benchmarks/bench_turbine.py --slave-only --before /tmp/main  # before/after
 
 Prints figures; asserts nothing (target: full step <= 60 us median with the built-in controller).
 "Full step" = setReal of the 18 kinematic inputs + doStep(0.02) + getReal of the 15 outputs.
 "Init" = instantiate + set the start values + enter/exit initialisation mode (table read,
 controller tuning, wind field generation), best of --init-repeat instances.
+
+"Slave step" (always printed; ``--slave-only``: nothing else): the slave of the baseline's turbine
+(turbulent 11.35 m/s, TI 0.174, seed 1) called in-process without FMI, its ``do_step`` and its
+model's ``Turbine.step`` timed: medians of model, slave code (do_step - model) and do_step, and
+the 10th percentile of do_step's thread CPU time (the least disturbed by a busy machine); each in
+its own child process. ``--before TREE``: the same in a source tree of an earlier version (e.g.
+``git archive main | tar -x -C /tmp/main``), alternating with this one ``--rounds`` times.
 """
 
 from __future__ import annotations
@@ -95,11 +103,86 @@ def bench_fmi(fmu_path: str, start: dict, n: int, init_repeat: int = 3) -> tuple
     )
 
 
+_SLAVE_CHILD = """
+import json, math, statistics, sys, time
+sys.path.insert(0, {root!r})
+from turbine_fmu.turbine_slave import HexsimTurbine
+s = HexsimTurbine(instance_name="bench", resources="", visible=False, logger=None)
+s.wind_kind, s.wind_speed, s.turbulence_intensity, s.wind_seed = 1, 11.35, 0.174, 1
+assert s.exit_initialization_mode(), s.last_error
+m, pc, tt, n = s.model, time.perf_counter_ns, time.thread_time_ns, {n!r}
+step, inner = m.step, []
+
+def timed(dt):
+    t0 = pc()
+    step(dt)
+    inner.append(pc() - t0)
+
+m.step = timed
+outer, cpu, h = [], [], 0.02
+for k in range(n):
+    t = k * h
+    s._in[:] = [math.sin(0.05 * t), 0.1 * math.sin(0.07 * t), 0.05 * math.sin(0.3 * t),
+                0.002 * math.sin(0.4 * t), 0.03 * math.sin(0.25 * t), 0.001 * math.sin(0.1 * t),
+                0.05, 0.01, 0.003, 0.0008 * math.cos(0.4 * t), 0.0075 * math.cos(0.25 * t),
+                1e-4, 0.01 * math.sin(0.3 * t), 1e-3, 2e-3, 3e-4, -2e-3 * math.sin(0.25 * t), 1e-5]
+    c0, t0 = tt(), pc()
+    ok = s.do_step(t, h)
+    outer.append(pc() - t0)
+    cpu.append(tt() - c0)
+    assert ok, s.last_error
+med = statistics.median
+print(json.dumps({{"model": med(inner) / 1e3, "do_step": med(outer) / 1e3,
+                  "slave": med([a - b for a, b in zip(outer, inner)]) / 1e3,
+                  "cpu_p10": sorted(cpu)[n // 10] / 1e3}}))
+"""
+
+
+def slave_step(tree: Path, n: int) -> dict[str, float]:
+    """Per-step figures [us] of the turbine slave of the source tree ``tree`` (child process)."""
+    import json
+    import subprocess
+    import sys
+
+    code = _SLAVE_CHILD.format(root=str(tree), n=n)
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tree)
+    if p.returncode != 0:
+        raise RuntimeError(f"slave step in {tree} failed:\n{p.stderr[-2000:]}")
+    return json.loads(p.stdout.splitlines()[-1])
+
+
+def bench_slave(n: int, before: Path | None, rounds: int) -> None:
+    """Print the slave step figures, alternating with ``before`` if given."""
+    root = Path(__file__).resolve().parents[2]
+    trees = {"before": before, "now": root} if before else {"now": root}
+    runs: dict[str, list[dict[str, float]]] = {k: [] for k in trees}
+    print(f"slave step (baseline turbulent wind, in-process, no FMI), {n} steps, us per step:")
+    for r in range(rounds if before else 1):
+        for label, tree in trees.items():
+            f = slave_step(tree, n)
+            runs[label].append(f)
+            print(f"  round {r + 1} {label:6s}: model {f['model']:6.2f}, slave code "
+                  f"{f['slave']:5.2f}, do_step {f['do_step']:6.2f} (median); do_step CPU p10 "
+                  f"{f['cpu_p10']:6.2f}")  # fmt: skip
+    if before:
+        med = statistics.median
+        keys = ("model", "slave", "do_step", "cpu_p10")
+        b, a = ({k: med(x[k] for x in runs[lab]) for k in keys} for lab in ("before", "now"))
+        print("  median of rounds, before -> now: " + ", ".join(
+            f"{k} {b[k]:.2f} -> {a[k]:.2f} ({a[k] / b[k]:.2f}x)" for k in keys))  # fmt: skip
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=10000, help="steps per case")
     ap.add_argument("--init-repeat", type=int, default=3, help="instances timed for init")
+    ap.add_argument("--slave-only", action="store_true", help="only the slave step figures")
+    ap.add_argument("--before", type=Path, help="source tree of an earlier version to compare")
+    ap.add_argument("--rounds", type=int, default=3, help="alternations with --before")
     a = ap.parse_args()
+    bench_slave(a.n, a.before, a.rounds)
+    if a.slave_only:
+        return
     from turbine_fmu.build import build_turbine_fmu
     from turbine_fmu.discon import rosco_library
     from turbine_fmu.make_tables import make_tables

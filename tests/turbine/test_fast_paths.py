@@ -78,3 +78,23 @@ def test_sample_points_is_bit_identical_to_sample():
         fa, fb, a = w.frame_weights(t)
         got = w.sample_points(fa, fb, a, ys, zs)
         assert got == [w.sample(fa, fb, a, y, z) for y, z in zip(ys, zs, strict=True)]
+
+
+def test_tower_step_loads_is_bit_identical_to_forces_advance_and_base_moments():
+    from turbine_fmu.spec import TurbineSpec
+    from turbine_fmu.tower_dynamics import TowerDynamics, tube_modes
+
+    s = TurbineSpec()
+    fa_modes, ss_modes = tube_modes(s), tube_modes(s, side_side=True)
+    fused, plain = TowerDynamics(fa_modes, ss_modes), TowerDynamics(fa_modes, ss_modes)
+    rng = np.random.default_rng(5)
+    for k in range(60):
+        h = 0.0 if k in (0, 30) else (0.02 if k < 40 else 0.01)  # the start; an evaluation only
+        e = rng.normal(size=11).tolist()
+        c_hub = 0.0 if k % 7 == 0 else 2e5 * abs(e[7])
+        fa = (e[0], 0.1 * e[1], 7e5 * e[2], 1e6 * e[3], 3e3 * e[4], 42.0, c_hub, 1.96)
+        ss = (e[5], 0.1 * e[6], 1e4 * e[8], 1e5 * e[9], 1e3 * e[10])
+        got = fused.step_loads(h, fa, ss, 9.81 + e[0])
+        plain.advance(plain.forces(0, *fa), plain.forces(1, *ss, fa[5]), h)
+        assert got == plain.base_moments(9.81 + e[0])
+        assert (fused.q, fused.v, fused.f) == (plain.q, plain.v, plain.f)
