@@ -150,11 +150,12 @@ class Turbine:
             self._n_sub = max(1, int(math.ceil(dt / 0.0200001)))
         n = self._n_sub
         h = dt / n
-        ng = self.ng
+        ng, J = self.ng, self.J
         sup = self.supervisor
         for _ in range(n):
-            wg = self.rotor_speed * ng
-            state = sup.update(self.t, h, self.wind_hub, self.rotor_speed)
+            om = self.rotor_speed
+            wg = om * ng
+            state = sup.update(self.t, h, self.wind_hub, om)
             if state == PRODUCING:
                 if self.controller is None:
                     tq, beta = self.builtin.step(h, wg, self.wind_eff, self.hub_fa_velocity)
@@ -166,10 +167,10 @@ class Turbine:
             else:
                 tq, beta = self._supervised(h, wg)
             self.gen_torque, self.pitch = tq, beta
-            acc = (self.q_aero - ng * tq) / self.J
-            om = self.rotor_speed + h * acc
+            acc = (self.q_aero - ng * tq) / J
+            om = om + h * acc
             if sup.braked:  # brake torque against the motion; holds the rotor once stopped
-                db = h * sup.p.brake_torque / self.J
+                db = h * sup.p.brake_torque / J
                 om = om - db if om > db else 0.0
             if om < 0.0:  # as max(om, 0.0): a NaN stays NaN (caught by the FMU's check)
                 om = 0.0
@@ -228,7 +229,7 @@ class Turbine:
 
     def evaluate(self) -> None:
         """Wind, aerodynamics and loads for the current state and inputs."""
-        x, y, z, roll, pitch, yaw, vx, vy, vz, wx, wy, wz, *_ = self.u
+        x, y, z, roll, pitch, yaw, vx, vy, vz, wx, wy, wz, _, _, _, _, _, _ = self.u
         cr, sr = math.cos(roll), math.sin(roll)
         cp_, sp = math.cos(pitch), math.sin(pitch)
         cy, sy = math.cos(yaw), math.sin(yaw)
@@ -351,7 +352,7 @@ class Turbine:
         """Tower-base loads and stress; R, the tower drag (global) and the rotor-normal wind as
         :meth:`evaluate` found them."""
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = R
-        *_, wx, wy, wz, ax, ay, az, alx, aly, alz = self.u
+        _, _, _, _, _, _, _, _, _, wx, wy, wz, ax, ay, az, alx, aly, alz = self.u
         # to the body frame: R^T v
         gx, gy, gz = -G * r20, -G * r21, -G * r22
         abx = r00 * ax + r10 * ay + r20 * az
