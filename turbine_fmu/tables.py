@@ -99,6 +99,7 @@ class RotorTables:
         self.tsr0, self.dtsr, self.ntsr = float(tsr[0]), float(tsr[1] - tsr[0]), tsr.size
         self.p0, self.dp, self.np_ = float(pitch[0]), float(pitch[1] - pitch[0]), pitch.size
         self._nx, self._ny = self.ntsr - 1, self.np_ - 1
+        self._grid = (self.tsr0, self.dtsr, self.p0, self.dp, self._nx, self._ny)  # lookup's
         self._cp = [list(map(float, row)) for row in cp]
         self._ct = [list(map(float, row)) for row in ct]
         self.grid_tsr, self.grid_pitch = tsr, pitch
@@ -110,9 +111,9 @@ class RotorTables:
 
     def lookup(self, tsr: float, pitch: float) -> tuple[float, float]:
         """(Cp, Ct) at tip-speed ratio ``tsr`` and pitch [rad]."""
-        x = (tsr - self.tsr0) / self.dtsr
-        y = (pitch - self.p0) / self.dp
-        nx, ny = self._nx, self._ny
+        tsr0, dtsr, p0, dp, nx, ny = self._grid
+        x = (tsr - tsr0) / dtsr
+        y = (pitch - p0) / dp
         if x < 0.0:
             x = 0.0
         elif x > nx:
