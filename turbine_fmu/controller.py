@@ -362,7 +362,7 @@ class BuiltinController:
         else:
             i = int(g)
             f = g - i
-            min_pitch = mp.y[i] * (1 - f) + mp.y[i + 1] * f
+            min_pitch = mp.y[i] * (1.0 - f) + mp.y[i + 1] * f
         # set-point smoothing (ROSCO)
         pitch, torque = self.pitch, self.torque
         dw = (
@@ -410,7 +410,7 @@ class BuiltinController:
         else:
             i = int(g)
             f = g - i
-            f1 = 1 - f
+            f1 = 1.0 - f
             kp = kpy[i] * f1 + kpy[i + 1] * f
             ki = kiy[i] * f1 + kiy[i + 1] * f
         i_pc = self.i_pc + ki * e * dt

@@ -129,7 +129,7 @@ class RotorTables:
         if j >= ny:
             j = ny - 1
         fx, fy = x - i, y - j
-        gx, gy = 1 - fx, 1 - fy
+        gx, gy = 1.0 - fx, 1.0 - fy  # (as 1 - fx, by the float operation)
         j1 = j + 1
         a, b = self._cp[i], self._cp[i + 1]
         cp = (a[j] * gy + a[j1] * fy) * gx + (b[j] * gy + b[j1] * fy) * fx

@@ -421,8 +421,8 @@ class Turbine:
         sig = abs(sig)
         if sig2 > sig:
             sig = sig2
-        tau = 2 * math.hypot(fx, fy) / area + abs(mz) * self._half_diam / self.sec_polar
-        self.tower_base_stress = math.sqrt(sig * sig + 3 * tau * tau)
+        tau = 2.0 * math.hypot(fx, fy) / area + abs(mz) * self._half_diam / self.sec_polar
+        self.tower_base_stress = math.sqrt(sig * sig + 3.0 * tau * tau)
 
     # -- state ----------------------------------------------------------------------------------
     def get_state(self) -> dict:

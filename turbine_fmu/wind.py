@@ -111,8 +111,8 @@ class WindField:
                 iz = nz1
             fy = gy - iy
             fz = gz - iz
-            ey = 1 - fy
-            ez = 1 - fz
+            ey = 1.0 - fy  # (the same number as 1 - fy, by the float operation)
+            ez = 1.0 - fz
             i00 = iy * nzs + iz
             i01 = i00 + 1
             i10 = i00 + nzs
