@@ -255,7 +255,6 @@ class Turbine:
         dcx, dcy = self.wind_dir
         if w.kind in (1, 2) and w.field is not None:
             f = w.field
-            fa, fb, a = f.frame_weights(self.t)
             lat_h = -dcy * px + dcx * py
             ub0, _, ub2 = self.up_b
             ux = r00 * ub0 + r02 * ub2
@@ -275,8 +274,8 @@ class Turbine:
             psi = az + _FOUR_PI_3
             c, sn = math.cos(psi), math.sin(psi)
             l2, z2 = c * lat_up + sn * lat_side, c * uz + sn * r21
-            u0, u1, u2, u3, u4, u5, u6, u7, u8, u9 = f.sample_points(
-                fa, fb, a,
+            u0, u1, u2, u3, u4, u5, u6, u7, u8, u9 = f.sample_at(
+                self.t,
                 (lat_h, lat_h + d1 * l0, lat_h + d2 * l0, lat_h + d3 * l0, lat_h + d1 * l1,
                  lat_h + d2 * l1, lat_h + d3 * l1, lat_h + d1 * l2, lat_h + d2 * l2,
                  lat_h + d3 * l2),

@@ -13,6 +13,7 @@ a few microseconds: the FMU samples the field along the three rotating blades ev
 
 from __future__ import annotations
 
+import ctypes
 import math
 import struct
 from dataclasses import dataclass
@@ -21,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from hexsim_common.errors import HexsimInputError
+from turbine_fmu.kernels import wind_sampler
 
 
 def kaimal_spectrum(f: np.ndarray, sigma: float, mean: float, length: float) -> np.ndarray:
@@ -56,6 +58,11 @@ class WindField:
         ny, nz = self.ny - 1, self.nz - 1  # the last cell's index + 1, in y and z
         self._grid = (float(self.y0), float(self.dy), float(self.z0), float(self.dz), self.nz,
                       float(ny), float(nz), ny, nz, ny - 1, nz - 1)  # sample_points' constants
+        self._kernel = wind_sampler()
+        if self._kernel is not None:  # the compiled sampler reads the frames in self._rows
+            self._grid_c = (ctypes.c_double * 7)(*self._grid[:5], ny, nz)
+            self._rows_at = (self._rows.ctypes.data, self._rows.strides[0])
+            self._buffers: dict[int, tuple] = {}
 
     @property
     def duration(self) -> float:
@@ -68,8 +75,8 @@ class WindField:
             fr = self._frames[k] = self._rows[k].tolist()
         return fr
 
-    def frame_weights(self, t: float) -> tuple[list[float], list[float], float]:
-        """The two frames around time t and the weight of the second."""
+    def _frame_index(self, t: float) -> tuple[int, int, float]:
+        """The indices of the two frames around time t and the weight of the second."""
         x = t / self.dt
         if self.periodic:
             x = x % self.nt
@@ -79,13 +86,37 @@ class WindField:
             x = min(max(x, 0.0), self.nt - 1.0)
             k = min(int(x), self.nt - 2)
             k1 = k + 1
+        return k, k1, x - k
+
+    def frame_weights(self, t: float) -> tuple[list[float], list[float], float]:
+        """The two frames around time t and the weight of the second."""
+        k, k1, w = self._frame_index(t)
         frames = self._frames
         fa, fb = frames[k], frames[k1]
         if fa is None:
             fa = self.frame(k)
         if fb is None:
             fb = self.frame(k1)
-        return fa, fb, x - k
+        return fa, fb, w
+
+    def sample_at(self, t: float, ys, zs) -> list[float]:
+        """:meth:`sample_points` at time t (between the frames of :meth:`frame_weights`), by
+        the compiled sampler (``turbine_fmu.kernels``: the same numbers) when there is one."""
+        kernel = self._kernel
+        if kernel is None:
+            return self.sample_points(*self.frame_weights(t), ys, zs)
+        k, k1, w = self._frame_index(t)
+        n = len(ys)
+        bufs = self._buffers.get(n)
+        if bufs is None:
+            bufs = self._buffers[n] = ((ctypes.c_double * (2 * n))(), (ctypes.c_double * n)())
+        pts, out = bufs
+        pts[:n] = ys
+        pts[n:] = zs
+        base, row = self._rows_at
+        if kernel(base + k * row, base + k1 * row, w, self._grid_c, pts, n, out):
+            return self.sample_points(*self.frame_weights(t), ys, zs)  # a NaN: raises there
+        return out[:]
 
     def sample_points(self, fa, fb, w: float, ys, zs) -> list[float]:
         """:meth:`sample` at the points (ys[i], zs[i]), in one call (the same arithmetic)."""

@@ -1,6 +1,9 @@
 """The vectorised and inlined fast paths give the same numbers as the plain scalar versions."""
 
+import math
+
 import numpy as np
+import pytest
 
 
 def test_lookup_many_is_bit_identical_to_lookup(tables):
@@ -98,3 +101,54 @@ def test_tower_step_loads_is_bit_identical_to_forces_advance_and_base_moments():
         plain.advance(plain.forces(0, *fa), plain.forces(1, *ss, fa[5]), h)
         assert got == plain.base_moments(9.81 + e[0])
         assert (fused.q, fused.v, fused.f) == (plain.q, plain.v, plain.f)
+
+
+def _field_and_points():
+    from turbine_fmu.wind import WindField, generate_turbulence
+
+    w = generate_turbulence(10.0, 0.1, 90.0, 2, duration=30.0, n=5, width=100.0)
+    once = WindField(w.u[:40], w.dt, w.y0, w.dy, w.z0, w.dz, periodic=False)  # clamped in time
+    rng = np.random.default_rng(4)
+    ys = rng.uniform(-70, 70, 300).tolist() + [-50.0, 50.0, 0.0, 50.0]  # outside, edges, inside
+    zs = rng.uniform(20, 160, 300).tolist() + [40.0, 140.0, 90.0, 40.0]
+    return (w, once), ys, zs
+
+
+def _same_as_python(field, ys, zs) -> None:
+    for t in (0.0, 1.234, 3.9, 29.99, 45.0, -2.0):
+        got = field.sample_at(t, ys, zs)
+        assert repr(got) == repr(field.sample_points(*field.frame_weights(t), ys, zs)), t
+    with pytest.raises(ValueError):  # a NaN coordinate: the Python sampler's error
+        field.sample_at(1.0, [0.0, math.nan], [90.0, 90.0])
+
+
+def test_compiled_wind_sampler_is_bit_identical_to_sample_points():
+    """The prebuilt library (Linux x86-64) gives the Python sampler's numbers, bit for bit."""
+    import platform
+    import sys
+
+    if (sys.platform, platform.machine()) != ("linux", "x86_64"):
+        pytest.skip("the prebuilt sampler is for Linux x86-64")
+    fields, ys, zs = _field_and_points()
+    for field in fields:
+        assert field._kernel is not None, "turbine_fmu/kernels/binaries/linux64 not loaded"
+        _same_as_python(field, ys, zs)
+
+
+def test_wind_sampler_built_from_its_source_is_bit_identical(tmp_path, monkeypatch):
+    """The C source as it is now (not only the prebuilt binary) gives the same numbers."""
+    import ctypes
+    import shutil
+
+    from turbine_fmu import kernels
+    from turbine_fmu.kernels.build import build
+
+    if shutil.which("gcc") is None:
+        pytest.skip("no gcc")
+    fn = ctypes.CDLL(str(build("gcc", tmp_path / "wind_sample.so"))).hx_sample_points
+    fn.argtypes, fn.restype = kernels.wind_sampler().argtypes, ctypes.c_int
+    monkeypatch.setitem(kernels._loaded, "wind", fn)
+    fields, ys, zs = _field_and_points()
+    for field in fields:
+        assert field._kernel is fn
+        _same_as_python(field, ys, zs)
