@@ -46,6 +46,7 @@ nor is the platform's radiation damping at that frequency seen.
 
 from __future__ import annotations
 
+import ctypes
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -54,6 +55,7 @@ import numpy as np
 
 from hexsim_common import tower
 from hexsim_common.errors import HexsimInputError
+from turbine_fmu.kernels import tower_stepper
 
 G = 9.81
 # the NREL 5 MW's RNA inertia about its centre of mass (BModes tower-top input, Jonkman on the NREL
@@ -226,6 +228,11 @@ class TowerDynamics:
         self._shapes: dict[tuple[int, float], tuple[float, ...]] = {}  # (direction, s) -> phi_k(s)
         self._levers: dict[tuple[int, float], tuple[float, ...]] = {}  # 1 + z_hub phi_k'(L)
         self._fused: dict[tuple[float, float, float], tuple] = {}  # (h, s, z_hub) -> step_loads'
+        self._kernel = tower_stepper()
+        if self._kernel is not None:  # its inputs, then the state; its two moments
+            self._buf = (ctypes.c_double * (13 + 6 * n))()
+            self._state_at = ctypes.addressof(self._buf) + 13 * ctypes.sizeof(ctypes.c_double)
+            self._out = (ctypes.c_double * 2)()
         # per direction (0 fore-aft, 1 side-side): q, q', forcing per unit modal mass
         self.q = [[0.0] * n, [0.0] * n]
         self.v = [[0.0] * n, [0.0] * n]
@@ -308,9 +315,21 @@ class TowerDynamics:
             self.advance(self.forces(0, *fa), self.forces(1, *ss, fa[5]), h)
             return self.base_moments(e_z)
         e_b, e_1, f_top, m_top, f_s, s, c_hub, z_hub = fa
-        per_mode = self._fused.get((h, s, z_hub))
-        if per_mode is None:
-            per_mode = self._fused[h, s, z_hub] = self._fused_constants(h, s, z_hub)
+        fused = self._fused.get((h, s, z_hub))
+        if fused is None:
+            fused = self._fused[h, s, z_hub] = self._fused_constants(h, s, z_hub)
+        per_mode, flat = fused
+        kernel = self._kernel
+        if kernel is not None:  # the compiled step (turbine_fmu.kernels): the same numbers
+            q, v, f = self.q, self.v, self.f
+            buf, n = self._buf, len(q[0])
+            buf[:] = (e_b, e_1, f_top, m_top, f_s, c_hub, z_hub, *ss, e_z, *q[0], *v[0], *f[0],
+                      *q[1], *v[1], *f[1])  # fmt: skip
+            kernel(flat, n, buf, self._state_at, self._out)
+            x = buf[13:]
+            q[0], v[0], f[0], q[1], v[1], f[1] = (x[k : k + n] for k in range(0, 6 * n, n))
+            self.started = True
+            return self._out[0], -self._out[1]
         out = []
         for d, (modes, lever) in enumerate(per_mode):
             q, v, f = self.q[d], self.v[d], self.f[d]
@@ -342,14 +361,17 @@ class TowerDynamics:
 
     def _fused_constants(self, h: float, s: float, z_hub: float) -> tuple:
         """Per direction: (per mode: L0, H, phi'(L), modal mass, 2 zeta w, w^2, phi(s), the
-        8 step coefficients of :func:`foh_step`), the hub levers 1 + z_hub phi'(L)."""
+        8 step coefficients of :func:`foh_step`), the hub levers 1 + z_hub phi'(L); and all of
+        it flat in a C array (the compiled step's constants)."""
         out = []
         for d, md in enumerate(self.modes):
             steps = [foh_step(wk, self.zeta, h) for wk in md.omega]
             phi = [md.shape(k, s) for k in range(len(md.omega))]
             modes = tuple((*c, p, *st) for c, p, st in zip(self._modal[d], phi, steps, strict=True))
             out.append((modes, tuple(1.0 + z_hub * sl for sl in md.slope_top)))
-        return tuple(out)
+        flat = [x for modes, _ in out for mode in modes for x in mode]
+        flat += out[0][1]  # the fore-aft levers (hx_tower_step's layout)
+        return tuple(out), (ctypes.c_double * len(flat))(*flat)
 
     def tip_deflection(self) -> tuple[float, float]:
         """Tower-top deflection fore-aft, side-side [m] (platform frame)."""

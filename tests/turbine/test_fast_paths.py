@@ -83,13 +83,17 @@ def test_sample_points_is_bit_identical_to_sample():
         assert got == [w.sample(fa, fb, a, y, z) for y, z in zip(ys, zs, strict=True)]
 
 
-def test_tower_step_loads_is_bit_identical_to_forces_advance_and_base_moments():
+def _tower_runs_alike() -> None:
+    """TowerDynamics.step_loads (compiled where the library loads, and in Python) against
+    forces + advance + base_moments, bit for bit, over 60 steps of random forcing."""
     from turbine_fmu.spec import TurbineSpec
     from turbine_fmu.tower_dynamics import TowerDynamics, tube_modes
 
     s = TurbineSpec()
     fa_modes, ss_modes = tube_modes(s), tube_modes(s, side_side=True)
     fused, plain = TowerDynamics(fa_modes, ss_modes), TowerDynamics(fa_modes, ss_modes)
+    python = TowerDynamics(fa_modes, ss_modes)
+    python._kernel = None  # step_loads in Python
     rng = np.random.default_rng(5)
     for k in range(60):
         h = 0.0 if k in (0, 30) else (0.02 if k < 40 else 0.01)  # the start; an evaluation only
@@ -99,8 +103,14 @@ def test_tower_step_loads_is_bit_identical_to_forces_advance_and_base_moments():
         ss = (e[5], 0.1 * e[6], 1e4 * e[8], 1e5 * e[9], 1e3 * e[10])
         got = fused.step_loads(h, fa, ss, 9.81 + e[0])
         plain.advance(plain.forces(0, *fa), plain.forces(1, *ss, fa[5]), h)
-        assert got == plain.base_moments(9.81 + e[0])
-        assert (fused.q, fused.v, fused.f) == (plain.q, plain.v, plain.f)
+        assert repr(got) == repr(plain.base_moments(9.81 + e[0]))
+        assert repr(python.step_loads(h, fa, ss, 9.81 + e[0])) == repr(got)
+        assert repr((fused.q, fused.v, fused.f)) == repr((plain.q, plain.v, plain.f))
+        assert repr((python.q, python.v, python.f)) == repr((plain.q, plain.v, plain.f))
+
+
+def test_tower_step_loads_is_bit_identical_to_forces_advance_and_base_moments():
+    _tower_runs_alike()
 
 
 def _field_and_points():
@@ -123,7 +133,8 @@ def _same_as_python(field, ys, zs) -> None:
 
 
 def test_compiled_wind_sampler_is_bit_identical_to_sample_points():
-    """The prebuilt library (Linux x86-64) gives the Python sampler's numbers, bit for bit."""
+    """The prebuilt libraries (Linux x86-64) load; the sampler gives the Python sampler's
+    numbers, bit for bit (the tower step: the test above)."""
     import platform
     import sys
 
@@ -133,10 +144,13 @@ def test_compiled_wind_sampler_is_bit_identical_to_sample_points():
     for field in fields:
         assert field._kernel is not None, "turbine_fmu/kernels/binaries/linux64 not loaded"
         _same_as_python(field, ys, zs)
+    from turbine_fmu.kernels import tower_stepper
+
+    assert tower_stepper() is not None
 
 
-def test_wind_sampler_built_from_its_source_is_bit_identical(tmp_path, monkeypatch):
-    """The C source as it is now (not only the prebuilt binary) gives the same numbers."""
+def test_kernels_built_from_their_sources_are_bit_identical(tmp_path, monkeypatch):
+    """The C sources as they are now (not only the prebuilt binaries) give the same numbers."""
     import ctypes
     import shutil
 
@@ -145,10 +159,15 @@ def test_wind_sampler_built_from_its_source_is_bit_identical(tmp_path, monkeypat
 
     if shutil.which("gcc") is None:
         pytest.skip("no gcc")
-    fn = ctypes.CDLL(str(build("gcc", tmp_path / "wind_sample.so"))).hx_sample_points
+    libs = build("gcc", tmp_path)
+    fn = ctypes.CDLL(str(libs["wind_sample"])).hx_sample_points
     fn.argtypes, fn.restype = kernels.wind_sampler().argtypes, ctypes.c_int
-    monkeypatch.setitem(kernels._loaded, "wind", fn)
+    step = ctypes.CDLL(str(libs["tower_modes"])).hx_tower_step
+    step.argtypes, step.restype = kernels.tower_stepper().argtypes, None
+    monkeypatch.setitem(kernels._loaded, "wind_sample", fn)
+    monkeypatch.setitem(kernels._loaded, "tower_modes", step)
     fields, ys, zs = _field_and_points()
     for field in fields:
         assert field._kernel is fn
         _same_as_python(field, ys, zs)
+    _tower_runs_alike()  # (the tower built after the patch: its step is the fresh library's)

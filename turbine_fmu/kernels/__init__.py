@@ -14,18 +14,29 @@ _PLATFORM = {("linux", "x86_64"): "linux64", ("win32", "amd64"): "win64"}
 _loaded: dict[str, object] = {}
 
 
-def wind_sampler():
-    """``hx_sample_points`` of ``wind_sample.c`` (ctypes function), or None on a platform
-    without the prebuilt library."""
-    if "wind" not in _loaded:
+def _load(name: str, symbol: str, argtypes: list, restype):
+    """``symbol`` of the prebuilt library ``name`` (ctypes function), or None on a platform
+    without it."""
+    if name not in _loaded:
         fn = None
         folder = _PLATFORM.get((sys.platform, platform.machine().lower()))
         suffix = ".dll" if folder == "win64" else ".so"
-        lib = HERE / "binaries" / (folder or "-") / f"wind_sample{suffix}"
+        lib = HERE / "binaries" / (folder or "-") / f"{name}{suffix}"
         if folder and lib.is_file():
-            fn = ctypes.CDLL(str(lib)).hx_sample_points
-            fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_double, ctypes.c_void_p,
-                           ctypes.c_void_p, ctypes.c_long, ctypes.c_void_p]  # fmt: skip
-            fn.restype = ctypes.c_int
-        _loaded["wind"] = fn
-    return _loaded["wind"]
+            fn = getattr(ctypes.CDLL(str(lib)), symbol)
+            fn.argtypes, fn.restype = argtypes, restype
+        _loaded[name] = fn
+    return _loaded[name]
+
+
+def wind_sampler():
+    """``hx_sample_points`` of ``wind_sample.c``, or None (no library for this platform)."""
+    p = ctypes.c_void_p
+    return _load("wind_sample", "hx_sample_points", [p, p, ctypes.c_double, p, p, ctypes.c_long, p],
+                 ctypes.c_int)  # fmt: skip
+
+
+def tower_stepper():
+    """``hx_tower_step`` of ``tower_modes.c``, or None (no library for this platform)."""
+    p = ctypes.c_void_p
+    return _load("tower_modes", "hx_tower_step", [p, ctypes.c_long, p, p, p], None)
