@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+import struct
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -229,10 +230,13 @@ class TowerDynamics:
         self._levers: dict[tuple[int, float], tuple[float, ...]] = {}  # 1 + z_hub phi_k'(L)
         self._fused: dict[tuple[float, float, float], tuple] = {}  # (h, s, z_hub) -> step_loads'
         self._kernel = tower_stepper()
-        if self._kernel is not None:  # its inputs, then the state; its two moments
-            self._buf = (ctypes.c_double * (13 + 6 * n))()
-            self._state_at = ctypes.addressof(self._buf) + 13 * ctypes.sizeof(ctypes.c_double)
-            self._out = (ctypes.c_double * 2)()
+        if self._kernel is not None:  # one buffer: its 13 inputs, the state (6 n), 2 moments
+            buf = (ctypes.c_double * (13 + 6 * n + 2))()
+            at, size = ctypes.addressof(buf), ctypes.sizeof(ctypes.c_double)
+            self._c = (buf, n, (2 * n, 3 * n, 4 * n, 5 * n), (
+                struct.Struct(f"{13 + 6 * n}d").pack_into,
+                struct.Struct(f"{13 * size}x{6 * n + 2}d").unpack_from, at,
+                at + 13 * size, at + (13 + 6 * n) * size))  # fmt: skip
         # per direction (0 fore-aft, 1 side-side): q, q', forcing per unit modal mass
         self.q = [[0.0] * n, [0.0] * n]
         self.v = [[0.0] * n, [0.0] * n]
@@ -322,14 +326,17 @@ class TowerDynamics:
         kernel = self._kernel
         if kernel is not None:  # the compiled step (turbine_fmu.kernels): the same numbers
             q, v, f = self.q, self.v, self.f
-            buf, n = self._buf, len(q[0])
-            buf[:] = (e_b, e_1, f_top, m_top, f_s, c_hub, z_hub, *ss, e_z, *q[0], *v[0], *f[0],
-                      *q[1], *v[1], *f[1])  # fmt: skip
-            kernel(flat, n, buf, self._state_at, self._out)
-            x = buf[13:]
-            q[0], v[0], f[0], q[1], v[1], f[1] = (x[k : k + n] for k in range(0, 6 * n, n))
+            (q0, q1), (v0, v1), (f0, f1) = q, v, f
+            buf, n, (n2, n3, n4, n5), (pack, unpack, buf_at, state_at, out_at) = self._c
+            pack(buf, 0, e_b, e_1, f_top, m_top, f_s, c_hub, z_hub, *ss, e_z, *q0, *v0, *f0, *q1,
+                 *v1, *f1)  # fmt: skip
+            kernel(flat[1], n, buf_at, state_at, out_at)
+            x = list(unpack(buf, 0))
+            m_fa, m_ss = x[-2:]
+            q[0], v[0], f[0], q[1], v[1], f[1] = x[:n], x[n:n2], x[n2:n3], x[n3:n4], x[n4:n5], \
+                x[n5:-2]  # fmt: skip
             self.started = True
-            return self._out[0], -self._out[1]
+            return m_fa, -m_ss
         out = []
         for d, (modes, lever) in enumerate(per_mode):
             q, v, f = self.q[d], self.v[d], self.f[d]
@@ -371,7 +378,8 @@ class TowerDynamics:
             out.append((modes, tuple(1.0 + z_hub * sl for sl in md.slope_top)))
         flat = [x for modes, _ in out for mode in modes for x in mode]
         flat += out[0][1]  # the fore-aft levers (hx_tower_step's layout)
-        return tuple(out), (ctypes.c_double * len(flat))(*flat)
+        flat_c = (ctypes.c_double * len(flat))(*flat)
+        return tuple(out), (flat_c, ctypes.addressof(flat_c))
 
     def tip_deflection(self) -> tuple[float, float]:
         """Tower-top deflection fore-aft, side-side [m] (platform frame)."""

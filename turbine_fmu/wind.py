@@ -61,7 +61,8 @@ class WindField:
         self._kernel = wind_sampler()
         if self._kernel is not None:  # the compiled sampler reads the frames in self._rows
             self._grid_c = (ctypes.c_double * 7)(*self._grid[:5], ny, nz)
-            self._rows_at = (self._rows.ctypes.data, self._rows.strides[0])
+            self._c_frames = (self._rows.ctypes.data, self._rows.strides[0],
+                              ctypes.addressof(self._grid_c))  # fmt: skip
             self._buffers: dict[int, tuple] = {}
 
     @property
@@ -107,16 +108,22 @@ class WindField:
             return self.sample_points(*self.frame_weights(t), ys, zs)
         k, k1, w = self._frame_index(t)
         n = len(ys)
-        bufs = self._buffers.get(n)
-        if bufs is None:
-            bufs = self._buffers[n] = ((ctypes.c_double * (2 * n))(), (ctypes.c_double * n)())
-        pts, out = bufs
-        pts[:n] = ys
-        pts[n:] = zs
-        base, row = self._rows_at
-        if kernel(base + k * row, base + k1 * row, w, self._grid_c, pts, n, out):
+        c = self._buffers.get(n)
+        if c is None:
+            c = self._buffers[n] = self._c_buffers(n)
+        buf, pack, pts_at, out_at, out = c
+        pack(buf, 0, *ys, *zs)
+        base, row, grid_at = self._c_frames
+        if kernel(base + k * row, base + k1 * row, w, grid_at, pts_at, n, out_at):
             return self.sample_points(*self.frame_weights(t), ys, zs)  # a NaN: raises there
         return out[:]
+
+    def _c_buffers(self, n: int) -> tuple:
+        """The compiled sampler's buffer for n points (y, z; out), its packer and addresses."""
+        buf = (ctypes.c_double * (3 * n))()
+        at = ctypes.addressof(buf)
+        out = (ctypes.c_double * n).from_buffer(buf, 16 * n)
+        return buf, struct.Struct(f"{2 * n}d").pack_into, at, at + 16 * n, out
 
     def sample_points(self, fa, fb, w: float, ys, zs) -> list[float]:
         """:meth:`sample` at the points (ys[i], zs[i]), in one call (the same arithmetic)."""
