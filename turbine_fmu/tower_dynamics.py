@@ -235,8 +235,8 @@ class TowerDynamics:
             at, size = ctypes.addressof(buf), ctypes.sizeof(ctypes.c_double)
             self._c = (buf, n, (2 * n, 3 * n, 4 * n, 5 * n), (
                 struct.Struct(f"{13 + 6 * n}d").pack_into,
-                struct.Struct(f"{13 * size}x{6 * n + 2}d").unpack_from, at,
-                at + 13 * size, at + (13 + 6 * n) * size))  # fmt: skip
+                struct.Struct(f"{6 * n + 2}d").unpack_from, 13 * size, at, at + 13 * size,
+                at + (13 + 6 * n) * size))  # fmt: skip
         # per direction (0 fore-aft, 1 side-side): q, q', forcing per unit modal mass
         self.q = [[0.0] * n, [0.0] * n]
         self.v = [[0.0] * n, [0.0] * n]
@@ -313,7 +313,8 @@ class TowerDynamics:
     def step_loads(self, h: float, fa: tuple[float, ...], ss: tuple[float, ...],
                    e_z: float) -> tuple[float, float]:  # fmt: skip
         """``advance(forces(0, *fa), forces(1, *ss), h)`` then ``base_moments(e_z)``, the same
-        arithmetic in one pass over the modes (the turbine's step); ``fa`` = (e_b, e_1, f_top,
+        arithmetic in one pass over the modes (the turbine's step; compiled by
+        ``turbine_fmu.kernels`` where it loads, the same numbers); ``fa`` = (e_b, e_1, f_top,
         m_top, f_s, s, c_hub, z_hub), ``ss`` = (e_b, e_1, f_top, m_top, f_s) at the same s."""
         if h <= 0.0:
             self.advance(self.forces(0, *fa), self.forces(1, *ss, fa[5]), h)
@@ -327,11 +328,11 @@ class TowerDynamics:
         if kernel is not None:  # the compiled step (turbine_fmu.kernels): the same numbers
             q, v, f = self.q, self.v, self.f
             (q0, q1), (v0, v1), (f0, f1) = q, v, f
-            buf, n, (n2, n3, n4, n5), (pack, unpack, buf_at, state_at, out_at) = self._c
+            buf, n, (n2, n3, n4, n5), (pack, unpack, skip, buf_at, state_at, out_at) = self._c
             pack(buf, 0, e_b, e_1, f_top, m_top, f_s, c_hub, z_hub, *ss, e_z, *q0, *v0, *f0, *q1,
                  *v1, *f1)  # fmt: skip
             kernel(flat[1], n, buf_at, state_at, out_at)
-            x = list(unpack(buf, 0))
+            x = list(unpack(buf, skip))  # the state and the moments
             m_fa, m_ss = x[-2:]
             q[0], v[0], f[0], q[1], v[1], f[1] = x[:n], x[n:n2], x[n2:n3], x[n3:n4], x[n4:n5], \
                 x[n5:-2]  # fmt: skip

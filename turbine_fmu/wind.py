@@ -7,8 +7,10 @@ periodic in time (duration ``duration``), so a run longer than that wraps around
 longitudinal (u) component is generated: it is the one that sets the rotor-normal wind; the
 TurbSim reader keeps u as well.
 
-Sampling is plain-Python scalar arithmetic (bilinear in y, z and linear in time) so one call costs
-a few microseconds: the FMU samples the field along the three rotating blades every step.
+Sampling is bilinear in y, z and linear in time: :meth:`WindField.sample_points` in plain-Python
+scalar arithmetic, :meth:`WindField.sample_at` by the compiled sampler of ``turbine_fmu.kernels``
+where it loads (the same numbers to the bit; Linux x86-64 prebuilt), else by the former. The FMU
+samples the field at the hub and along the three rotating blades every step.
 """
 
 from __future__ import annotations
