@@ -7,12 +7,15 @@ periodic in time (duration ``duration``), so a run longer than that wraps around
 longitudinal (u) component is generated: it is the one that sets the rotor-normal wind; the
 TurbSim reader keeps u as well.
 
-Sampling is plain-Python scalar arithmetic (bilinear in y, z and linear in time) so one call costs
-a few microseconds: the FMU samples the field along the three rotating blades every step.
+Sampling is bilinear in y, z and linear in time: :meth:`WindField.sample_points` in plain-Python
+scalar arithmetic, :meth:`WindField.sample_at` by the compiled sampler of ``turbine_fmu.kernels``
+where it loads (the same numbers to the bit; Linux x86-64 prebuilt), else by the former. The FMU
+samples the field at the hub and along the three rotating blades every step.
 """
 
 from __future__ import annotations
 
+import ctypes
 import math
 import struct
 from dataclasses import dataclass
@@ -21,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from hexsim_common.errors import HexsimInputError
+from turbine_fmu.kernels import wind_sampler
 
 
 def kaimal_spectrum(f: np.ndarray, sigma: float, mean: float, length: float) -> np.ndarray:
@@ -53,6 +57,15 @@ class WindField:
         # first use (a run visits the frames of its own duration only; no up-front copy of all)
         self._rows = np.ascontiguousarray(self.u, dtype=float).reshape(self.nt, -1)
         self._frames: list[list[float] | None] = [None] * self.nt
+        ny, nz = self.ny - 1, self.nz - 1  # the last cell's index + 1, in y and z
+        self._grid = (float(self.y0), float(self.dy), float(self.z0), float(self.dz), self.nz,
+                      float(ny), float(nz), ny, nz, ny - 1, nz - 1)  # sample_points' constants
+        self._kernel = wind_sampler()
+        if self._kernel is not None:  # the compiled sampler reads the frames in self._rows
+            self._grid_c = (ctypes.c_double * 7)(*self._grid[:5], ny, nz)
+            self._c_frames = (self._rows.ctypes.data, self._rows.strides[0],
+                              ctypes.addressof(self._grid_c))  # fmt: skip
+            self._buffers: dict[int, tuple] = {}
 
     @property
     def duration(self) -> float:
@@ -65,8 +78,8 @@ class WindField:
             fr = self._frames[k] = self._rows[k].tolist()
         return fr
 
-    def frame_weights(self, t: float) -> tuple[list[float], list[float], float]:
-        """The two frames around time t and the weight of the second."""
+    def _frame_index(self, t: float) -> tuple[int, int, float]:
+        """The indices of the two frames around time t and the weight of the second."""
         x = t / self.dt
         if self.periodic:
             x = x % self.nt
@@ -76,39 +89,77 @@ class WindField:
             x = min(max(x, 0.0), self.nt - 1.0)
             k = min(int(x), self.nt - 2)
             k1 = k + 1
+        return k, k1, x - k
+
+    def frame_weights(self, t: float) -> tuple[list[float], list[float], float]:
+        """The two frames around time t and the weight of the second."""
+        k, k1, w = self._frame_index(t)
         frames = self._frames
         fa, fb = frames[k], frames[k1]
         if fa is None:
             fa = self.frame(k)
         if fb is None:
             fb = self.frame(k1)
-        return fa, fb, x - k
+        return fa, fb, w
+
+    def sample_at(self, t: float, ys, zs) -> list[float]:
+        """:meth:`sample_points` at time t (between the frames of :meth:`frame_weights`), by
+        the compiled sampler (``turbine_fmu.kernels``: the same numbers) when there is one."""
+        kernel = self._kernel
+        if kernel is None:
+            return self.sample_points(*self.frame_weights(t), ys, zs)
+        k, k1, w = self._frame_index(t)
+        n = len(ys)
+        c = self._buffers.get(n)
+        if c is None:
+            c = self._buffers[n] = self._c_buffers(n)
+        buf, pack, pts_at, out_at, out = c
+        pack(buf, 0, *ys, *zs)
+        base, row, grid_at = self._c_frames
+        if kernel(base + k * row, base + k1 * row, w, grid_at, pts_at, n, out_at):
+            return self.sample_points(*self.frame_weights(t), ys, zs)  # a NaN: raises there
+        return out[:]
+
+    def _c_buffers(self, n: int) -> tuple:
+        """The compiled sampler's buffer for n points (y, z; out), its packer and addresses."""
+        buf = (ctypes.c_double * (3 * n))()
+        at = ctypes.addressof(buf)
+        out = (ctypes.c_double * n).from_buffer(buf, 16 * n)
+        return buf, struct.Struct(f"{2 * n}d").pack_into, at, at + 16 * n, out
 
     def sample_points(self, fa, fb, w: float, ys, zs) -> list[float]:
         """:meth:`sample` at the points (ys[i], zs[i]), in one call (the same arithmetic)."""
-        y0, dy, z0, dz, nzs = self.y0, self.dy, self.z0, self.dz, self.nz
-        ny, nz = self.ny - 1, nzs - 1
-        fny, fnz = float(ny), float(nz)
-        ny1, nz1 = ny - 1, nz - 1
+        y0, dy, z0, dz, nzs, fny, fnz, ny, nz, ny1, nz1 = self._grid
         out = []
+        put = out.append
         for y, z in zip(ys, zs, strict=True):
             gy = (y - y0) / dy
             gz = (z - z0) / dz
-            gy = 0.0 if gy < 0.0 else (fny if gy > ny else gy)
-            gz = 0.0 if gz < 0.0 else (fnz if gz > nz else gz)
+            if gy < 0.0:
+                gy = 0.0
+            elif gy > ny:
+                gy = fny
+            if gz < 0.0:
+                gz = 0.0
+            elif gz > nz:
+                gz = fnz
             iy = int(gy)
             if iy > ny1:
                 iy = ny1
             iz = int(gz)
             if iz > nz1:
                 iz = nz1
-            fy, fz = gy - iy, gz - iz
-            ey, ez = 1 - fy, 1 - fz
+            fy = gy - iy
+            fz = gz - iz
+            ey = 1.0 - fy  # (the same number as 1 - fy, by the float operation)
+            ez = 1.0 - fz
             i00 = iy * nzs + iz
+            i01 = i00 + 1
             i10 = i00 + nzs
-            a = (fa[i00] * ez + fa[i00 + 1] * fz) * ey + (fa[i10] * ez + fa[i10 + 1] * fz) * fy
-            b = (fb[i00] * ez + fb[i00 + 1] * fz) * ey + (fb[i10] * ez + fb[i10 + 1] * fz) * fy
-            out.append(a + (b - a) * w)
+            i11 = i10 + 1
+            a = (fa[i00] * ez + fa[i01] * fz) * ey + (fa[i10] * ez + fa[i11] * fz) * fy
+            b = (fb[i00] * ez + fb[i01] * fz) * ey + (fb[i10] * ez + fb[i11] * fz) * fy
+            put(a + (b - a) * w)
         return out
 
     def sample(self, fa: list[float], fb: list[float], w: float, y: float, z: float) -> float:
