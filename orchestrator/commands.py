@@ -51,12 +51,12 @@ def _run(args: argparse.Namespace) -> int:
 
     try:
         if args.resume:
-            outcome = resume_run(out, scenario=scenario)
+            outcome = resume_run(out, scenario=scenario, workers=args.workers)
         else:
             outcome = run_scenario(
                 scenario, out, fmus_dir=args.fmus, progress=progress if bar else None,
                 force=args.force, checkpoint_every=args.checkpoint_every,
-                keep_checkpoints=args.keep_checkpoints,
+                keep_checkpoints=args.keep_checkpoints, workers=args.workers,
             )  # fmt: skip
     except KeyboardInterrupt as exc:
         if bar:
@@ -71,6 +71,17 @@ def _run(args: argparse.Namespace) -> int:
         print(f"hexsim run: stopped early: {outcome.error}", file=sys.stderr)
         return 1
     return 0
+
+
+def _workers(text: str) -> int | str:
+    """``--workers``: "auto" or an integer >= 0 (argparse shows the error with the flag)."""
+    from orchestrator.cosim.settings import check_workers
+
+    value: int | str = text if text == "auto" else int(text) if text.isdigit() else text
+    problem = check_workers(value, "--workers")
+    if problem is not None:
+        raise argparse.ArgumentTypeError(problem.problem)
+    return value
 
 
 def _summary(args: argparse.Namespace) -> int:
@@ -114,6 +125,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "time (and on Ctrl-C/SIGTERM), for --resume")  # fmt: skip
     p.add_argument("--keep-checkpoints", type=int, default=2, metavar="N",
                    help="newest checkpoints kept in the file (default 2)")  # fmt: skip
+    p.add_argument("--workers", type=_workers, metavar="N",
+                   help="processes stepping FMUs at once, the master's included: 0 or 1 serial, "
+                        "N >= 2 parallel (same results), auto (default, or the scenario's): "
+                        "the CPUs available, for runs of 5000 steps or more")  # fmt: skip
     p.add_argument("--resume", metavar="FILE",
                    help="continue the stopped run of FILE from its newest checkpoint")  # fmt: skip
     p.set_defaults(func=_run)

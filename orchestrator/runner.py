@@ -22,6 +22,7 @@ from orchestrator.results import ResultWriter, check_writable, is_result_file, r
 from orchestrator.scenarios import DEFAULT_SYSTEM, Scenario
 
 log = get_logger("run")
+SAME_RESULTS = ("workers",)  # run settings that change no result: a resume may differ in them
 
 
 @dataclass
@@ -64,6 +65,7 @@ def settings_for(scenario: Scenario) -> MasterSettings:
         record=scenario.outputs,
         record_every=scenario.record_every,
         divergence_limit=scenario.divergence_limit,
+        workers=scenario.workers,
     )
 
 
@@ -78,6 +80,7 @@ def run_scenario(
     force: bool = False,
     checkpoint_every: float | None = None,
     keep_checkpoints: int = 2,
+    workers: int | str | None = None,
 ) -> RunOutcome:
     """Run ``scenario`` and write ``out``; FMU errors and divergence end it early (returned in
     ``error``), Ctrl-C and SIGTERM too (then re-raised). The file is closed and marked in every
@@ -85,7 +88,7 @@ def run_scenario(
 
     ``checkpoint_every`` [s of simulated time]: save the system's state into ``out`` that often
     (and on Ctrl-C/SIGTERM), keeping the newest ``keep_checkpoints``; :func:`resume_run`
-    continues from the newest.
+    continues from the newest. ``workers`` overrides the scenario's (same results either way).
     """
     check_writable(out, force)
     every = checkpoint_steps(checkpoint_every, scenario.step)
@@ -95,6 +98,8 @@ def run_scenario(
         desc = _system(system, scenario, fmus_dir, build, workdir)
         start_values = scenario.start_values()
         settings = settings_for(scenario)
+        if workers is not None:
+            settings.workers = workers
         master = Master(desc, settings, start_values)
         try:
             if every:
@@ -214,6 +219,7 @@ def resume_run(
     overrides: Mapping[str, Any] | None = None,
     stop_time: float | None = None,
     extra_meta: Mapping[str, Any] | None = None,
+    workers: int | str | None = None,
 ) -> RunOutcome:
     """Continue the stopped run of result file ``path`` from its newest checkpoint: rows after
     it are removed, the FMUs are initialised as before and given their saved states, the run
@@ -222,7 +228,8 @@ def resume_run(
     Refused (with a clear error): a file without a checkpoint or already complete, a
     ``scenario`` whose settings or start values differ from the run's, a system (``system``, or
     the run's ``system_file``) whose FMU GUIDs differ. ``overrides`` and ``stop_time`` are
-    :func:`orchestrator.api.branch`'s (tunable parameters and free inputs set after the restore).
+    :func:`orchestrator.api.branch`'s (tunable parameters and free inputs set after the restore);
+    ``workers`` overrides the run's (it changes no result).
     """
     path = Path(path)
     if not path.is_file():
@@ -241,6 +248,8 @@ def resume_run(
         _same_scenario(scenario, settings, start_values, path)
     if stop_time is not None:
         settings.stop_time = float(stop_time)
+    if workers is not None:
+        settings.workers = workers
     every = checkpoint_steps(meta.get("checkpoint_every") or None, settings.step)
     workdir = Path(tempfile.mkdtemp(prefix="hexsim_run_"))
     try:
@@ -287,7 +296,7 @@ def _same_scenario(scenario: Scenario, settings: MasterSettings, start_values, p
     mine = settings_record(settings_for(scenario))
     saved = settings_record(settings)
     problems = [HexsimInputError(k, f"{mine[k]!r} here, {saved[k]!r} in the run")
-                for k in saved if mine.get(k) != saved[k]]  # fmt: skip
+                for k in saved if k not in SAME_RESULTS and mine.get(k) != saved[k]]  # fmt: skip
     theirs = json.loads(json.dumps(scenario.start_values()))
     for comp in sorted(set(theirs) | set(start_values)):
         a, b = theirs.get(comp, {}), start_values.get(comp, {})

@@ -9,6 +9,7 @@ Example (every key optional except ``duration`` and ``step``)::
     step = 0.02                     # communication step h [s]
     algorithm = "gauss-seidel"      # or "jacobi"
     order = ["hydro", "turbine", "mooring"]
+    workers = "auto"                # processes stepping FMUs at once (0/1: serial; see master)
     seed = 1                        # default for waves.seed and wind.seed; 0 .. 2**31 - 1
     preset = "default"              # modelling choices (orchestrator.presets): or "paper"
     [substeps]                      # per-FMU step multiples (multi-rate)
@@ -53,7 +54,7 @@ from typing import Any
 
 from hexsim_common.errors import HexsimInputError, HexsimInputErrors
 from hydro_fmu.timedomain.waves import te_over_tp
-from orchestrator.cosim.settings import ALGORITHMS, MAX_STEPS
+from orchestrator.cosim.settings import ALGORITHMS, MAX_STEPS, check_workers
 from orchestrator.presets import DEFAULT_PRESET, PRESETS, preset_parameters
 
 BUILTIN = ("still-water", "baseline-0deg", "baseline-60deg")
@@ -64,7 +65,7 @@ WIND_KINDS = {"steady": 0, "turbulent": 1, "file": 2}
 TOP_KEYS = {
     "name", "description", "system", "duration", "step", "start", "algorithm", "order",
     "substeps", "seed", "waves", "wind", "pto", "controller", "parameters", "output",
-    "divergence_limit", "preset",
+    "divergence_limit", "preset", "workers",
 }  # fmt: skip
 WAVE_KEYS = {"kind", "height", "period", "period_type", "heading", "gamma", "seed", "ramp", "file"}
 WIND_KEYS = {"kind", "speed", "turbulence_intensity", "seed", "direction", "file"}
@@ -94,6 +95,7 @@ class Scenario:
     outputs: list[str] = field(default_factory=lambda: ["*"])
     output_interval: float | None = None
     divergence_limit: float = 1e15
+    workers: int | str = "auto"  # orchestrator.cosim.settings.worker_lanes
     base_dir: Path | None = None  # folder a relative ``system`` path is relative to
     preset: str = DEFAULT_PRESET  # orchestrator.presets: its values first, overridden below
     overrides: dict[str, Any] = field(default_factory=dict)
@@ -347,6 +349,10 @@ def parse_scenario(text: str, source: str = "scenario", base_dir: Path | None = 
         if n < 1 - 1e-9 or abs(n - round(n)) > 1e-6 * n:
             e.append(HexsimInputError("output.interval", f"must be a multiple of step {step}"))
     limit = _num(e, "divergence_limit", data.get("divergence_limit", 1e15), positive=True)
+    workers = data.get("workers", "auto")
+    bad_workers = check_workers(workers)
+    if bad_workers is not None:
+        e.append(bad_workers)
     preset = data.get("preset", DEFAULT_PRESET)
     if preset not in PRESETS:
         e.append(HexsimInputError("preset", f"must be one of {list(PRESETS)}, got {preset!r}"))
@@ -372,6 +378,7 @@ def parse_scenario(text: str, source: str = "scenario", base_dir: Path | None = 
         outputs=list(variables),
         output_interval=interval,
         divergence_limit=float(limit),
+        workers=workers,
         base_dir=base_dir,
         preset=preset,
     )

@@ -21,6 +21,9 @@ class FmuError(RuntimeError):
             f"It logged: {said}"
         )
 
+    def __reduce__(self):  # to travel from a worker process (orchestrator.cosim.worker)
+        return (type(self), (self.component, self.time, self.function, self.status, self.messages))
+
 
 class FmuEndedRun(Exception):
     """An FMU asked to end the simulation (fmi2Discard + fmi2Terminated): a normal end."""
@@ -31,6 +34,9 @@ class FmuEndedRun(Exception):
             f"FMU '{component}' ended the run at t = {time:.6g} s "
             "(fmi2DoStep returned fmi2Discard with fmi2Terminated true)"
         )
+
+    def __reduce__(self):
+        return (FmuEndedRun, (self.component, self.time))
 
 
 class DivergenceError(RuntimeError):

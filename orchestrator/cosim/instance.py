@@ -45,6 +45,8 @@ class FmuInstance:
     of the unzip folders (default: the process's own, removed at exit).
     """
 
+    remote = False  # in this process (orchestrator.cosim.worker.RemoteInstance: in a worker)
+
     def __init__(self, name: str, fmu_path: Path, unzip_root: Path | None = None, md=None):
         self.name = name
         self.path = Path(fmu_path)
@@ -133,6 +135,14 @@ class FmuInstance:
         self.comp = self.fmu.component
         self.c_comp = ctypes.c_void_p(self.comp)  # for the raw calls (see bind_buffers)
         self.call(t0, "setupExperiment", None, t0, t_stop)
+
+    def exit_initialization_mode(self, t0: float) -> None:
+        """``fmi2ExitInitializationMode``; an error logged during it fails it too (pythonfmu
+        ignores a failed exit_initialization_mode)."""
+        self.worst = 0
+        self.call(t0, "exitInitializationMode")
+        if self.worst >= 3:
+            raise self.error(t0, "fmi2ExitInitializationMode", self.worst)
 
     def set_start_values(self, t0: float, values: Mapping[str, Any]) -> None:
         """Set parameter and input start values (before initialisation mode)."""

@@ -8,8 +8,15 @@ stage's outputs are read. The two algorithms differ only in their stages:
 
 - **Jacobi**: one stage of all FMUs: every FMU gets the others' outputs at t, all step
   t -> t+h, then all outputs are read;
-- **Gauss-Seidel**: one stage per FMU, in a configurable order: each FMU gets the newest
-  outputs (those of FMUs already stepped to t+h), steps, and its outputs are read at once.
+- **Gauss-Seidel**: in a configurable order, each FMU gets the newest outputs (those of FMUs
+  already stepped to t+h), steps, and its outputs are read at once; consecutive FMUs none of
+  which reads another's outputs share a stage (same results: hexplatform [hydro], [turbine,
+  mooring]).
+
+With ``workers`` (:func:`~orchestrator.cosim.settings.worker_lanes`) >= 2, FMUs of a stage beyond
+its first step in worker processes (:mod:`orchestrator.cosim.worker`) at the same time as the
+master's own, bit-identical to stepping them one after another: our pythonfmu FMUs all run in
+the host's interpreter under one GIL, so in one process they can only take turns.
 
 An FMU with a step multiple ``n`` (multi-rate) does ``n`` sub-steps of ``h/n`` per communication
 step, its inputs held. Signals of the four FMI 2.0 base types move (enumerations as Integer) in
@@ -46,7 +53,7 @@ from orchestrator.cosim.checks import check_system
 from orchestrator.cosim.errors import DivergenceError, FmuEndedRun
 from orchestrator.cosim.inprocess import deferred_signals
 from orchestrator.cosim.instance import SIGNAL_TYPES, FmuInstance, signal_type
-from orchestrator.cosim.settings import MasterSettings, RunResult
+from orchestrator.cosim.settings import MasterSettings, RunResult, worker_lanes
 from orchestrator.cosim.ssp import SystemDescription
 
 log = get_logger("master")
@@ -107,11 +114,16 @@ class Master:
                 context="start values",
             )
         self.instances: list[FmuInstance] = []
+        self.workers: list = []  # worker processes (orchestrator.cosim.worker)
         try:
+            place = self._placement()
             for c in system.components:  # each archive checked once, where it is unpacked
-                inst = FmuInstance(c.name, c.fmu_path)
+                inst = self._instance(c.name, c.fmu_path, place.get(c.name))
                 inst.substeps = int(settings.substeps.get(c.name, 1))
                 self.instances.append(inst)
+            for inst in self.instances:
+                if inst.remote:
+                    inst.wait_open()
             mds = {i.name: i.md for i in self.instances}
             self.notes = check_system(system, mds, self.start_values)
             for note in self.notes:
@@ -121,6 +133,51 @@ class Master:
         except BaseException:
             self.close()
             raise
+
+    # -- stages and where each FMU steps -------------------------------------------------------
+    def stage_names(self) -> list[list[str]]:
+        """The algorithm: the components of each stage of a communication step. Jacobi: one
+        stage of all. Gauss-Seidel: the settings' order, cut into stages of consecutive FMUs
+        none of which reads another's outputs (an FMU whose inputs come from an earlier member
+        opens a new stage). Within a stage every FMU's inputs are the same whether its members
+        step one after another or at once, so the results are those of the serial order."""
+        s = self.settings
+        names = [c.name for c in self.system.components]
+        if s.algorithm != "gauss-seidel":
+            return [names]
+        feeds = {(c.start_element, c.end_element) for c in self.system.connections}
+        stages: list[list[str]] = []
+        for name in s.order or names:
+            if stages and not any((a, name) in feeds for a in stages[-1]):
+                stages[-1].append(name)
+            else:
+                stages.append([name])
+        return stages
+
+    def _placement(self) -> dict[str, int]:
+        """Component -> worker number, for those that step in a worker process. With ``n``
+        lanes (:func:`worker_lanes`), the first FMU of each stage stays in the master and the
+        others are dealt to the ``n - 1`` workers in turn."""
+        s = self.settings
+        stages = self.stage_names()
+        n_steps = int(round((s.stop_time - s.start_time) / s.step))
+        lanes = worker_lanes(s.workers, n_steps, max(len(st) for st in stages))
+        self.lanes = lanes
+        if lanes < 2:
+            return {}
+        return {name: k % (lanes - 1) for st in stages for k, name in enumerate(st[1:])}
+
+    def _instance(self, name: str, path, worker: int | None):
+        """An FMU instance in this process, or (``worker`` k) in worker process k."""
+        if worker is None:
+            return FmuInstance(name, path)
+        from orchestrator.cosim.worker import RemoteInstance, WorkerProcess
+
+        while len(self.workers) <= worker:
+            self.workers.append(WorkerProcess(f"worker {len(self.workers)}"))
+        proc = self.workers[worker]
+        slot = sum(1 for i in self.instances if i.remote and i.worker is proc)
+        return RemoteInstance(name, path, proc, slot)
 
     # -- layout of the signal vector ------------------------------------------------------------
     def _layout(self) -> None:
@@ -237,12 +294,11 @@ class Master:
             inst.set_typed(t, self.signals)
 
     def stages(self) -> list[list[FmuInstance]]:
-        """The algorithm: the stages of one communication step. In each stage every FMU advances
-        (:meth:`_advance`), then the stage's outputs are read. Jacobi: one stage of all FMUs;
-        Gauss-Seidel: one stage per FMU, in the settings' order."""
-        if self.settings.algorithm == "gauss-seidel":
-            return [[inst] for inst in self.order]
-        return [list(self.instances)]
+        """The instances of each stage of :meth:`stage_names`. In each stage every FMU advances
+        (:meth:`_advance`; those in workers at the same time as the master's), then the stage's
+        outputs are read."""
+        by_name = {i.name: i for i in self.instances}
+        return [[by_name[n] for n in stage] for stage in self.stage_names()]
 
     def _advance(self, inst: FmuInstance, t: float, m: int, hs: float) -> None:
         """``inst``'s inputs set from the signal vectors at ``t``, then ``m`` sub-steps ``hs``."""
@@ -275,10 +331,7 @@ class Master:
         for inst in self.order:
             c0 = clock()
             self._set(inst, t0)
-            inst.worst = 0
-            inst.call(t0, "exitInitializationMode")
-            if inst.worst >= 3:  # pythonfmu ignores a failed exit_initialization_mode
-                raise inst.error(t0, "fmi2ExitInitializationMode", inst.worst)
+            inst.exit_initialization_mode(t0)
             self._get(inst, t0)
             inst.init_time_s += clock() - c0
         self._check_finite(t0)
@@ -353,12 +406,17 @@ class Master:
         if sink is not None and resume is None:
             strings = self._fill_row(row, t0)
             sink(row) if strings is None else sink(row, strings)
-        stages = [[(inst, inst.substeps, h / inst.substeps) for inst in stage]
+        # per stage: the master's own instances, and those in workers (started first, their
+        # outputs received after the master's own have been read)
+        stages = [([(i, i.substeps, h / i.substeps) for i in stage if not i.remote],
+                   [(i, i.substeps, h / i.substeps) for i in stage if i.remote])
                   for stage in self.stages()]  # fmt: skip
         clock = _time.perf_counter
         for k in range(k0, n_steps):
             t = t0 + k * h
-            for stage in stages:
+            for stage, remote in stages:
+                for inst, m, hs in remote:
+                    inst.start_step(y, t, m, hs, t + h)
                 for inst, m, hs in stage:
                     c0 = clock()
                     self._advance(inst, t, m, hs)
@@ -367,6 +425,8 @@ class Master:
                     c0 = clock()
                     self._get(inst, t + h)
                     inst.time_s += clock() - c0
+                for inst, _, _ in remote:
+                    inst.finish_step(t)
             t1 = t0 + (k + 1) * h
             self._check_finite(t1)
             self.steps_done = k + 1
@@ -425,6 +485,8 @@ class Master:
         """Terminate and free every instance (their unzip folders stay for later runs)."""
         for inst in getattr(self, "instances", []):
             inst.free()
+        for proc in getattr(self, "workers", []):
+            proc.close()
 
     def __enter__(self) -> Master:
         return self

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -11,6 +13,28 @@ from hexsim_common.errors import HexsimInputError, HexsimInputErrors
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
 MAX_STEPS = 10**8  # communication steps of one run (~1 day of wall time at 1 ms a step)
+AUTO_WORKERS_MIN_STEPS = 5000  # "auto": parallel only from this many steps (see worker_lanes)
+
+
+def check_workers(value: Any, field: str = "workers") -> HexsimInputError | None:
+    """The problem of a ``workers`` setting ("auto" or an integer >= 0), if any."""
+    if value == "auto" or (isinstance(value, int) and not isinstance(value, bool) and value >= 0):
+        return None
+    return HexsimInputError(field, f'must be "auto" or an integer >= 0, got {value!r}')
+
+
+def worker_lanes(workers: int | str, n_steps: int, widest_stage: int) -> int:
+    """How many processes step FMUs at once (1: all in the master, serial).
+
+    ``workers`` counts these lanes, the master's own process included (0 and 1: serial). No
+    more lanes than FMUs in the widest stage of the algorithm are useful. "auto": as many as
+    CPUs this process may run on (``os.sched_getaffinity``), for runs of at least
+    ``AUTO_WORKERS_MIN_STEPS`` steps (a worker's start-up, ~0.4 s, must pay for itself)."""
+    if workers == "auto":
+        if n_steps < AUTO_WORKERS_MIN_STEPS:
+            return 1
+        workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
+    return max(1, min(int(workers), widest_stage))
 
 
 @dataclass
@@ -26,6 +50,7 @@ class MasterSettings:
     record: Sequence[str] = ("*",)  # "component.variable" names or glob patterns
     record_every: int = 1  # record one row every n communication steps
     divergence_limit: float = 1e15
+    workers: int | str = "auto"  # processes stepping FMUs at once (worker_lanes); 0/1: serial
 
     def validate(self, components: Sequence[str]) -> None:
         """Raise listing every problem of these settings for a system of ``components``."""
@@ -55,6 +80,9 @@ class MasterSettings:
                 )
         if not (isinstance(self.record_every, int) and self.record_every >= 1):
             errors.append(HexsimInputError("record_every", "must be an integer >= 1"))
+        bad_workers = check_workers(self.workers)
+        if bad_workers is not None:
+            errors.append(bad_workers)
         if errors:
             raise HexsimInputErrors(errors, context="run settings")
 
