@@ -319,15 +319,25 @@ class Master:
         s = self.settings
         t0 = s.start_time
         clock = _time.perf_counter
+        values = {}
         for inst in self.instances:
+            values[inst.name] = {k: v for k, (_, v) in
+                                 self.system.component(inst.name).parameters.items()}  # fmt: skip
+            values[inst.name].update(self.start_values.get(inst.name, {}))
+        remote = [inst for inst in self.instances if inst.remote]
+        for inst in remote:  # the same steps in the workers, meanwhile (RemoteInstance.enter)
+            inst.start_enter(t0, s.stop_time, values[inst.name])
+        for inst in self.instances:
+            if inst.remote:
+                continue
             c0 = clock()
             inst.instantiate(t0, s.stop_time)
-            values = {k: v for k, (_, v) in self.system.component(inst.name).parameters.items()}
-            values.update(self.start_values.get(inst.name, {}))
-            inst.set_start_values(t0, values)
+            inst.set_start_values(t0, values[inst.name])
             inst.call(t0, "enterInitializationMode")
             self._get(inst, t0)  # start outputs, so that inputs have sensible values
             inst.init_time_s = clock() - c0
+        for inst in remote:
+            inst.finish_enter(t0)
         for inst in self.order:
             c0 = clock()
             self._set(inst, t0)
@@ -483,6 +493,8 @@ class Master:
 
     def close(self) -> None:
         """Terminate and free every instance (their unzip folders stay for later runs)."""
+        for proc in getattr(self, "workers", []):
+            proc.quit()  # they free their instances and exit meanwhile
         for inst in getattr(self, "instances", []):
             inst.free()
         for proc in getattr(self, "workers", []):

@@ -27,13 +27,17 @@ def worker_lanes(workers: int | str, n_steps: int, widest_stage: int) -> int:
     """How many processes step FMUs at once (1: all in the master, serial).
 
     ``workers`` counts these lanes, the master's own process included (0 and 1: serial). No
-    more lanes than FMUs in the widest stage of the algorithm are useful. "auto": as many as
-    CPUs this process may run on (``os.sched_getaffinity``), for runs of at least
-    ``AUTO_WORKERS_MIN_STEPS`` steps (a worker's start-up, ~0.4 s, must pay for itself)."""
+    more lanes than FMUs in the widest stage of the algorithm are useful. "auto": for runs of
+    at least ``AUTO_WORKERS_MIN_STEPS`` steps (a worker's start-up, ~1 s, must pay for itself),
+    as many as the CPUs this process may run on (``os.sched_getaffinity``) that other processes
+    leave idle (minus the 1-minute load average), plus the master's: processes that wait for
+    each other every step lose more than they gain on CPUs others keep busy."""
     if workers == "auto":
-        if n_steps < AUTO_WORKERS_MIN_STEPS:
+        if n_steps < AUTO_WORKERS_MIN_STEPS or not hasattr(os, "sched_getaffinity"):
             return 1
-        workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
+        cpus = len(os.sched_getaffinity(0))
+        idle = cpus - os.getloadavg()[0]
+        workers = min(cpus, 1 + max(0, round(idle)))
     return max(1, min(int(workers), widest_stage))
 
 

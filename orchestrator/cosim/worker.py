@@ -196,14 +196,22 @@ class WorkerProcess:
         self.send(CALL, pickle.dumps((slot, method, args)), name, t, method)
         return pickle.loads(self.receive(name, t, method))
 
+    def quit(self) -> None:
+        """Ask the worker to free its instances and exit (:meth:`close` waits for it)."""
+        if self.proc.poll() is None and not self.broken and not self.pending:
+            try:
+                self.chan.send(QUIT)
+                self.pending = -1  # no reply comes; nothing more may be sent
+            except OSError:
+                pass
+
     def close(self) -> None:
-        """Ask the worker to free its instances and exit; kill it if it does not."""
+        """Wait for the worker to exit after :meth:`quit` (or at once); kill it if it does not."""
         if self.proc.poll() is None:
-            if not self.broken and not self.pending:
+            if self.pending == -1:
                 try:
-                    self.chan.send(QUIT)
                     self.proc.wait(timeout=QUIT_WAIT_S)
-                except (OSError, subprocess.TimeoutExpired):
+                except subprocess.TimeoutExpired:
                     pass
             if self.proc.poll() is None:
                 self.proc.kill()
@@ -265,6 +273,21 @@ class RemoteInstance:
 
     def exit_initialization_mode(self, t0: float) -> None:
         self._call(t0, "exit_initialization_mode", t0)
+
+    def start_enter(self, t0: float, t_stop: float, values: Mapping[str, Any]) -> None:
+        """Send: instantiate, set start values, enter initialisation mode, read the outputs (the
+        master's first initialisation steps, :meth:`_Hosted.enter`); :meth:`finish_enter`."""
+        self.t = t0
+        args = (self.slot, "enter", (t0, t_stop, dict(values)))
+        self.worker.send(CALL, pickle.dumps(args), self.name, t0, "fmi2Instantiate")
+
+    def finish_enter(self, t0: float) -> None:
+        """The answer to :meth:`start_enter`: the start outputs into the signal vectors."""
+        real, typed, self.init_time_s = pickle.loads(
+            self.worker.receive(self.name, t0, "fmi2EnterInitializationMode")
+        )
+        self.y_out[:] = np.frombuffer(real)
+        self._put_typed(typed)
 
     def error(self, t: float, function: str, status: int) -> FmuError:
         return self._call(t, "error", t, function, status)
@@ -358,11 +381,7 @@ class RemoteInstance:
             self._put_typed(pickle.loads(reply[end:]))
 
     def free(self) -> None:
-        if not self.worker.broken and not self.worker.pending and self.worker.proc.poll() is None:
-            try:
-                self._call(0.0, "free")
-            except FmuError:
-                pass
+        """Nothing here: the worker frees its instances when it quits (WorkerProcess.quit)."""
 
 
 # -- the worker process ---------------------------------------------------------------------------
@@ -421,6 +440,16 @@ class _Hosted:
 
     def exit_initialization_mode(self, t0: float) -> None:
         self.inst.exit_initialization_mode(t0)
+
+    def enter(self, t0: float, t_stop: float, values: dict) -> tuple[bytes, list, float]:
+        """The master's first initialisation steps (Master.initialize) for this instance: the
+        start outputs, and the seconds it took."""
+        c0 = _time.perf_counter()
+        self.inst.instantiate(t0, t_stop)
+        self.inst.set_start_values(t0, values)
+        self.inst.call(t0, "enterInitializationMode")
+        real, typed = self.outputs(t0, True)
+        return real, typed, _time.perf_counter() - c0
 
     def do_step(self, t: float, hs: float) -> int:
         """One fmi2DoStep, its status returned (the master's serial path judges it)."""
@@ -508,3 +537,5 @@ def serve(level: int = logging.WARNING) -> None:
         chan.send(reply, out)
     for h in hosted.values():
         h.inst.free()
+    sys.stderr.flush()
+    os._exit(0)  # no interpreter teardown: the master waits for this exit (unzip folder in use)

@@ -1,7 +1,9 @@
 """Master benchmarks: overhead per FMU per step, recording cost, baseline wall time and memory.
 
     python tests/benchmarks/bench_master.py              # trivial test FMUs (seconds)
-    python tests/benchmarks/bench_master.py --baseline   # + the 600-s baseline (needs the FMUs)
+    python tests/benchmarks/bench_master.py --baseline   # + the 600-s baseline (needs the FMUs),
+                                                         #   serial and with worker processes
+    python tests/benchmarks/bench_master.py --parallel   # only the serial/parallel baseline runs
 
 Overhead = (master loop time - time of the same FMI calls in a bare loop) / (steps x FMUs): what
 the master adds on top of the FMUs' own fmi2SetReal/fmi2DoStep/fmi2GetReal. Figures go to stdout.
@@ -10,12 +12,16 @@ the master adds on top of the FMUs' own fmi2SetReal/fmi2DoStep/fmi2GetReal. Figu
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import resource
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
@@ -123,8 +129,6 @@ for every in (1, 50):
     if out.returncode:
         print("  failed:", out.stderr.strip().splitlines()[-3:])
         return
-    import json
-
     runs = [json.loads(line) for line in out.stdout.splitlines() if line.startswith("{")]
     for r in runs:
         split = ", ".join(f"{k} {v:.2f} s + init {r['init'][k]:.2f} s" for k, v in r["fmu"].items())
@@ -143,6 +147,70 @@ for every in (1, 50):
         )
 
 
+def bench_worker_roundtrip(ssp: Path, n: int = 5000) -> None:
+    """Latency of the master-worker channel: an empty call, and one step of a trivial FMU in a
+    worker (start_step + finish_step) minus the time the worker spent in the step."""
+    print(f"== worker round trip, trivial FMU (mass of the oscillators), {n} steps, best of 3")
+    with tempfile.TemporaryDirectory() as w:
+        desc = read_ssp(ssp, w)
+        s = MasterSettings(stop_time=1.0, step=0.01, algorithm="jacobi", workers=2)
+        with Master(desc, s) as m:
+            m.initialize()
+            r = next(i for i in m.instances if i.remote)
+            ping, step, inside = [], [], []
+            for _ in range(3):
+                c0 = time.perf_counter()
+                for _ in range(n):
+                    r.worker.call(-1, r.name, 0.0, "ping")
+                ping.append((time.perf_counter() - c0) / n)
+                r.time_s = 0.0
+                c0 = time.perf_counter()
+                for k in range(n):
+                    r.start_step(m.y, k * 0.01, 1, 0.01, (k + 1) * 0.01)
+                    r.finish_step(k * 0.01)
+                step.append((time.perf_counter() - c0) / n)
+                inside.append(r.time_s / n)
+    k = int(np.argmin(step))
+    print(f"  empty call {min(ping) * 1e6:.1f} us; step {step[k] * 1e6:.1f} us of which "
+          f"{inside[k] * 1e6:.1f} us in the worker -> channel {(step[k] - inside[k]) * 1e6:.1f} us"
+          f" per step (load average {os.getloadavg()[0]:.2f})")  # fmt: skip
+
+
+def bench_parallel(duration: float, repeats: int = 1) -> None:
+    """``hexsim run baseline-0deg`` (Gauss-Seidel) and its Jacobi copy, serial (workers 1) and
+    with worker processes, alternating, each in a fresh process (start-up included in wall)."""
+    print(f"== baseline-0deg {duration:g} s at h = 0.02 s: serial vs worker processes "
+          f"(fresh process per run; {len(os.sched_getaffinity(0))} CPUs)")  # fmt: skip
+    code = f"""
+import json, sys, time
+c0 = time.perf_counter()
+sys.path.insert(0, {str(ROOT)!r})
+from orchestrator.runner import run_scenario
+from orchestrator.scenarios import load_scenario
+s = load_scenario("baseline-0deg", duration={duration})
+s.algorithm = sys.argv[1]
+o = run_scenario(s, "/tmp/hexsim_bench_parallel.h5", workers=int(sys.argv[2]))
+print(json.dumps({{"wall": o.wall_time_s, "process": time.perf_counter() - c0,
+                  "init": sum(o.fmu_init_s.values()), "complete": o.complete}}))
+"""
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
+    cases = [("gauss-seidel", 1), ("gauss-seidel", 2), ("jacobi", 1), ("jacobi", 2),
+             ("jacobi", 3)]  # fmt: skip
+    for _ in range(repeats):
+        for alg, workers in cases:
+            load = os.getloadavg()[0]
+            out = subprocess.run([sys.executable, "-c", code, alg, str(workers)],
+                                 capture_output=True, text=True, env=env, check=False)  # fmt: skip
+            if out.returncode:
+                print("  failed:", out.stderr.strip().splitlines()[-3:])
+                continue
+            r = json.loads(out.stdout.strip().splitlines()[-1])
+            print(f"  {alg:12s} workers {workers}: run wall {r['wall']:6.2f} s "
+                  f"({duration / r['wall']:5.1f}x real time; FMU initialisation {r['init']:.2f} s),"
+                  f" whole process {r['process']:6.2f} s, complete={r['complete']} "
+                  f"(load average before {load:.2f})")  # fmt: skip
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--baseline", action="store_true", help="also time the baseline scenario")
@@ -151,10 +219,17 @@ def main() -> None:
         action="store_true",
         help="also time it with the rigid stand-in hydro FMU (no waves)",
     )
+    p.add_argument("--parallel", action="store_true",
+                   help="only the worker round trip and the serial/parallel baseline runs")
+    p.add_argument("--repeats", type=int, default=1, help="rounds of the parallel runs")
     p.add_argument("--duration", type=float, default=600.0)
     args = p.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         ssp = osc_system(Path(tmp))
+        bench_worker_roundtrip(ssp)
+        if args.parallel:
+            bench_parallel(args.duration, args.repeats)
+            return
         bench_overhead(ssp)
         bench_recording(ssp)
         if args.standin:
@@ -165,6 +240,7 @@ def main() -> None:
     print(f"  peak RSS of this process {rss:.0f} MB")
     if args.baseline:
         bench_baseline(args.duration)
+        bench_parallel(args.duration, args.repeats)
 
 
 if __name__ == "__main__":

@@ -68,10 +68,10 @@ def assert_bit_identical(path: Path, reference: Path) -> None:
     assert np.ptp(b["hydro.pitch"]) > 0  # the outputs move: the comparison can fail
 
 
-def _start_run(fmus_dir: Path, out: Path) -> subprocess.Popen:
+def _start_run(fmus_dir: Path, out: Path, *extra: str) -> subprocess.Popen:
     cmd = [sys.executable, "-m", "orchestrator.cli", "run", "baseline-0deg", "--fmus",
            str(fmus_dir), "--duration", str(DURATION), "--checkpoint-every", str(EVERY),
-           "--out", str(out), "--no-progress"]  # fmt: skip
+           "--out", str(out), "--no-progress", *extra]  # fmt: skip
     return subprocess.Popen(cmd, cwd=ROOT, env=ENV, stderr=subprocess.PIPE, text=True)
 
 
@@ -86,8 +86,9 @@ def _wait_for(proc: subprocess.Popen, text: str) -> str:
     raise AssertionError(f"the run ended before {text!r}:\n{''.join(seen)[-3000:]}")
 
 
-def _resume_cli(path: Path) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, "-m", "orchestrator.cli", "run", "--resume", str(path), "--no-progress"]
+def _resume_cli(path: Path, *extra: str) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, "-m", "orchestrator.cli", "run", "--resume", str(path), "--no-progress",
+           *extra]  # fmt: skip
     return subprocess.run(cmd, cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=300)
 
 
@@ -126,6 +127,39 @@ def test_resume_after_sigterm_is_bit_identical(fmus_dir, reference, tmp_path):
     result = api.resume(out)
     assert result.complete
     assert result.meta["resumed_at"] == [t_stop]  # nothing redone: saved at the signal
+    assert_bit_identical(out, reference)
+
+
+def _children(pid: int) -> list[int]:
+    """Processes whose parent is ``pid``."""
+    out = []
+    for d in Path("/proc").iterdir():
+        try:
+            stat = (d / "stat").read_text()
+        except (OSError, ValueError):
+            continue
+        if d.name.isdigit() and int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+            out.append(int(d.name))
+    return out
+
+
+def test_sigterm_and_resume_with_a_worker_are_bit_identical(fmus_dir, reference, tmp_path):
+    """``--workers 2``: the mooring FMU steps in a worker process (Gauss-Seidel stage [turbine,
+    mooring]). SIGTERM after the 5-s checkpoint: exit 143, the worker gone with the run, the
+    file readable; resumed with a worker again, every dataset equals the serial reference's."""
+    out = tmp_path / "parallel.h5"
+    proc = _start_run(fmus_dir, out, "--workers", "2")
+    _wait_for(proc, "checkpoint at t = 5 s")
+    workers = _children(proc.pid)
+    assert len(workers) == 1
+    proc.send_signal(signal.SIGTERM)
+    proc.stderr.read()
+    assert proc.wait(timeout=60) == 143
+    assert not any(Path(f"/proc/{pid}").exists() for pid in workers)
+    meta = api.open_result(out).meta
+    assert meta["complete"] is False and "SIGTERM" in meta["stop_reason"]
+    p = _resume_cli(out, "--workers", "2")
+    assert p.returncode == 0, p.stderr[-3000:]
     assert_bit_identical(out, reference)
 
 

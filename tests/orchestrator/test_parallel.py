@@ -129,13 +129,18 @@ def test_a_killed_worker_stops_the_run_naming_its_fmu(osc_ssp, tmp_path):
     assert 0.5 <= e.value.time <= 0.6 and isinstance(e.value, FmuError)
 
 
-def test_worker_setting_is_checked_and_auto_keeps_short_runs_serial(osc_ssp, tmp_path):
+def test_worker_setting_is_checked_and_auto_keeps_short_runs_serial(osc_ssp, tmp_path,
+                                                                   monkeypatch):
     desc = read_ssp(osc_ssp, tmp_path)
     for bad in (-1, "two", 1.5, True):
         with pytest.raises(HexsimInputErrors) as e:
             Master(desc, MasterSettings(stop_time=1.0, step=0.01, workers=bad))
         assert "workers" in str(e.value)
     assert worker_lanes("auto", AUTO_WORKERS_MIN_STEPS - 1, 3) == 1
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1})
+    for load, lanes in ((0.0, 2), (1.2, 2), (1.6, 1), (3.5, 1)):  # CPUs others leave idle
+        monkeypatch.setattr(os, "getloadavg", lambda load=load: (load, load, load))
+        assert worker_lanes("auto", AUTO_WORKERS_MIN_STEPS, 3) == lanes
     assert worker_lanes(0, 10**6, 3) == worker_lanes(1, 10**6, 3) == 1
     assert worker_lanes(8, 10, 3) == 3  # no more lanes than FMUs in the widest stage
     with Master(desc, MasterSettings(stop_time=1.0, step=0.01)) as m:  # auto, 100 steps
