@@ -177,7 +177,9 @@ def bench_coupled(duration: float) -> None:
 
     with tempfile.TemporaryDirectory() as w:
         desc = read_ssp(ssp, w)
-        master = Master(desc, settings_for(s), s.start_values())
+        settings = settings_for(s)
+        settings.workers = 1  # every slave in this process, where the timers are
+        master = Master(desc, settings, s.start_values())
 
         def install(t: float) -> None:
             if timers:

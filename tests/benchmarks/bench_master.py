@@ -64,7 +64,8 @@ def bench_overhead(ssp: Path, n: int = 20000) -> None:
     for alg in ("jacobi", "gauss-seidel"):
         with tempfile.TemporaryDirectory() as w:
             desc = read_ssp(ssp, w)
-            s = MasterSettings(stop_time=n * 0.01, step=0.01, algorithm=alg, record=["*"])
+            s = MasterSettings(stop_time=n * 0.01, step=0.01, algorithm=alg, record=["*"],
+                               workers=1)  # fmt: skip
             with Master(desc, s) as m:
                 res = m.run(sink=lambda r: None)
                 per = res.wall_time_s / n / 3
@@ -83,7 +84,7 @@ def bench_recording(ssp: Path, n: int = 20000) -> None:
     for every in (1, 10**9, 1, 10**9, 1, 10**9):
         with tempfile.TemporaryDirectory() as w:
             desc = read_ssp(ssp, w)
-            s = MasterSettings(stop_time=n * 0.01, step=0.01, record_every=every)
+            s = MasterSettings(stop_time=n * 0.01, step=0.01, record_every=every, workers=1)
             with Master(desc, s) as m:
                 wr = ResultWriter(Path(w) / "r.h5", m.records, m.units(), m.descriptions(), {})
                 res = m.run(sink=wr.append)

@@ -95,15 +95,23 @@ def _osc(test_fmus, tmp_path, **params):
                                                 "resources/spring.fmu": test_fmus["spring"]})
 
 
-def test_an_fmu_error_in_a_worker_is_the_serial_run_s_error(test_fmus, tmp_path):
+def test_an_fmu_error_in_a_worker_is_the_serial_run_s_error(test_fmus, tmp_path, caplog,
+                                                           monkeypatch):
     """mass2 (in the worker) hits its end stop at 0.5 m near t = 3.35 s; a negative mass is
-    refused at initialisation: the same FmuError, message and all, as in one process."""
+    refused at initialisation: the same FmuError, message and all, as in one process, and the
+    FMU's logged message in the master's log."""
+    import logging
+
+    monkeypatch.setattr(logging.getLogger("hexsim"), "propagate", True)  # main() may unset it
     ssp = _osc(test_fmus, tmp_path, x_limit=0.5)
     errors = []
     for workers in (1, 2):
+        caplog.clear()
         with pytest.raises(FmuError) as e:
             _run(ssp, tmp_path, workers, stop=10.0)
         errors.append(e.value)
+        logged = [r for r in caplog.records if "beyond the end stop" in r.getMessage()]
+        assert logged and logged[0].name == "hexsim.master" and logged[0].levelname != "DEBUG"
     assert str(errors[0]) == str(errors[1]) and "beyond the end stop" in str(errors[1])
     assert (errors[1].component, errors[1].function) == ("mass2", "fmi2DoStep")
     assert not isinstance(errors[1], WorkerDied)
