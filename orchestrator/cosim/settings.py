@@ -13,7 +13,11 @@ from hexsim_common.errors import HexsimInputError, HexsimInputErrors
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
 MAX_STEPS = 10**8  # communication steps of one run (~1 day of wall time at 1 ms a step)
-AUTO_WORKERS_MIN_STEPS = 5000  # "auto": parallel only from this many steps (see worker_lanes)
+# "auto": parallel only from this many steps (worker_lanes). A worker's start-up costs 0.7-1.2
+# CPU-s (interpreter, numpy, fmpy, the FMU's own imports), on the second CPU while the master
+# initialises its own FMUs; the hexplatform saves ~30 us a step in Gauss-Seidel (mooring beside
+# the turbine) and ~100 us in Jacobi (hydro beside turbine + mooring)
+AUTO_WORKERS_MIN_STEPS = 15000
 
 
 def check_workers(value: Any, field: str = "workers") -> HexsimInputError | None:
@@ -28,7 +32,7 @@ def worker_lanes(workers: int | str, n_steps: int, widest_stage: int) -> int:
 
     ``workers`` counts these lanes, the master's own process included (0 and 1: serial). No
     more lanes than FMUs in the widest stage of the algorithm are useful. "auto": for runs of
-    at least ``AUTO_WORKERS_MIN_STEPS`` steps (a worker's start-up, ~1 s, must pay for itself),
+    at least ``AUTO_WORKERS_MIN_STEPS`` steps (a worker's start-up must pay for itself),
     as many as the CPUs this process may run on (``os.sched_getaffinity``) that other processes
     leave idle (minus the 1-minute load average), plus the master's: processes that wait for
     each other every step lose more than they gain on CPUs others keep busy."""
