@@ -161,7 +161,7 @@ class Master:
         s = self.settings
         stages = self.stage_names()
         n_steps = int(round((s.stop_time - s.start_time) / s.step))
-        lanes = worker_lanes(s.workers, n_steps, max(len(st) for st in stages))
+        lanes = worker_lanes(s.workers, n_steps, max(len(st) for st in stages), s.algorithm)
         self.lanes = lanes
         if lanes < 2:
             return {}

@@ -27,17 +27,22 @@ def check_workers(value: Any, field: str = "workers") -> HexsimInputError | None
     return HexsimInputError(field, f'must be "auto" or an integer >= 0, got {value!r}')
 
 
-def worker_lanes(workers: int | str, n_steps: int, widest_stage: int) -> int:
+def worker_lanes(workers: int | str, n_steps: int, widest_stage: int,
+                 algorithm: str = "jacobi") -> int:  # fmt: skip
     """How many processes step FMUs at once (1: all in the master, serial).
 
     ``workers`` counts these lanes, the master's own process included (0 and 1: serial). No
-    more lanes than FMUs in the widest stage of the algorithm are useful. "auto": for runs of
-    at least ``AUTO_WORKERS_MIN_STEPS`` steps (a worker's start-up must pay for itself),
+    more lanes than FMUs in the widest stage of the algorithm are useful. "auto": for Jacobi
+    runs of at least ``AUTO_WORKERS_MIN_STEPS`` steps (a worker's start-up must pay for itself),
     as many as the CPUs this process may run on (``os.sched_getaffinity``) that other processes
     leave idle (minus the 1-minute load average), plus the master's: processes that wait for
-    each other every step lose more than they gain on CPUs others keep busy."""
+    each other every step lose more than they gain on CPUs others keep busy. Gauss-Seidel stays
+    serial unless asked: its shared stages hold the lighter FMUs (hexplatform: [turbine,
+    mooring], where at most the mooring's ~10 % of a step can overlap), which measured slower
+    than serial on a shared machine."""
     if workers == "auto":
-        if n_steps < AUTO_WORKERS_MIN_STEPS or not hasattr(os, "sched_getaffinity"):
+        if (algorithm != "jacobi" or n_steps < AUTO_WORKERS_MIN_STEPS
+                or not hasattr(os, "sched_getaffinity")):  # fmt: skip
             return 1
         cpus = len(os.sched_getaffinity(0))
         idle = cpus - os.getloadavg()[0]

@@ -149,6 +149,8 @@ def test_worker_setting_is_checked_and_auto_keeps_short_runs_serial(osc_ssp, tmp
     for load, lanes in ((0.0, 2), (1.2, 2), (1.6, 1), (3.5, 1)):  # CPUs others leave idle
         monkeypatch.setattr(os, "getloadavg", lambda load=load: (load, load, load))
         assert worker_lanes("auto", AUTO_WORKERS_MIN_STEPS, 3) == lanes
+    assert worker_lanes("auto", AUTO_WORKERS_MIN_STEPS, 3, "gauss-seidel") == 1  # unless asked
+    assert worker_lanes(2, 10, 2, "gauss-seidel") == 2
     assert worker_lanes(0, 10**6, 3) == worker_lanes(1, 10**6, 3) == 1
     assert worker_lanes(8, 10, 3) == 3  # no more lanes than FMUs in the widest stage
     with Master(desc, MasterSettings(stop_time=1.0, step=0.01)) as m:  # auto, 100 steps
