@@ -55,7 +55,8 @@ CALL, STEP, QUIT = b"C"[0], b"S"[0], b"Q"[0]
 REPLY, FAILED, LOG = b"R"[0], b"E"[0], b"L"[0]
 SINGLE_THREADED = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 QUIT_WAIT_S = 5.0  # a worker that has not exited this long after QUIT is killed
-SPIN_S = 30e-6  # the master retries a read this long before it blocks (a reply due soon)
+# the master retries a read this long before it blocks (a reply due soon); POSIX (select on pipes)
+SPIN_S = 30e-6 if os.name == "posix" else 0.0
 
 
 class WorkerDied(FmuError):
