@@ -3,8 +3,9 @@ the repository root, niced; one run each):
 
 ``python -m tests.devices.figures_platform_device hydrostatics THETA_DEG T [HS H_DEV H_TODAY]``
     today's hydrostatics = HS (1, 2: exact prisms, Euler-angle rates, RK4) against the device's
-    mesh hydrostatics on today's prisms (exact step, second-order residual held per step):
-    still water, flap 1 locked at THETA, flaps 2, 3 at 0, the rest load -Q0 held, T seconds.
+    nonlinear hydrostatics (statics_update step, stage) on the prisms ``hexsim device platform``
+    writes, and the device's linear hydrostatics (how much they move the motion): still water,
+    flap 1 locked at THETA, flaps 2, 3 at 0, the rest load -Q0 held, T seconds.
 ``python -m tests.devices.figures_platform_device flap-pitch THETA_DEG DURATION WINDOW``
     the flap-pitch study's default case (hydrostatics 1) through ``run_case`` with today's system
     and with the platform device FMU whose file names the prisms (built here) in hydro's place.
@@ -20,38 +21,21 @@ import os
 import sys
 import tempfile
 import time
-import tomllib
 from pathlib import Path
 
 import numpy as np
-
-from tests.devices.test_platform_device import _write_stl
 
 WORK = Path(tempfile.gettempdir()) / "hexsim_platform_device_figures"
 
 
 def prism_device_toml(out: Path) -> Path:
-    """The platform's device file (``[fmu]`` of today's FMU) naming today's prisms as meshes."""
-    from hydro_fmu.design.hydrostatics import HydrostaticModel
-    from hydro_fmu.design.platform import design_from_dict
-    from hydro_fmu.device.platform import platform_device_toml
+    """The platform's device file as ``hexsim device platform`` writes it (today's ``[fmu]``,
+    its design's prisms as hull meshes beside it)."""
+    from hydro_fmu.device.platform import write_platform_device
     from hydro_fmu.io.bemio import BASELINE_FILE, load_baseline
 
-    db = load_baseline()
-    prisms = HydrostaticModel(design_from_dict(tomllib.loads(db.design_toml), "design")).tris
-    text = platform_device_toml(db, BASELINE_FILE.as_posix(), fmu_interface=True)
-    bodies = tomllib.loads(text)["bodies"]
-    lines, b = [], -1
-    for line in text.splitlines():
-        lines.append(line)
-        if lines[-2:-1] == ["[[bodies]]"]:
-            b += 1
-            stl = out / f"body{b}.stl"
-            _write_stl(stl, prisms[b] - np.array(bodies[b]["cog"]))
-            lines.append(f'hydrostatics_mesh = "{stl.as_posix()}"')
-    path = out / "platform_prisms.toml"
-    path.write_text("\n".join(lines) + "\n")
-    return path
+    return write_platform_device(load_baseline(), BASELINE_FILE.as_posix(),
+                                 out / "platform_prisms.toml")  # fmt: skip
 
 
 def hydrostatics(theta_deg: float, duration: float, hs: int = 1, h_dev: float = 0.02,
@@ -69,23 +53,28 @@ def hydrostatics(theta_deg: float, duration: float, hs: int = 1, h_dev: float = 
         if j.pto is not None:
             j.pto.damping, j.pto.end_stops = 0.0, None
     ddyn = DeviceDynamics(build_device_model(dev), None, h_dev, hydrostatics="nonlinear",
-                          locked=[6, 7, 8])  # fmt: skip
+                          locked=[6, 7, 8], statics_update="stage" if hs == 2 else "step")
+    lin = DeviceDynamics(build_device_model(dev), None, h_dev, locked=[6, 7, 8])
+    lin.X[6] = theta
     ddyn.X[6] = theta
     tdyn = build_dynamics(BASELINE_FILE, internal_step=h_today, hydrostatics=hs, pto_mode=1,
                           pto_angle=(theta, 0, 0), wave_kind=0)  # fmt: skip
     tdyn.reset()
     f = -tdyn.model.static_force[:6]  # the mooring's pull at rest, held
     dt, n = 0.1, int(round(duration / 0.1))
-    a, b = np.zeros((n + 1, 9)), np.zeros((n + 1, 9))
-    a[0], b[0] = tdyn.X[:9], ddyn.X[:9]
+    a, b, c = np.zeros((n + 1, 9)), np.zeros((n + 1, 9)), np.zeros((n + 1, 9))
+    a[0], b[0], c[0] = tdyn.X[:9], ddyn.X[:9], lin.X[:9]
     for k in range(n):
         tdyn.step(k * dt, dt, f)
         ddyn.step(k * dt, dt, {"reference_point": f})
-        a[k + 1], b[k + 1] = tdyn.X[:9], ddyn.X[:9]
+        lin.step(k * dt, dt, {"reference_point": f})
+        a[k + 1], b[k + 1], c[k + 1] = tdyn.X[:9], ddyn.X[:9], lin.X[:9]
     for i, name in ((0, "x"), (2, "z"), (4, "pitch")):
         span, diff = np.ptp(a[:, i]), np.abs(a[:, i] - b[:, i]).max()
+        moved = np.abs(a[:, i] - c[:, i]).max()
         print(f"{name}: range {span:.4g}, final today {a[-1, i]:.8g} device {b[-1, i]:.8g}, "
-              f"max difference {diff:.3g} = {diff / span:.3g} of the range")  # fmt: skip
+              f"max difference {diff:.3g} = {diff / span:.3g} of the range; linear "
+              f"hydrostatics differ by {moved / span:.3g}")  # fmt: skip
 
 
 def _systems(device_fmu: Path) -> dict[str, str]:
@@ -108,9 +97,20 @@ def _build(toml: Path) -> Path:
     return fmu
 
 
-def _compare(todo: dict, systems: dict[str, str]) -> None:
+def _relative(a: dict, b: dict) -> dict[str, float]:
+    """|a - b| / |a| of the float summary figures of two cases (timings left out)."""
+    skip = ("wall_time_s", "realtime_factor")
+    return {k: abs(a[k] - b[k]) / max(abs(a[k]), 1e-30) for k in a
+            if isinstance(a[k], float) and isinstance(b.get(k), float)
+            and math.isfinite(a[k]) and k not in skip}  # fmt: skip
+
+
+def _compare(todo: dict, systems: dict[str, str]) -> dict[str, dict]:
+    """Run each case with each system; print the largest relative differences of the
+    summaries (device against today's); returns today's summaries."""
     from orchestrator.studies.cases import run_case
 
+    todays = {}
     for name, inputs in todo.items():
         out = {}
         for s, path in systems.items():
@@ -120,17 +120,16 @@ def _compare(todo: dict, systems: dict[str, str]) -> None:
             except Exception as exc:  # noqa: BLE001 - a refusal is the figure
                 out[s], msg = None, f"refused: {str(exc)[:400]}"
             print(f"{name} [{s}] {msg} ({time.time() - t0:.0f} s)", flush=True)
+        todays[name] = out["today"]
         if out["today"] and out["device"]:
             a, b = out["today"], out["device"]
-            skip = ("wall_time_s", "realtime_factor")
-            rel = {k: abs(a[k] - b[k]) / max(abs(a[k]), 1e-30) for k in a
-                   if isinstance(a[k], float) and isinstance(b.get(k), float)
-                   and math.isfinite(a[k]) and k not in skip}  # fmt: skip
+            rel = _relative(a, b)
             worst = sorted(rel.items(), key=lambda x: -x[1])[:3]
             print(f"   {len(rel)} summary figures, largest relative differences {worst}")
             for k in a:
                 if k.startswith("mean:"):
                     print(f"   {k}: today {a[k]:.9g}, device {b[k]:.9g}, {b[k] - a[k]:.3g}")
+    return todays
 
 
 def flap_pitch(theta_deg: float, duration: float, window: float) -> None:
@@ -178,7 +177,17 @@ def studies(duration: float = 20.0) -> None:
             "scenario": with_changes(base, {"parameters.hydro.database_file": str(heavy)})
         },
     }
-    _compare(todo, _systems(_build(toml)))
+    systems = _systems(_build(toml))
+    todays = _compare(todo, systems)
+    # how much today's hydrostatics = 1 moves the flap-pitch default's summary (vs 0)
+    from orchestrator.studies.cases import run_case
+
+    name = "flap-pitch default (hydrostatics 1)"
+    inputs = dict(todo[name])
+    inputs["scenario"] = with_changes(inputs["scenario"], {"parameters.hydro.hydrostatics": 0})
+    rel = _relative(todays[name], run_case(inputs, system=systems["today"]))
+    print(f"{name}: today's with hydrostatics 0 differs by "
+          f"{sorted(rel.items(), key=lambda x: -x[1])[:3]} (relative)")  # fmt: skip
 
 
 if __name__ == "__main__":
