@@ -228,8 +228,8 @@ class WorkerProcess:
 class RemoteInstance:
     """An FMU instance in a :class:`WorkerProcess`, with :class:`FmuInstance`'s interface.
 
-    The master's serial code works on it unchanged (``f_set``/``f_step``/``f_get`` are calls
-    into the worker); a parallel stage uses :meth:`start_step` and :meth:`finish_step`."""
+    The master's serial code works on it unchanged (``set_real``, ``do_step``, ``get_real`` are
+    calls into the worker); a parallel stage uses :meth:`start_step` and :meth:`finish_step`."""
 
     remote = True
 
@@ -343,15 +343,15 @@ class RemoteInstance:
             self.signals[t][off : off + n] = vals
 
     # the master's serial path (Master._set, _advance, _get) calls these three
-    def f_set(self, comp, vr, n, buf) -> int:
+    def set_real(self) -> int:
         self._call(self.t, "put_inputs", self.t, self.u.tobytes(), None)
         return 0
 
-    def f_step(self, comp, t: float, hs: float, flag) -> int:
+    def do_step(self, t: float, hs: float) -> int:
         self.t = t + hs
         return self._call(t, "do_step", t, hs)
 
-    def f_get(self, comp, vr, n, ptr) -> int:
+    def get_real(self) -> int:
         self.y_out[:] = np.frombuffer(self._call(self.t, "outputs", self.t, False)[0])
         return 0
 
@@ -454,7 +454,7 @@ class _Hosted:
 
     def do_step(self, t: float, hs: float) -> int:
         """One fmi2DoStep, its status returned (the master's serial path judges it)."""
-        return self.inst.f_step(self.inst.comp, t, hs, 1)
+        return self.inst.do_step(t, hs)
 
     def step(self, payload: bytes) -> bytes:
         c0 = _time.perf_counter()
