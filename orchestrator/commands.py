@@ -127,7 +127,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="newest checkpoints kept in the file (default 2)")  # fmt: skip
     p.add_argument("--workers", type=_workers, metavar="N",
                    help="processes stepping FMUs at once, the master's included: 0 or 1 serial, "
-                        "N >= 2 parallel (same results), auto (default, or the scenario's): "
+                        "N >= 2 parallel (same results), auto: "
                         "Gauss-Seidel serial; Jacobi on the CPUs other processes leave idle, "
                         "for runs of 15000 steps or more "
                         "(orchestrator.cosim.settings.AUTO_WORKERS_MIN_STEPS)")  # fmt: skip

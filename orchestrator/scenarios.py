@@ -9,7 +9,7 @@ Example (every key optional except ``duration`` and ``step``)::
     step = 0.02                     # communication step h [s]
     algorithm = "gauss-seidel"      # or "jacobi"
     order = ["hydro", "turbine", "mooring"]
-    workers = "auto"                # processes stepping FMUs at once (0/1: serial; see master)
+    workers = 1                     # processes stepping FMUs at once (0/1: serial; 2+, "auto")
     seed = 1                        # default for waves.seed and wind.seed; 0 .. 2**31 - 1
     preset = "default"              # modelling choices (orchestrator.presets): or "paper"
     [substeps]                      # per-FMU step multiples (multi-rate)
@@ -95,7 +95,7 @@ class Scenario:
     outputs: list[str] = field(default_factory=lambda: ["*"])
     output_interval: float | None = None
     divergence_limit: float = 1e15
-    workers: int | str = "auto"  # orchestrator.cosim.settings.worker_lanes
+    workers: int | str = 1  # orchestrator.cosim.settings.worker_lanes
     base_dir: Path | None = None  # folder a relative ``system`` path is relative to
     preset: str = DEFAULT_PRESET  # orchestrator.presets: its values first, overridden below
     overrides: dict[str, Any] = field(default_factory=dict)
@@ -349,7 +349,7 @@ def parse_scenario(text: str, source: str = "scenario", base_dir: Path | None = 
         if n < 1 - 1e-9 or abs(n - round(n)) > 1e-6 * n:
             e.append(HexsimInputError("output.interval", f"must be a multiple of step {step}"))
     limit = _num(e, "divergence_limit", data.get("divergence_limit", 1e15), positive=True)
-    workers = data.get("workers", "auto")
+    workers = data.get("workers", 1)
     bad_workers = check_workers(workers)
     if bad_workers is not None:
         e.append(bad_workers)

@@ -63,7 +63,7 @@ class MasterSettings:
     record: Sequence[str] = ("*",)  # "component.variable" names or glob patterns
     record_every: int = 1  # record one row every n communication steps
     divergence_limit: float = 1e15
-    workers: int | str = "auto"  # processes stepping FMUs at once (worker_lanes); 0/1: serial
+    workers: int | str = 1  # processes stepping FMUs at once (worker_lanes); 0/1: serial
 
     def validate(self, components: Sequence[str]) -> None:
         """Raise listing every problem of these settings for a system of ``components``."""

@@ -153,8 +153,9 @@ def test_worker_setting_is_checked_and_auto_keeps_short_runs_serial(osc_ssp, tmp
     assert worker_lanes(2, 10, 2, "gauss-seidel") == 2
     assert worker_lanes(0, 10**6, 3) == worker_lanes(1, 10**6, 3) == 1
     assert worker_lanes(8, 10, 3) == 3  # no more lanes than FMUs in the widest stage
-    with Master(desc, MasterSettings(stop_time=1.0, step=0.01)) as m:  # auto, 100 steps
+    with Master(desc, MasterSettings(stop_time=1.0, step=0.01, workers="auto")) as m:  # 100 steps
         assert m.lanes == 1 and not m.workers
+    assert MasterSettings(stop_time=1.0, step=0.01).workers == 1  # serial unless asked
 
 
 def test_scenario_and_cli_take_workers(tmp_path, capsys):
