@@ -140,6 +140,26 @@ def build_fmu(
     return Path(out)
 
 
+def _bytecode(blobs: Mapping[str, bytes]) -> dict[str, bytes]:
+    """Hash-checked bytecode of the resources' Python sources, for the building Python
+    (``resources/<dir>/__pycache__/<name>.<tag>.pyc``): a host on the same Python imports the
+    FMU's modules without compiling them (an unpacked FMU's sources are new files each time, so
+    no cache of earlier runs applies); another Python ignores them. Checked against the source's
+    hash, not its time stamp (unzipping does not keep time stamps)."""
+    import importlib.util
+    import sys
+    from importlib._bootstrap_external import _code_to_hash_pyc
+
+    out = {}
+    for name, source in blobs.items():
+        if name.startswith("resources/") and name.endswith(".py"):
+            folder, file = name.rsplit("/", 1)
+            code = compile(source, name, "exec", dont_inherit=True)
+            pyc = f"{folder}/__pycache__/{file[:-3]}.{sys.implementation.cache_tag}.pyc"
+            out[pyc] = bytes(_code_to_hash_pyc(code, importlib.util.source_hash(source), True))
+    return out
+
+
 def use_hexsim_runtime(fmu: Path) -> list[str]:
     """Replace the FMU's ``binaries/`` by hexsim's prebuilt FMI runtime; the names written."""
     import zipfile
@@ -163,6 +183,8 @@ def use_hexsim_runtime(fmu: Path) -> list[str]:
     with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zout:
         for info in infos:
             zout.writestr(info, blobs[info.filename])
+        for name, pyc in _bytecode(blobs).items():
+            zout.writestr(name, pyc)
         for platform, lib in sorted(libs.items()):
             name = f"binaries/{platform}/{model_id}{lib.suffix}"
             zout.write(lib, name)

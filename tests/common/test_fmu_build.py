@@ -190,3 +190,21 @@ def test_same_package_fmus_in_one_process_each_run_their_own_code(tmp_path):
     for gain in (1.0, 2.0, 1.0):
         r = simulate_fmu(str(fmus[gain]), stop_time=4.0, output_interval=0.5, input=_inp(1.0))
         np.testing.assert_allclose(r["x"], gain * (1 - np.exp(-r["time"] / 2.0)), atol=1e-12)
+
+
+def test_fmu_ships_hash_checked_bytecode_of_its_sources(toy_fmu):
+    """Every Python source in the FMU's resources has its bytecode beside it for the building
+    Python, checked by the source's hash (so an unpacked copy imports without compiling)."""
+    import importlib.util
+    import sys
+    import zipfile
+
+    z = zipfile.ZipFile(toy_fmu)
+    sources = [n for n in z.namelist() if n.startswith("resources/") and n.endswith(".py")]
+    assert "resources/toy_slave.py" in sources
+    for name in sources:
+        folder, file = name.rsplit("/", 1)
+        pyc = z.read(f"{folder}/__pycache__/{file[:-3]}.{sys.implementation.cache_tag}.pyc")
+        assert pyc[:4] == importlib.util.MAGIC_NUMBER
+        assert int.from_bytes(pyc[4:8], "little") == 0b11  # hash-based, checked
+        assert pyc[8:16] == importlib.util.source_hash(z.read(name))
