@@ -38,6 +38,7 @@ ROOT = Path(__file__).resolve().parent.parent
 COMMON = "hexsim_common"
 _REQUIREMENTS = "requirements.txt"  # resources/: the FMU's Python requirements
 _PYTHON = "hexsim_python.txt"  # resources/: the building Python, for native hosts
+_CODE = "hexsim_code.txt"  # resources/: sha256 of the FMU's Python sources (the runtime's loader)
 
 
 def bundle_name(package: str) -> str:
@@ -99,7 +100,7 @@ def build_fmu(
         raise FileNotFoundError(f"FMU slave script not found: {slave}")
     bundle = bundle_name(bundle_as or package)
     for name in (resources or {}):
-        if name in (_REQUIREMENTS, _PYTHON, BUILT_WITH) or Path(name).name != name:
+        if name in (_REQUIREMENTS, _PYTHON, _CODE, BUILT_WITH) or Path(name).name != name:
             raise HexsimInputError(f"FMU resource {name!r}", "reserved or not a plain file name")
     dest = Path(dest).resolve()
     dest.parent.mkdir(parents=True, exist_ok=True)
@@ -160,6 +161,17 @@ def _bytecode(blobs: Mapping[str, bytes]) -> dict[str, bytes]:
     return out
 
 
+def _code_hash(blobs: Mapping[str, bytes]) -> str:
+    """sha256 of the resources' Python sources (names and contents): FMUs with equal hashes run
+    the same code, so the runtime's loader lets them share their modules in one process."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for name in sorted(n for n in blobs if n.startswith("resources/") and n.endswith(".py")):
+        h.update(name.encode() + b"\0" + blobs[name] + b"\0")
+    return h.hexdigest()
+
+
 def use_hexsim_runtime(fmu: Path) -> list[str]:
     """Replace the FMU's ``binaries/`` by hexsim's prebuilt FMI runtime; the names written."""
     import zipfile
@@ -185,6 +197,7 @@ def use_hexsim_runtime(fmu: Path) -> list[str]:
             zout.writestr(info, blobs[info.filename])
         for name, pyc in _bytecode(blobs).items():
             zout.writestr(name, pyc)
+        zout.writestr(f"resources/{_CODE}", _code_hash(blobs) + "\n")
         for platform, lib in sorted(libs.items()):
             name = f"binaries/{platform}/{model_id}{lib.suffix}"
             zout.write(lib, name)
