@@ -56,7 +56,7 @@ from hydro_fmu.device.drag import device_drag
 from hydro_fmu.device.hydrostatics import MeshHydrostatics
 from hydro_fmu.device.model import DeviceModel
 from hydro_fmu.device.reactions import JointReaction
-from hydro_fmu.timedomain.integrators import first_order_hold
+from hydro_fmu.timedomain.integrators import first_order_hold, rk4_substeps
 from hydro_fmu.timedomain.pto import end_stop_force
 from hydro_fmu.timedomain.radiation import Convolution, fit_radiation
 from hydro_fmu.timedomain.reduction import reduce, reduce_stack
@@ -471,41 +471,16 @@ class DeviceDynamics:
         (forcing f0 -> f1 linear in time; nonlinear hydrostatics: ``_advance_nonlinear``)."""
         if self.hydrostatics is not None:
             return self._advance_nonlinear(X, h, f0, f1, m)
-        hs = h / m
-        for k in range(m):
-            a, b = k / m, (k + 1) / m
-            fa, fb = (1 - a) * f0 + a * f1, (1 - b) * f0 + b * f1
-            fm = 0.5 * (fa + fb)
-            k1 = self._rate(X, fa)
-            k2 = self._rate(X + 0.5 * hs * k1, fm)
-            k3 = self._rate(X + 0.5 * hs * k2, fm)
-            k4 = self._rate(X + hs * k3, fb)
-            X = X + hs / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-        return X
+        return rk4_substeps(lambda x, f, _: self._rate(x, f), X, f0, f1, h, m)[0]
 
     def _advance_nonlinear(self, X: Array, h: float, f0: Array, f1: Array, m: int) -> Array:
         """``_advance_in_contact`` with the nonlinear hydrostatics as today's platform
         (``statics_update``, the module's docstring: today's ``HydroDynamics._rk4``)."""
-        hs = h / m
-        chain = self.statics_update == "step"
-        for k in range(m):
-            a, b = k / m, (k + 1) / m
-            fa, fb = (1 - a) * f0 + a * f1, (1 - b) * f0 + b * f1
-            fm = 0.5 * (fa + fb)
-            s1 = s2 = s4 = None
-            if chain:  # d at the sub-step's start, continued from the previous sub-step's
-                s1 = s2 = s4 = self.hydrostatic_residual(X[self.iq])
-                ch = self._st_chain
-                if ch is not None and ch[1] == hs and np.array_equal(ch[0], X[self.iq]):
-                    dd = s1 - ch[2]
-                    s2, s4 = s1 + 0.5 * dd, s1 + dd
-            k1 = self._rate_nonlinear(X, fa, s1)
-            k2 = self._rate_nonlinear(X + 0.5 * hs * k1, fm, s2)
-            k3 = self._rate_nonlinear(X + 0.5 * hs * k2, fm, s2)
-            k4 = self._rate_nonlinear(X + hs * k3, fb, s4)
-            X = X + hs / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-            if chain:
-                self._st_chain = (X[self.iq].copy(), hs, s1)
+        statics = self.hydrostatic_residual if self.statics_update == "step" else None
+        X, chain = rk4_substeps(self._rate_nonlinear, X, f0, f1, h, m, statics, self.iq,
+                                self._st_chain)  # fmt: skip
+        if statics is not None:
+            self._st_chain = chain
         return X
 
     def step(self, t: float, dt: float, loads: dict[str, Array] | None = None) -> None:

@@ -52,6 +52,7 @@ from hydro_fmu.timedomain.integrators import (
     first_order_hold,
     modal_basis,
     modal_step,
+    rk4_substeps,
 )
 from hydro_fmu.timedomain.morison import MorisonDrag
 from hydro_fmu.timedomain.pto import PTOSettings, stop_torque
@@ -746,30 +747,12 @@ class HydroDynamics:
         m = 1
         if self._has_stops:
             m = max(1, int(np.ceil(h * self._w_stop / 0.5)))
-        hs = h / m
-        X = X0
-        for j in range(m):
-            a, b = j / m, (j + 1) / m
-            fa = (1 - a) * f0 + a * f1
-            fb = (1 - b) * f0 + b * f1
-            fm = 0.5 * (fa + fb)
-            # the exact statics once, at the sub-step's start: d = Q(q) - (Q0 - C q) at q_k,
-            # continued over the stages linearly in time from the previous sub-step's start
-            # (when this one follows it), else held: Q(q) ~ Q(q_k) - C (q - q_k) + d' (t - t_k)
-            s1 = s2 = s4 = None
-            if self.opt.hydrostatics == "nonlinear" and self.opt.statics_update == "step":
-                s1 = s2 = s4 = self._statics(X[self.iq])
-                ch = self._st_chain
-                if ch is not None and ch[1] == hs and np.array_equal(ch[0], X[self.iq]):
-                    dd = s1 - ch[2]
-                    s2, s4 = s1 + 0.5 * dd, s1 + dd
-            k1 = self._rhs(X, fa, s1)
-            k2 = self._rhs(X + 0.5 * hs * k1, fm, s2)
-            k3 = self._rhs(X + 0.5 * hs * k2, fm, s2)
-            k4 = self._rhs(X + hs * k3, fb, s4)
-            X = X + hs / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-            if s1 is not None:
-                self._st_chain = (X[self.iq].copy(), hs, s1)
+        statics = None
+        if self.opt.hydrostatics == "nonlinear" and self.opt.statics_update == "step":
+            statics = self._statics  # once per sub-step, chained (rk4_substeps)
+        X, chain = rk4_substeps(self._rhs, X0, f0, f1, h, m, statics, self.iq, self._st_chain)
+        if statics is not None:
+            self._st_chain = chain
         self.X = X
 
     def _update_outputs(self, f_ext: Array, fexc: Array | None = None, eta: float = 0.0) -> None:

@@ -1,5 +1,6 @@
 """Exact steps of the linear time-domain system X' = A X + B f: the first-order-hold
-discretisation and its form in modal coordinates.
+discretisation and its form in modal coordinates; classical RK4 sub-steps for the nonlinear
+cases (end stops, exact hydrostatics).
 
 With the forcing f taken linear over a step of length h (first-order hold), the step is exact:
 X(t + h) = Phi X(t) + G0 f(t) + G1 f(t + h), from the matrix exponential of an augmented matrix
@@ -9,6 +10,7 @@ per step instead of a dense n x n product (:class:`ModalStep`).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +25,49 @@ from hydro_fmu.timedomain.waves import content_serial
 Array = NDArray[np.float64]
 N = kin.N_Q
 log = get_logger("hydro.integrators")
+
+
+StaticsChain = tuple[Array, float, Array]  # (q, sub-step, hydrostatic residual) at a start
+
+
+def rk4_substeps(
+    rate: Callable[[Array, Array, Array | None], Array],
+    X: Array,
+    f0: Array,
+    f1: Array,
+    h: float,
+    m: int,
+    statics: Callable[[Array], Array] | None = None,
+    iq: slice | NDArray[np.intp] | None = None,
+    chain: StaticsChain | None = None,
+) -> tuple[Array, StaticsChain | None]:
+    """X after m classical RK4 sub-steps of h / m of X' = rate(X, f, s), the forcing f linear in
+    time from f0 to f1; returns (X, chain).
+
+    ``statics(q)`` (optional; q = X[iq]): the exact hydrostatic residual d = Q(q) - (Q0 - C q),
+    evaluated once per sub-step at its start and continued over the stages linearly in time from
+    the previous sub-step's start (``chain``, its (q, sub-step, d); when this sub-step follows
+    it), else held: Q(q) ~ Q(q_k) - C (q - q_k) + d' (t - t_k). Without it ``rate`` gets s =
+    None (no residual, or the rate evaluates it itself at every stage)."""
+    hs = h / m
+    for k in range(m):
+        a, b = k / m, (k + 1) / m
+        fa, fb = (1 - a) * f0 + a * f1, (1 - b) * f0 + b * f1
+        fm = 0.5 * (fa + fb)
+        s1 = s2 = s4 = None
+        if statics is not None:
+            s1 = s2 = s4 = statics(X[iq])
+            if chain is not None and chain[1] == hs and np.array_equal(chain[0], X[iq]):
+                dd = s1 - chain[2]
+                s2, s4 = s1 + 0.5 * dd, s1 + dd
+        k1 = rate(X, fa, s1)
+        k2 = rate(X + 0.5 * hs * k1, fm, s2)
+        k3 = rate(X + 0.5 * hs * k2, fm, s2)
+        k4 = rate(X + hs * k3, fb, s4)
+        X = X + hs / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        if statics is not None:
+            chain = (X[iq].copy(), hs, s1)
+    return X, chain
 
 
 def first_order_hold(A: Array, B: Array, h: float) -> Array:
