@@ -228,7 +228,7 @@ class TowerDynamics:
         self._steps: dict[float, tuple[tuple, tuple]] = {}
         self._shapes: dict[tuple[int, float], tuple[float, ...]] = {}  # (direction, s) -> phi_k(s)
         self._levers: dict[tuple[int, float], tuple[float, ...]] = {}  # 1 + z_hub phi_k'(L)
-        self._fused: dict[tuple[float, float, float], tuple] = {}  # (h, s, z_hub) -> step_loads'
+        self._fused: dict[tuple[float, float, float], tuple] = {}  # (h, s, z_hub) -> kernel's
         self._kernel = tower_stepper()
         if self._kernel is not None:  # one buffer: its 13 inputs, the state (6 n), 2 moments
             buf = (ctypes.c_double * (13 + 6 * n + 2))()
@@ -312,75 +312,43 @@ class TowerDynamics:
 
     def step_loads(self, h: float, fa: tuple[float, ...], ss: tuple[float, ...],
                    e_z: float) -> tuple[float, float]:  # fmt: skip
-        """``advance(forces(0, *fa), forces(1, *ss), h)`` then ``base_moments(e_z)``, the same
-        arithmetic in one pass over the modes (the turbine's step; compiled by
-        ``turbine_fmu.kernels`` where it loads, the same numbers); ``fa`` = (e_b, e_1, f_top,
-        m_top, f_s, s, c_hub, z_hub), ``ss`` = (e_b, e_1, f_top, m_top, f_s) at the same s."""
-        if h <= 0.0:
+        """``advance(forces(0, *fa), forces(1, *ss), h)`` then ``base_moments(e_z)``: the turbine's
+        step, by the compiled kernel of ``turbine_fmu.kernels`` (the same arithmetic in one pass
+        over the modes, the same numbers) where it loads, else by those methods; ``fa`` = (e_b,
+        e_1, f_top, m_top, f_s, s, c_hub, z_hub), ``ss`` = (e_b, e_1, f_top, m_top, f_s) at the
+        same s."""
+        kernel = self._kernel
+        if h <= 0.0 or kernel is None:  # the plain methods (no compiled step on this platform)
             self.advance(self.forces(0, *fa), self.forces(1, *ss, fa[5]), h)
             return self.base_moments(e_z)
         e_b, e_1, f_top, m_top, f_s, s, c_hub, z_hub = fa
-        fused = self._fused.get((h, s, z_hub))
-        if fused is None:
-            fused = self._fused[h, s, z_hub] = self._fused_constants(h, s, z_hub)
-        per_mode, flat = fused
-        kernel = self._kernel
-        if kernel is not None:  # the compiled step (turbine_fmu.kernels): the same numbers
-            q, v, f = self.q, self.v, self.f
-            (q0, q1), (v0, v1), (f0, f1) = q, v, f
-            buf, n, (n2, n3, n4, n5), (pack, unpack, skip, buf_at, state_at, out_at) = self._c
-            pack(buf, 0, e_b, e_1, f_top, m_top, f_s, c_hub, z_hub, *ss, e_z, *q0, *v0, *f0, *q1,
-                 *v1, *f1)  # fmt: skip
-            kernel(flat[1], n, buf_at, state_at, out_at)
-            x = list(unpack(buf, skip))  # the state and the moments
-            m_fa, m_ss = x[-2:]
-            q[0], v[0], f[0], q[1], v[1], f[1] = x[:n], x[n:n2], x[n2:n3], x[n3:n4], x[n4:n5], \
-                x[n5:-2]  # fmt: skip
-            self.started = True
-            return m_fa, -m_ss
-        out = []
-        for d, (modes, lever) in enumerate(per_mode):
-            q, v, f = self.q[d], self.v[d], self.f[d]
-            f_all = f_top
-            if c_hub != 0.0 and d == 0:
-                damp = 0  # as sum(): the same additions from the int 0
-                for vk, c in zip(v, lever, strict=True):
-                    damp += vk * c
-                f_all -= c_hub * damp
-                m_top = m_top + z_hub * (f_all - f_top)
-            qn, vn, fn = [], [], []
-            m = 0.0
-            for (l0, hk, sl, mk, c2, w2, p, a, b, c, e, g, i, j, l_), qk, vk, f0k in zip(
-                modes, q, v, f, strict=True
-            ):
-                fk = (-(l0 * e_b + hk * e_1) + f_all + sl * m_top + p * f_s) / mk
-                q1 = a * qk + b * vk + c * f0k + e * fk
-                v1 = g * qk + i * vk + j * f0k + l_ * fk
-                m += hk * (fk - c2 * v1 - w2 * q1) - e_z * l0 * q1
-                qn.append(q1)
-                vn.append(v1)
-                fn.append(fk)
-            self.q[d], self.v[d], self.f[d] = qn, vn, fn
-            out.append(m)
-            if d == 0:
-                e_b, e_1, f_top, m_top, f_s = ss
+        flat = self._fused.get((h, s, z_hub))
+        if flat is None:
+            flat = self._fused[h, s, z_hub] = self._fused_constants(h, s, z_hub)
+        q, v, f = self.q, self.v, self.f
+        (q0, q1), (v0, v1), (f0, f1) = q, v, f
+        buf, n, (n2, n3, n4, n5), (pack, unpack, skip, buf_at, state_at, out_at) = self._c
+        pack(buf, 0, e_b, e_1, f_top, m_top, f_s, c_hub, z_hub, *ss, e_z, *q0, *v0, *f0, *q1,
+             *v1, *f1)  # fmt: skip
+        kernel(flat[1], n, buf_at, state_at, out_at)
+        x = list(unpack(buf, skip))  # the state and the moments
+        m_fa, m_ss = x[-2:]
+        q[0], v[0], f[0], q[1], v[1], f[1] = x[:n], x[n:n2], x[n2:n3], x[n3:n4], x[n4:n5], \
+            x[n5:-2]  # fmt: skip
         self.started = True
-        return out[0], -out[1]
+        return m_fa, -m_ss
 
     def _fused_constants(self, h: float, s: float, z_hub: float) -> tuple:
-        """Per direction: (per mode: L0, H, phi'(L), modal mass, 2 zeta w, w^2, phi(s), the
-        8 step coefficients of :func:`foh_step`), the hub levers 1 + z_hub phi'(L); and all of
-        it flat in a C array (the compiled step's constants)."""
-        out = []
+        """The compiled step's constants as a C array and its address: per direction and mode
+        L0, H, phi'(L), modal mass, 2 zeta w, w^2, phi(s) and the 8 step coefficients of
+        :func:`foh_step`, then the fore-aft hub levers 1 + z_hub phi'(L)."""
+        flat = []
         for d, md in enumerate(self.modes):
-            steps = [foh_step(wk, self.zeta, h) for wk in md.omega]
-            phi = [md.shape(k, s) for k in range(len(md.omega))]
-            modes = tuple((*c, p, *st) for c, p, st in zip(self._modal[d], phi, steps, strict=True))
-            out.append((modes, tuple(1.0 + z_hub * sl for sl in md.slope_top)))
-        flat = [x for modes, _ in out for mode in modes for x in mode]
-        flat += out[0][1]  # the fore-aft levers (hx_tower_step's layout)
+            for c, k in zip(self._modal[d], range(len(md.omega)), strict=True):
+                flat += (*c, md.shape(k, s), *foh_step(md.omega[k], self.zeta, h))
+        flat += (1.0 + z_hub * sl for sl in self.modes[0].slope_top)
         flat_c = (ctypes.c_double * len(flat))(*flat)
-        return tuple(out), (flat_c, ctypes.addressof(flat_c))
+        return flat_c, ctypes.addressof(flat_c)
 
     def tip_deflection(self) -> tuple[float, float]:
         """Tower-top deflection fore-aft, side-side [m] (platform frame)."""
