@@ -29,20 +29,30 @@ HERE = Path(__file__).resolve().parent
 SOURCE = HERE / "hexsim_fmi2.c"
 
 
-def command(cc: str, out: Path) -> list[str]:
-    """The compiler command line for ``cc`` (gcc/clang, mingw, or MSVC's cl) writing ``out``."""
+def platform_of(cc: str) -> str:
+    """The FMI platform folder a compiler builds for: win64 (mingw, MSVC's cl) or linux64."""
+    return "win64" if ("mingw" in cc or Path(cc).stem.lower() == "cl") else "linux64"
+
+
+def command(cc: str, out: Path, source: Path = SOURCE, *, exact_fp: bool = False,
+            libdl: bool = True) -> list[str]:  # fmt: skip
+    """The compiler command line for ``cc`` (gcc/clang, mingw, or MSVC's cl): ``source`` ->
+    the shared library ``out``. ``exact_fp``: no fused multiply-adds or reassociation (the
+    arithmetic of the source as written); ``libdl``: link libdl (Linux; the runtime's dlopen)."""
     if Path(cc).name.lower() in ("cl", "cl.exe"):
-        return [cc, "/nologo", "/O2", "/LD", str(SOURCE), f"/Fe:{out}"]
-    flags = ["-std=c11", "-O2", "-Wall", "-Wextra", "-shared", "-o", str(out), str(SOURCE)]
+        return [cc, "/nologo", "/O2", *(["/fp:precise"] if exact_fp else []), "/LD", str(source),
+                f"/Fe:{out}"]  # fmt: skip
+    flags = ["-std=c11", "-O2", "-Wall", "-Wextra", *(["-ffp-contract=off"] if exact_fp else []),
+             "-shared", "-o", str(out), str(source)]  # fmt: skip
     if "mingw" in cc or out.suffix == ".dll":
         return [cc, *flags]
-    return [cc, "-fPIC", "-fvisibility=hidden", *flags, "-Wl,--no-as-needed", "-l:libdl.so.2"]
+    link = ["-Wl,--no-as-needed", "-l:libdl.so.2"] if libdl else []
+    return [cc, "-fPIC", "-fvisibility=hidden", *flags, *link]
 
 
 def build(cc: str = "gcc", out: Path | None = None, platform: str | None = None) -> Path:
     """Compile the runtime; returns the library path (default: the prebuilt one's place)."""
-    if platform is None:
-        platform = "win64" if ("mingw" in cc or "cl" == Path(cc).stem.lower()) else "linux64"
+    platform = platform or platform_of(cc)
     if out is None:
         name = "hexsim_fmi2.dll" if platform == "win64" else "hexsim_fmi2.so"
         out = HERE / "binaries" / platform / name

@@ -20,32 +20,25 @@ import subprocess
 import sys
 from pathlib import Path
 
+from fmu_packaging.runtime.build import command, platform_of
+
 HERE = Path(__file__).resolve().parent
 NAMES = ("wind_sample", "tower_modes")
 SUFFIX = {"linux64": ".so", "win64": ".dll"}
 
 
-def command(cc: str, source: Path, out: Path) -> list[str]:
-    """The compiler command line for ``cc`` (gcc/clang, mingw, or MSVC's cl): source -> out."""
-    if Path(cc).name.lower() in ("cl", "cl.exe"):
-        return [cc, "/nologo", "/O2", "/fp:precise", "/LD", str(source), f"/Fe:{out}"]
-    flags = ["-std=c11", "-O2", "-Wall", "-Wextra", "-ffp-contract=off", "-shared", "-o",
-             str(out), str(source)]  # fmt: skip
-    if "mingw" in cc or out.suffix == ".dll":
-        return [cc, *flags]
-    return [cc, "-fPIC", "-fvisibility=hidden", *flags]
-
-
 def build(cc: str = "gcc", out: Path | None = None, names=NAMES) -> dict[str, Path]:
     """Compile the kernels ``names`` into the folder ``out`` (default: the prebuilt ones'
-    place); {name: library path}."""
-    platform = "win64" if ("mingw" in cc or Path(cc).stem.lower() == "cl") else "linux64"
+    place); {name: library path}. The compiler lines are the FMI runtime's
+    (:func:`fmu_packaging.runtime.build.command`), with exact floating point and no libdl."""
+    platform = platform_of(cc)
     out = out or HERE / "binaries" / platform
     out.mkdir(parents=True, exist_ok=True)
     libs = {}
     for name in names:
         libs[name] = out / f"{name}{SUFFIX[platform]}"
-        subprocess.run(command(cc, HERE / f"{name}.c", libs[name]), check=True)
+        line = command(cc, libs[name], HERE / f"{name}.c", exact_fp=True, libdl=False)
+        subprocess.run(line, check=True)
     return libs
 
 
